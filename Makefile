@@ -1,0 +1,43 @@
+# The menu: `make help` lists every target. Targets that run code build .venv first.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+WORKERS ?= 2
+
+.DEFAULT_GOAL := help
+.PHONY: help demo test bench lint fig-nss clean
+
+help:  ## list the targets
+	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_.-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "Python >= 3.11 is needed (set PYTHON=...)")'
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e ".[dev]"
+	@touch $(STAMP)
+
+.venv: $(STAMP)  ## create the virtual environment, install the project with its dev extra
+
+demo: $(STAMP)  ## run the demo experiment (~1 min), print a summary, draw Fig. nss_end
+	$(BIN)/abm run configs/demo.yaml --workers $(WORKERS) --db results/demo.duckdb
+	$(BIN)/abm summary results/demo.duckdb
+	$(BIN)/abm figures results/demo.duckdb --only nss_end --out results/figures/demo
+	@echo "wrote results/demo.duckdb and results/figures/demo/ (query it: $(BIN)/abm query results/demo.duckdb -e 'SELECT * FROM runs LIMIT 5')"
+
+test: $(STAMP)  ## run the test suite
+	$(BIN)/pytest
+
+bench: $(STAMP)  ## benchmark the engine (numbers in the README)
+	$(BIN)/python -m abm.bench
+
+lint: $(STAMP)  ## ruff
+	$(BIN)/ruff check abm analysis tests
+
+fig-nss: $(STAMP)  ## paper Fig. nss_end: 100 runs each of strong and weak cross-inhibition
+	$(BIN)/abm run configs/paper/nss_end.yaml --workers $(WORKERS) --db results/paper/nss_end.duckdb
+	$(BIN)/abm figures results/paper/nss_end.duckdb --only nss_end --out results/figures
+
+clean:  ## remove results/ (databases and figures); keeps .venv
+	rm -rf results

@@ -1,0 +1,283 @@
+"""The robots' foraging state machine (MODEL.md 3, 4) as one SimPy process per robot.
+
+A robot's process computes a plan (closed-form segments) and the decision points on it,
+and sleeps until the next decision: homing start, discovery (cut at the exact instant of
+the source-edge crossing), a source entry the language game wants to hear of, a nest
+arrival, the end of a walk batch, abandonment. A committed robot's plan is one round of
+the exploitation loop (source visit, then nest visit): nothing is decided at the source.
+Nothing happens between decisions, so a robot costs one event per decision, not one
+per control step. An external change of commitment (per-step nest interactions) re-plans
+the robot through a SimPy interrupt: the interrupted wait is dropped, so no stale
+decision can ever act.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+import simpy
+
+from abm import motion
+from abm.motion import NEST, SOURCE_A, SOURCE_B, T0, T1, VX, VY, X0, Y0
+from abm.swarm import UNCOMMITTED
+
+if TYPE_CHECKING:
+    from abm.simulation import Simulation
+
+# decision kinds
+CONTINUE, HOMING, DISCOVERY, SOURCE_ENTRY, NEST_ARRIVAL, ABANDON, START_LOOP = range(7)
+DECISION_NAMES = ("continue", "homing", "discovery", "source_entry", "nest_arrival",
+                  "abandonment", "start_loop")
+WALK_BATCH = 48  # random-walk steps drawn at once (96 segments; a plan holds 127)
+
+
+@dataclass
+class Plan:
+    """Segments and the time-ordered decision points on them."""
+
+    segments: np.ndarray  # (n, motion.N_COLUMNS)
+    decisions: list[tuple[float, int, object]] = field(default_factory=list)
+
+
+class Foraging:
+    """Behaviour of every robot: exploration, homing, exploitation, decisions."""
+
+    def __init__(self, sim: Simulation) -> None:
+        self.sim = sim
+        cfg = sim.config
+        self.cfg = cfg
+        self.env = sim.env
+        self.swarm = sim.swarm
+        self.arena = sim.arena
+        self.clock = sim.clock
+        self.v = cfg.v
+        self.omega = cfg.omega
+        self.walk_rng = sim.streams.walk
+        self.target_u = sim.streams.target
+        self.visit_point = sim.streams.visit_point
+        self.centre_xy = [tuple(c) for c in sim.arena.centres.tolist()]
+        self.decision_u = sim.streams.decision
+        n = cfg.n_robots
+        self.t_home = np.full(n, np.inf)      # when an explorer starts homing
+        self.t_abandon = np.full(n, np.inf)   # when a committed robot abandons
+        self.n_decisions = 0
+        self.processes: list[simpy.Process] = []
+        self.discovery_allowed = cfg.locked == "none"
+        self.source_entry_hook = sim.game.on_source_entry if sim.game.wants_source_entries else None
+
+    # ------------------------------------------------------------------ processes
+    def start(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> None:
+        for r in range(self.cfg.n_robots):
+            self.processes.append(self.env.process(self.life(r, x[r], y[r], h[r])))
+
+    def life(self, r: int, x: float, y: float, h: float):
+        """The process of robot ``r``: sleep until each decision, handle it, re-plan."""
+        env = self.env
+        plan = self.initial_plan(r, x, y, h)
+        i = 0
+        while True:
+            if i >= len(plan.decisions):
+                raise RuntimeError(f"robot {r}: plan without a final decision")
+            t, kind, data = plan.decisions[i]
+            try:
+                yield env.timeout(max(0.0, t - env.now))
+            except simpy.Interrupt:
+                plan, i = self.replan_after_change(r), 0
+                continue
+            self.n_decisions += 1
+            new_plan = self.decide(r, kind, t, data)
+            if new_plan is None:
+                i += 1
+            else:
+                plan, i = new_plan, 0
+
+    def interrupt(self, r: int, cause: str) -> None:
+        """External change of robot ``r``'s commitment: re-plan it now."""
+        self.processes[r].interrupt(cause)
+
+    # ------------------------------------------------------------------ plans
+    def _install(self, r: int, plan: Plan, now: float) -> Plan:
+        self.swarm.set_plan(r, plan.segments, now)
+        return plan
+
+    def initial_plan(self, r: int, x: float, y: float, h: float) -> Plan:
+        cfg = self.cfg
+        if cfg.locked == "committed":
+            state = motion.SOURCE_A if r < cfg.locked_p else motion.SOURCE_B
+            self.swarm.state[r] = state
+            self.swarm.plan_state[r] = state
+        if self.swarm.state[r] == UNCOMMITTED:
+            # the homing clock of the first exploration starts when warm-up ends
+            self.t_home[r] = self._step_event_time(
+                cfg.t_warmup, self.decision_u[r].steps(cfg.p_return)
+            )
+        else:
+            self.t_home[r] = cfg.t_warmup  # locked committed: the loop starts after warm-up
+        return self._install(r, self.walk_plan(r, 0.0, x, y, h, new_trip=False), 0.0)
+
+    def _step_event_time(self, t: float, k: float) -> float:
+        """Time of the ``k``-th control-step boundary after ``t``."""
+        if not math.isfinite(k):
+            return math.inf
+        return self.clock.time_of(self.clock.steps_after(t) + int(k) - 1)
+
+    def walk_plan(self, r: int, t: float, x: float, y: float, h: float, new_trip: bool) -> Plan:
+        """A batch of correlated-random-walk steps, cut at the first decision on it.
+
+        During warm-up the walk is blind: no homing, no discovery. A new exploration trip
+        starts by turning to a uniformly random heading.
+        """
+        cfg = self.cfg
+        rng = self.walk_rng[r]
+        turns = motion.wrapped_cauchy(rng.random(WALK_BATCH), cfg.crw_rho)
+        runs = motion.run_durations(rng, WALK_BATCH, cfg.crw_sigma, cfg.crw_alpha)
+        if new_trip:
+            heading = math.pi * (2.0 * self.target_u[r].next() - 1.0)
+            turns[0] = float(motion.wrap_angle(heading - h))
+        seg = motion.walk(t, x, y, h, turns, runs, self.v, self.omega)
+        t_end = float(seg[-1, T1])
+        decision = (t_end, CONTINUE, None)
+        if self.t_home[r] < t_end:
+            uncommitted = self.swarm.state[r] == UNCOMMITTED
+            decision = (float(self.t_home[r]), HOMING if uncommitted else START_LOOP, None)
+        if (self.discovery_allowed and self.swarm.state[r] == UNCOMMITTED
+                and decision[0] > cfg.t_warmup):
+            entry = motion.first_entry(seg, self.arena, (SOURCE_A, SOURCE_B),
+                                       after=cfg.t_warmup, before=decision[0])
+            if entry is not None and entry[0] < decision[0]:
+                decision = (entry[0], DISCOVERY, entry[1:])
+        decision = self._cap_abandonment(r, decision)
+        if decision[0] < t_end:
+            seg = motion.cut(seg, decision[0])
+        return Plan(seg, [decision])
+
+    def homing_plan(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
+        """An explorer turns towards a target point in the nest and goes straight to it;
+        crossing a source on the way is a discovery."""
+        tx, ty = self.target_point(r, NEST, x, y)
+        seg = motion.go_to(t, x, y, h, tx, ty, self.v, self.omega)
+        run = seg[1]
+        decision = (float(run[T1]), NEST_ARRIVAL, None)
+        if self.discovery_allowed:
+            radius = self.arena.radius
+            for source in (SOURCE_A, SOURCE_B):
+                cx, cy = self.arena.centres[source]
+                te = motion.segment_entry(run, cx, cy, radius, after=self.cfg.t_warmup)
+                if te < decision[0]:
+                    s = te - run[T0]
+                    decision = (te, DISCOVERY, (source, float(run[X0] + run[VX] * s),
+                                                float(run[Y0] + run[VY] * s)))
+        if decision[0] < run[T1]:
+            seg = motion.cut(seg, decision[0])
+        return Plan(seg, [decision])
+
+    def loop_plan(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
+        """One round of the exploitation loop: a target point in the robot's source (the
+        source visit), then one in the nest (the nest visit, the next decision)."""
+        source = int(self.swarm.state[r])
+        sx, sy = self.target_point(r, source, x, y)
+        nx, ny = self.target_point(r, NEST, sx, sy)
+        seg = motion.go_via(t, x, y, h, [(sx, sy), (nx, ny)], self.v, self.omega)
+        decisions = []
+        if self.source_entry_hook is not None:
+            run = seg[1]
+            cx, cy = self.arena.centres[source]
+            te = motion.segment_entry(run, cx, cy, self.arena.radius)
+            if te < run[T1]:
+                s = te - run[T0]
+                decisions.append((te, SOURCE_ENTRY, (source, float(run[X0] + run[VX] * s),
+                                                     float(run[Y0] + run[VY] * s))))
+        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), NEST_ARRIVAL, None))
+        decisions = [d for d in decisions if d[0] < arrival[0]]
+        decisions.append(arrival)
+        if arrival[0] < seg[-1, T1]:
+            seg = motion.cut(seg, arrival[0])
+        return Plan(seg, decisions)
+
+    def _cap_abandonment(self, r: int, decision: tuple) -> tuple:
+        if self.swarm.state[r] != UNCOMMITTED and self.t_abandon[r] < decision[0]:
+            return (float(self.t_abandon[r]), ABANDON, None)
+        return decision
+
+    def target_point(self, r: int, area: int, x: float, y: float) -> tuple[float, float]:
+        """A target point in ``area`` (MODEL.md 4, option ``visit``)."""
+        cx, cy = self.centre_xy[area]
+        radius = self.arena.radius
+        if self.cfg.visit == "depth":
+            dist = math.hypot(x - cx, y - cy)
+            if dist >= radius * (1.0 - 1e-9):
+                depth = radius * self.target_u[r].next()  # U[0, R] past the edge
+                k = (radius - depth) / dist
+                return cx + (x - cx) * k, cy + (y - cy) * k
+            # already inside the area: no edge to measure a depth from, draw uniformly
+        dx, dy = self.visit_point[r].next()
+        return cx + radius * dx, cy + radius * dy
+
+    # ------------------------------------------------------------------ decisions
+    def decide(self, r: int, kind: int, t: float, data) -> Plan | None:
+        """Handle a decision of robot ``r`` at time ``t``; returns its new plan, if any."""
+        x, y, h = self.swarm.pose(r, t)
+        if kind == CONTINUE:
+            return self._install(r, self.walk_plan(r, t, x, y, h, new_trip=False), t)
+        if kind == HOMING:
+            return self._install(r, self.homing_plan(r, t, x, y, h), t)
+        if kind == START_LOOP:
+            return self._install(r, self.loop_plan(r, t, x, y, h), t)
+        if kind == DISCOVERY:
+            source, ex, ey = data
+            if self.source_entry_hook is not None:
+                self.source_entry_hook(r, t, source, ex, ey)  # still uncommitted here
+            self.commit(r, source, t, "discovery", -1)
+            return self._install(r, self.loop_plan(r, t, x, y, h), t)
+        if kind == SOURCE_ENTRY:
+            source, ex, ey = data
+            self.source_entry_hook(r, t, source, ex, ey)
+            return None
+        if kind == NEST_ARRIVAL:
+            self.sim.nest.visit_end(r, t)
+            return self._install(r, self.after_nest_visit(r, t, x, y, h), t)
+        if kind == ABANDON:
+            self.commit(r, UNCOMMITTED, t, "abandonment", -1)
+            return self._install(r, self.start_exploring(r, t, x, y, h), t)
+        raise ValueError(f"unknown decision {kind}")
+
+    def after_nest_visit(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
+        state = int(self.swarm.state[r])
+        if state == UNCOMMITTED:
+            return self.start_exploring(r, t, x, y, h)
+        return self.loop_plan(r, t, x, y, h)
+
+    def start_exploring(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
+        """A new exploration trip: uniformly random heading, fresh homing clock."""
+        self.t_home[r] = self._step_event_time(
+            t, self.decision_u[r].steps(self.cfg.p_return)
+        )
+        return self.walk_plan(r, t, x, y, h, new_trip=True)
+
+    def replan_after_change(self, r: int) -> Plan:
+        """Re-plan robot ``r`` now, after an external change of its commitment."""
+        t = self.env.now
+        x, y, h = self.swarm.pose(r, t)
+        state = int(self.swarm.state[r])
+        if state == UNCOMMITTED:
+            plan = self.start_exploring(r, t, x, y, h)  # cross-inhibited: explore from here
+        else:
+            plan = self.loop_plan(r, t, x, y, h)  # recruited: leave for the source
+        return self._install(r, plan, t)
+
+    # ------------------------------------------------------------------ commitment
+    def commit(self, r: int, new_state: int, t: float, cause: str, partner: int) -> None:
+        """Change robot ``r``'s commitment, record it, reset its per-state clocks."""
+        old = int(self.swarm.state[r])
+        self.swarm.state[r] = new_state
+        self.sim.records.commitment(t, r, old, new_state, cause, partner)
+        if new_state != UNCOMMITTED:
+            self.t_abandon[r] = self._step_event_time(
+                t, self.decision_u[r].steps(self.cfg.p_alpha)
+            )
+        else:
+            self.t_abandon[r] = math.inf
+

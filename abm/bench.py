@@ -1,0 +1,121 @@
+"""``make bench``: wall-clock figures of the engine on this machine.
+
+Reports, for a 12000 s foraging run of 50 robots: wall-clock seconds, SimPy events per
+second, and SimPy's own floor (a bare timeout loop with the same number of events and
+processes, measured in the same session), so the engine's overhead over SimPy is
+visible; then the speed-up of 2 worker processes over 1 on a small sweep.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import simpy
+
+from abm.config import build_experiment, default_config
+from abm.simulation import run
+
+
+def simpy_floor(n_events: int, n_processes: int = 50) -> float:
+    """Seconds SimPy alone needs for ``n_events`` timeouts spread over ``n_processes``."""
+    env = simpy.Environment()
+    per = max(n_events // n_processes, 1)
+
+    def loop(env, delay):
+        for _ in range(per):
+            yield env.timeout(delay)
+
+    for i in range(n_processes):
+        env.process(loop(env, 1.0 + i * 1e-3))
+    start = time.perf_counter()
+    env.run()
+    return time.perf_counter() - start
+
+
+def bench_run(label: str, config, seeds: range) -> dict:
+    run(config, 1000)  # warm caches and imports
+    walls, events, t_ends = [], [], []
+    for seed in seeds:
+        start = time.perf_counter()
+        result = run(config, seed)
+        walls.append(time.perf_counter() - start)
+        events.append(result.summary["n_events"])
+        t_ends.append(result.summary["t_end"])
+    mean_events = statistics.mean(events)
+    floor = statistics.median(simpy_floor(int(mean_events)) for _ in range(3))
+    wall = statistics.mean(walls)
+    return {
+        "benchmark": label,
+        "runs": len(walls),
+        "simulated_s": statistics.mean(t_ends),
+        "wall_s_mean": wall,
+        "wall_s_min": min(walls),
+        "wall_s_max": max(walls),
+        "events_per_run": mean_events,
+        "events_per_s": mean_events / wall,
+        "simpy_floor_s": floor,
+        "overhead_vs_simpy": wall / floor,
+    }
+
+
+def bench_scaling(runs: int = 20) -> dict:
+    from abm.sweep import sweep
+
+    exp = build_experiment({"experiment": "bench", "grid": {"p_sigma": [0.7, 0.1]}}, "bench",
+                           seeds=runs // 2)
+    specs = exp.run_specs()
+    walls = {}
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            sweep(specs, Path(tmp) / "b.duckdb", workers=workers, progress=False)
+            walls[workers] = time.perf_counter() - start
+    return {
+        "benchmark": f"sweep of {runs} foraging runs, records included",
+        "wall_s_1_worker": walls[1],
+        "wall_s_2_workers": walls[2],
+        "speedup": walls[1] / walls[2],
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="abm-bench", description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=10, help="runs per benchmark")
+    parser.add_argument("--out", default="results/bench.json")
+    parser.add_argument("--no-scaling", action="store_true")
+    args = parser.parse_args(argv)
+    cfg = default_config()
+    rows = [bench_run("foraging, 50 robots, 12000 s (strong)", cfg, range(args.runs))]
+    rows.append(bench_run("foraging, 50 robots, 12000 s (weak)", cfg.replace(p_sigma=0.1),
+                          range(args.runs)))
+    rows.append(bench_run("foraging, per_step interaction", cfg.replace(interaction="per_step"),
+                          range(max(2, args.runs // 3))))
+    rows.append(bench_run("foraging, trajectories recorded",
+                          cfg.replace(record_trajectories=True), range(max(2, args.runs // 3))))
+    for row in rows:
+        print(f"{row['benchmark']:<44} wall {row['wall_s_mean']:.3f} s "
+              f"(min {row['wall_s_min']:.3f}, max {row['wall_s_max']:.3f}) | "
+              f"{row['events_per_run']:.0f} events, {row['events_per_s'] / 1e3:.0f} k events/s | "
+              f"SimPy floor {row['simpy_floor_s']:.3f} s, overhead x{row['overhead_vs_simpy']:.1f}")
+    if not args.no_scaling:
+        scaling = bench_scaling()
+        rows.append(scaling)
+        print(f"{scaling['benchmark']:<44} 1 worker {scaling['wall_s_1_worker']:.1f} s, "
+              f"2 workers {scaling['wall_s_2_workers']:.1f} s, speed-up "
+              f"x{scaling['speedup']:.2f}")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"machine": platform.platform(), "python": platform.python_version(),
+                               "results": rows}, indent=2))
+    print(f"-> {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

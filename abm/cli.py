@@ -1,0 +1,181 @@
+"""The ``abm`` command line: run experiments, query the store, draw figures.
+
+Exit codes: 0 success, 2 bad input (config, SQL, database in use), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+import duckdb
+import yaml
+
+from abm.config import ConfigError, load_experiment, parse_override
+
+RESULTS = Path("results")
+
+
+class UsageError(Exception):
+    """A user-facing error: one line, exit code 2."""
+
+
+def _experiment(args):
+    overrides = [parse_override(s) for s in args.set or []]
+    return load_experiment(args.config, overrides, seeds=args.seeds)
+
+
+# ---------------------------------------------------------------------------------------
+def cmd_run(args) -> int:
+    from abm.sweep import sweep
+
+    exp = _experiment(args)
+    db = Path(args.db) if args.db else RESULTS / f"{exp.name}.duckdb"
+    if args.workers < 1:
+        raise ConfigError(f"--workers: expected an integer >= 1, got {args.workers}")
+    specs = exp.run_specs()
+    report = sweep(specs, db, workers=args.workers, dask=args.dask, progress=not args.quiet,
+                   desc=exp.name)
+    state = "interrupted" if report.interrupted else "done"
+    print(
+        f"{exp.name}: {state}; {report.done} runs written, {report.skipped} already in the "
+        f"database, {report.failed} failed, in {report.wall_s:.1f} s -> {db}"
+    )
+    if report.interrupted:
+        print("rerun the same command to resume: finished runs are kept", file=sys.stderr)
+        return 130
+    return 0
+
+
+def cmd_config(args) -> int:
+    exp = _experiment(args)
+    print(f"# experiment: {exp.name} ({len(exp.seeds)} seeds x {len(exp.conditions())} "
+          f"conditions = {len(exp.run_specs())} runs)")
+    if exp.grid:
+        print(yaml.safe_dump({"grid": {k: list(v) for k, v in exp.grid.items()}},
+                             sort_keys=False).rstrip())
+    print(yaml.safe_dump(exp.base.to_dict(), sort_keys=False).rstrip())
+    return 0
+
+
+def _sql_params(sql: str, pairs: list[str]) -> dict:
+    params = {}
+    for text in pairs or []:
+        if "=" not in text:
+            raise UsageError(f"-p {text}: expected name=value")
+        name, raw = text.split("=", 1)
+        params[name.strip()] = yaml.safe_load(raw)
+    used = set(re.findall(r"\$([A-Za-z_]\w*)", sql))
+    missing = used - set(params)
+    if missing:
+        raise UsageError(f"the query needs parameter(s) {', '.join(sorted(missing))}: "
+                         "pass them with -p name=value")
+    return {k: v for k, v in params.items() if k in used}
+
+
+def cmd_query(args) -> int:
+    from abm.store import Store, read_sql_file
+
+    if (args.file is None) == (args.execute is None):
+        raise UsageError("give exactly one of FILE.sql or -e SQL")
+    sql = args.execute if args.execute is not None else read_sql_file(args.file)
+    params = _sql_params(sql, args.param)
+    with Store(args.db, read_only=True) as store:
+        try:
+            df = store.query(sql, params)
+        except duckdb.Error as exc:
+            raise UsageError(f"query failed: {str(exc).splitlines()[0]}") from None
+    if args.csv:
+        df.to_csv(sys.stdout, index=False)
+    else:
+        print(df.to_string(index=False, max_rows=args.max_rows) if len(df) else "(no rows)")
+    return 0
+
+
+def cmd_summary(args) -> int:
+    args.file, args.execute, args.csv, args.max_rows = "summary.sql", None, False, None
+    return cmd_query(args)
+
+
+def cmd_figures(args) -> int:
+    from abm.store import Store
+    from analysis.figures import FIGURES, draw
+
+    names = args.only.split(",") if args.only else list(FIGURES)
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        raise UsageError(f"--only: unknown figure {unknown[0]!r}; allowed: {', '.join(FIGURES)}")
+    out = Path(args.out) if args.out else RESULTS / "figures"
+    with Store(args.db, read_only=True) as store:
+        for name in names:
+            for path in draw(name, store, out):
+                print(path)
+    return 0
+
+
+# ---------------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="abm", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def experiment_args(q):
+        q.add_argument("config", help="experiment YAML file (see configs/)")
+        q.add_argument("--set", action="append", metavar="KEY=VALUE",
+                       help="override a key (a list value sweeps it); repeatable")
+        q.add_argument("--seeds", help="seeds: N, A:B or a YAML list (overrides the file)")
+
+    q = sub.add_parser("run", help="run an experiment's runs into a DuckDB file")
+    experiment_args(q)
+    q.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    q.add_argument("--db", help="database file (default results/EXPERIMENT.duckdb)")
+    q.add_argument("--dask", metavar="local|tcp://HOST:PORT",
+                   help="run on Dask: 'local' starts a LocalCluster, else a scheduler address")
+    q.add_argument("--dask-scheduler", dest="dask", help="alias of --dask ADDRESS")
+    q.add_argument("--quiet", action="store_true", help="no progress bar")
+    q.set_defaults(fn=cmd_run)
+
+    q = sub.add_parser("config", help="print an experiment's resolved configuration")
+    experiment_args(q)
+    q.set_defaults(fn=cmd_config)
+
+    q = sub.add_parser("query", help="run SQL on a database and print the answer")
+    q.add_argument("db")
+    q.add_argument("file", nargs="?", help="a .sql file (path, or a name in sql/)")
+    q.add_argument("-e", "--execute", metavar="SQL", help="SQL text instead of a file")
+    q.add_argument("-p", "--param", action="append", metavar="NAME=VALUE",
+                   help="a query parameter ($NAME in the SQL); repeatable")
+    q.add_argument("--csv", action="store_true", help="CSV instead of a table")
+    q.add_argument("--max-rows", type=int, default=None, help="truncate long tables")
+    q.set_defaults(fn=cmd_query)
+
+    q = sub.add_parser("summary", help="one line per condition of a database (sql/summary.sql)")
+    q.add_argument("db")
+    q.add_argument("-p", "--param", action="append", metavar="NAME=VALUE")
+    q.set_defaults(fn=cmd_summary)
+
+    q = sub.add_parser("figures", help="draw the paper's figures from a database")
+    q.add_argument("db")
+    q.add_argument("--only", help="comma-separated figure names (default: all)")
+    q.add_argument("--out", help="output folder (default results/figures)")
+    q.set_defaults(fn=cmd_figures)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from abm.store import StoreBusyError, StoreError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.fn(args)
+    except (ConfigError, UsageError, StoreBusyError, StoreError) as exc:
+        print(f"abm: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("abm: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""The language-game interface the engine calls (MODEL.md 5-9).
+
+The engine knows nothing of words: it tells a game that a robot entered a source, asks
+it what each speaker broadcasts, hands each hearer its one chosen message, and asks
+whether the run has converged. A game knows nothing of SimPy: it sees the swarm through
+a read-only view (commitment states, positions at the current instant).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from abm.simulation import Simulation
+
+
+class LanguageGame:
+    """Base class, and the ``none`` game: foraging only, nothing spoken."""
+
+    name = "none"
+    wants_source_entries = False  # call on_source_entry at every source entry
+    speaks = False                # the engine runs the speaking process
+
+    def __init__(self, sim: Simulation) -> None:
+        self.sim = sim
+
+    def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
+        """Robot ``robot`` crossed into ``source`` at ``(x, y)`` at time ``t``."""
+
+    def snapshot(self, t: float) -> dict[str, Any]:
+        """Observables for the snapshots table at time ``t``."""
+        return {}
+
+    def summary(self) -> dict[str, Any]:
+        """Columns of the runs table at the end of the run."""
+        return {}
+
+    def tables(self) -> dict[str, dict[str, Any]]:
+        """Extra tables (name -> columns) at the end of the run."""
+        return {}

@@ -1,0 +1,340 @@
+"""Analytic e-puck kinematics (MODEL.md 2): rotation in place and straight travel.
+
+A robot's motion is a sequence of closed-form segments, one row each of a float array
+with the columns below. A rotation keeps the position and turns the heading at
+``+-omega``; a straight segment keeps the heading and moves at ``v``:
+
+    x(t) = x0 + vx (t - t0),  y(t) = y0 + vy (t - t0),  heading(t) = h0 + w (t - t0)
+
+Area-edge crossings are roots of the segment/circle quadratic
+``|p0 + vel s - c|^2 = R^2`` in the travelled time ``s``; the engine computes the ones a
+decision needs (``first_entry``), and ``split_at_crossings`` cuts a whole trajectory at
+every crossing so that each recorded segment lies inside one area or outside all.
+Nothing is integrated step by step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# columns of a segment array
+T0, T1, X0, Y0, H0, VX, VY, W, KIND = range(9)
+N_COLUMNS = 9
+ROTATE, STRAIGHT = 0, 1
+KIND_NAMES = ("rotate", "straight")
+
+NO_AREA = -1
+NEST, SOURCE_A, SOURCE_B = 0, 1, 2
+AREA_NAMES = ("nest", "A", "B")
+
+# a crossing closer than this to a segment's start is the point the robot stands on
+# (the previous segment ended on the edge), not a new crossing
+EDGE_EPS_S = 1e-9
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(a):
+    """Angle(s) into [-pi, pi)."""
+    return (np.asarray(a) + math.pi) % TWO_PI - math.pi
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@dataclass(frozen=True)
+class Arena:
+    """Nest at the origin, sources A and B on the x axis (MODEL.md 1)."""
+
+    centres: np.ndarray  # shape (3, 2): nest, A, B
+    radius: float
+
+    @classmethod
+    def from_config(cls, cfg) -> Arena:
+        d = cfg.source_distance
+        return cls(np.array([[0.0, 0.0], [-d, 0.0], [d, 0.0]]), cfg.area_radius)
+
+    def area_of(self, x, y):
+        """Index of the area containing each point (NO_AREA outside all)."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        dx = x[..., None] - self.centres[:, 0]
+        dy = y[..., None] - self.centres[:, 1]
+        inside = dx * dx + dy * dy < self.radius * self.radius
+        return np.where(inside.any(axis=-1), inside.argmax(axis=-1), NO_AREA)
+
+    def nearest_source(self, x: float, y: float) -> int:
+        """SOURCE_A or SOURCE_B, whichever centre is closer (exact ties: -1)."""
+        da = math.hypot(x - self.centres[1, 0], y - self.centres[1, 1])
+        db = math.hypot(x - self.centres[2, 0], y - self.centres[2, 1])
+        if da == db:
+            return -1
+        return SOURCE_A if da < db else SOURCE_B
+
+
+# ---------------------------------------------------------------------------------------
+# evaluating segment arrays
+# ---------------------------------------------------------------------------------------
+def state_at(seg: np.ndarray, t: float) -> tuple[float, float, float]:
+    """Position and heading at time ``t`` (clamped to the array's span)."""
+    i = int(np.searchsorted(seg[:, T1], t, side="left"))
+    if i >= len(seg):
+        i = len(seg) - 1
+        t = float(seg[i, T1])
+    row = seg[i]
+    dt = t - row[T0]
+    return (float(row[X0] + row[VX] * dt), float(row[Y0] + row[VY] * dt),
+            float(row[H0] + row[W] * dt))
+
+
+def positions(seg: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
+    """Positions at many times (each within the array's span)."""
+    t = np.asarray(t, dtype=float)
+    i = np.minimum(np.searchsorted(seg[:, T1], t, side="left"), len(seg) - 1)
+    dt = t - seg[i, T0]
+    return seg[i, X0] + seg[i, VX] * dt, seg[i, Y0] + seg[i, VY] * dt
+
+
+def headings(seg: np.ndarray, t) -> np.ndarray:
+    t = np.asarray(t, dtype=float)
+    i = np.minimum(np.searchsorted(seg[:, T1], t, side="left"), len(seg) - 1)
+    return seg[i, H0] + seg[i, W] * (t - seg[i, T0])
+
+
+def cut(seg: np.ndarray, t: float) -> np.ndarray:
+    """The part before ``t``: later segments dropped, the last one shortened to end at t."""
+    n = max(int(np.searchsorted(seg[:, T0], t, side="left")), 1)
+    out = seg[:n].copy()
+    if out[-1, T1] > t:
+        out[-1, T1] = t
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# random-walk draws (MODEL.md 4)
+# ---------------------------------------------------------------------------------------
+def wrapped_cauchy(u, rho: float):
+    """Turn angles of the wrapped Cauchy law with concentration ``rho`` from uniforms ``u``."""
+    return 2.0 * np.arctan((1.0 - rho) / (1.0 + rho) * np.tan(np.pi * (np.asarray(u) - 0.5)))
+
+
+def run_durations(rng: np.random.Generator, n: int, sigma: float, alpha: float) -> np.ndarray:
+    """``|X|`` for ``n`` draws of a symmetric alpha-stable X (alpha = 2: Normal(0, sigma)).
+
+    For alpha < 2 the Chambers-Mallows-Stuck construction is used with scale
+    ``sigma / sqrt(2)``, the scale at which the stable family meets N(0, sigma) at alpha=2.
+    """
+    if alpha >= 2.0:
+        return np.abs(rng.normal(0.0, sigma, n))
+    c = sigma / math.sqrt(2.0)
+    vv = rng.uniform(-math.pi / 2, math.pi / 2, n)
+    ww = rng.exponential(1.0, n)
+    x = (
+        np.sin(alpha * vv)
+        / np.cos(vv) ** (1.0 / alpha)
+        * (np.cos((1.0 - alpha) * vv) / ww) ** ((1.0 - alpha) / alpha)
+    )
+    return np.abs(c * x)
+
+
+# ---------------------------------------------------------------------------------------
+# building segment arrays
+# ---------------------------------------------------------------------------------------
+def walk(t: float, x: float, y: float, h: float, turns: np.ndarray, runs: np.ndarray,
+         v: float, omega: float) -> np.ndarray:
+    """Correlated-random-walk steps: rotate by ``turns[i]``, then go straight ``runs[i]`` s."""
+    n = len(turns)
+    heading = h + np.cumsum(turns)
+    cos_h, sin_h = np.cos(heading), np.sin(heading)
+    seg = np.empty((2 * n, N_COLUMNS))
+    dur = np.empty(2 * n)
+    dur[0::2] = np.abs(turns) / omega
+    dur[1::2] = runs
+    edges = np.cumsum(dur)
+    seg[1:, T0] = edges[:-1]
+    seg[0, T0] = 0.0
+    seg[:, T0] += t
+    seg[:, T1] = edges + t
+    step = v * runs
+    xs = np.cumsum(step * cos_h)
+    ys = np.cumsum(step * sin_h)
+    seg[0::2, X0] = seg[1::2, X0] = x
+    seg[2::2, X0] = seg[3::2, X0] = x + xs[:-1]
+    seg[0::2, Y0] = seg[1::2, Y0] = y
+    seg[2::2, Y0] = seg[3::2, Y0] = y + ys[:-1]
+    seg[0::2, H0] = heading - turns
+    seg[1::2, H0] = heading
+    seg[0::2, VX] = 0.0
+    seg[0::2, VY] = 0.0
+    seg[1::2, VX] = v * cos_h
+    seg[1::2, VY] = v * sin_h
+    seg[0::2, W] = np.sign(turns) * omega
+    seg[1::2, W] = 0.0
+    seg[0::2, KIND] = ROTATE
+    seg[1::2, KIND] = STRAIGHT
+    return seg
+
+
+def turn_run(t: float, x: float, y: float, h: float, turn: float, duration: float,
+             v: float, omega: float) -> np.ndarray:
+    """Rotate in place by ``turn`` rad, then go straight for ``duration`` s."""
+    return np.array(_turn_run_rows(t, x, y, h, turn, duration, v, omega))
+
+
+def _turn_run_rows(t, x, y, h, turn, duration, v, omega):
+    t_rot = abs(turn) / omega
+    nh = h + turn
+    t1 = t + t_rot
+    return [
+        (t, t1, x, y, h, 0.0, 0.0, math.copysign(omega, turn) if turn else 0.0, ROTATE),
+        (t1, t1 + duration, x, y, nh, v * math.cos(nh), v * math.sin(nh), 0.0, STRAIGHT),
+    ]
+
+
+def go_via(t: float, x: float, y: float, h: float, points: list[tuple[float, float]],
+           v: float, omega: float) -> np.ndarray:
+    """For each waypoint in turn: rotate in place (shortest way) to face it, go straight to it."""
+    rows = []
+    for tx, ty in points:
+        dist = math.hypot(tx - x, ty - y)
+        target_h = math.atan2(ty - y, tx - x) if dist > 0 else h
+        turn = _wrap(target_h - h)
+        duration = dist / v
+        rows += _turn_run_rows(t, x, y, h, turn, duration, v, omega)
+        t = rows[-1][T1]
+        x, y, h = tx, ty, h + turn
+    return np.array(rows)
+
+
+def go_to(t: float, x: float, y: float, h: float, tx: float, ty: float,
+          v: float, omega: float) -> np.ndarray:
+    """Rotate in place (shortest way) to face ``(tx, ty)``, then go straight to it."""
+    return go_via(t, x, y, h, [(tx, ty)], v, omega)
+
+
+# ---------------------------------------------------------------------------------------
+# area crossings
+# ---------------------------------------------------------------------------------------
+def segment_entry(row: np.ndarray, cx: float, cy: float, radius: float,
+                  after: float = -math.inf) -> float:
+    """Instant a straight segment enters the disc ``(cx, cy, radius)`` (inf: never)."""
+    vx, vy = row[VX], row[VY]
+    a = vx * vx + vy * vy
+    if a == 0.0:
+        return math.inf
+    dx, dy = row[X0] - cx, row[Y0] - cy
+    b = dx * vx + dy * vy
+    c = dx * dx + dy * dy - radius * radius
+    disc = b * b - a * c
+    if disc <= 0.0 or b >= 0.0:  # misses the circle, or moving away from its centre
+        return math.inf
+    s = (-b - math.sqrt(disc)) / a
+    t = row[T0] + s
+    if s <= EDGE_EPS_S or t > row[T1] or t <= after:
+        return math.inf
+    return float(t)
+
+
+def first_entry(seg: np.ndarray, arena: Arena, areas: tuple[int, ...], after: float,
+                before: float = math.inf) -> tuple[float, int, float, float] | None:
+    """First entry into one of ``areas`` in (after, before]: (t, area, x, y)."""
+    rows = seg[(seg[:, KIND] == STRAIGHT) & (seg[:, T1] > after) & (seg[:, T0] < before)]
+    if len(rows) == 0:
+        return None
+    idx = list(areas)
+    cx = arena.centres[idx, 0]
+    cy = arena.centres[idx, 1]
+    vx = rows[:, VX, None]
+    vy = rows[:, VY, None]
+    dx = rows[:, X0, None] - cx
+    dy = rows[:, Y0, None] - cy
+    b = dx * vx + dy * vy
+    a = vx * vx + vy * vy
+    disc = b * b - a * (dx * dx + dy * dy - arena.radius * arena.radius)
+    cand = (disc > 0.0) & (b < 0.0)
+    if not cand.any():
+        return None
+    with np.errstate(invalid="ignore"):
+        s = (-b - np.sqrt(np.where(cand, disc, 0.0))) / a
+    t = rows[:, T0, None] + s
+    ok = cand & (s > EDGE_EPS_S) & (t <= rows[:, T1, None]) & (t > after)
+    if not ok.any():
+        return None
+    t = np.where(ok, t, np.inf)
+    i, j = np.unravel_index(int(np.argmin(t)), t.shape)
+    si = s[i, j]
+    x = float(rows[i, X0] + vx[i, 0] * si)
+    return float(t[i, j]), idx[j], x, float(rows[i, Y0] + vy[i, 0] * si)
+
+
+@dataclass(frozen=True)
+class Crossings:
+    """Every edge crossing of a trajectory, in time order."""
+
+    t: np.ndarray
+    area: np.ndarray
+    entering: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    segment: np.ndarray  # row of the unsplit array the crossing lies on
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def split_at_crossings(seg: np.ndarray, arena: Arena) -> tuple[np.ndarray, np.ndarray, Crossings]:
+    """Cut every straight segment at each area-edge crossing.
+
+    Returns the split array, the area each piece lies in, and the crossings. Works on any
+    concatenation of segment arrays (rows need not be one robot's or in time order).
+    """
+    straight = np.flatnonzero(seg[:, KIND] == STRAIGHT)
+    r2 = arena.radius * arena.radius
+    vx = seg[straight, VX, None]
+    vy = seg[straight, VY, None]
+    dx = seg[straight, X0, None] - arena.centres[:, 0]
+    dy = seg[straight, Y0, None] - arena.centres[:, 1]
+    a = vx * vx + vy * vy
+    b = dx * vx + dy * vy
+    disc = b * b - a * (dx * dx + dy * dy - r2)
+    dur = (seg[straight, T1] - seg[straight, T0])[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.sqrt(np.where(disc > 0, disc, np.nan))
+        s_in = (-b - root) / a
+        s_out = (-b + root) / a
+    # a crossing at either end of a segment is where it starts or stops, not a cut
+    hit_in = (s_in > EDGE_EPS_S) & (s_in < dur - EDGE_EPS_S)
+    hit_out = (s_out > EDGE_EPS_S) & (s_out < dur - EDGE_EPS_S)
+    rows_in, areas_in = np.nonzero(hit_in)
+    rows_out, areas_out = np.nonzero(hit_out)
+    parent = np.concatenate((straight[rows_in], straight[rows_out]))
+    offset = np.concatenate((s_in[rows_in, areas_in], s_out[rows_out, areas_out]))
+    area = np.concatenate((areas_in, areas_out))
+    entering = np.concatenate((np.ones(len(rows_in), bool), np.zeros(len(rows_out), bool)))
+    order = np.lexsort((offset, parent))
+    parent, offset, area, entering = parent[order], offset[order], area[order], entering[order]
+    crossings = Crossings(
+        seg[parent, T0] + offset, area, entering,
+        seg[parent, X0] + seg[parent, VX] * offset,
+        seg[parent, Y0] + seg[parent, VY] * offset, parent,
+    )
+    # the original rows plus one new piece starting at each crossing
+    n = len(seg)
+    all_parent = np.concatenate((np.arange(n), parent))
+    all_offset = np.concatenate((np.zeros(n), offset))
+    order = np.lexsort((all_offset, all_parent))
+    p, off = all_parent[order], all_offset[order]
+    out = seg[p].copy()
+    out[:, T0] += off
+    out[:, X0] += out[:, VX] * off
+    out[:, Y0] += out[:, VY] * off
+    out[:, H0] += out[:, W] * off
+    same_parent_next = np.zeros(len(p), bool)
+    same_parent_next[:-1] = p[1:] == p[:-1]
+    out[same_parent_next, T1] = out[np.flatnonzero(same_parent_next) + 1, T0]
+    mid = 0.5 * (out[:, T1] - out[:, T0])
+    areas = arena.area_of(out[:, X0] + out[:, VX] * mid, out[:, Y0] + out[:, VY] * mid)
+    return out, areas, crossings

@@ -1,0 +1,130 @@
+"""One run: ``run(config, seed)`` -> Arrow tables. A pure function of (config, seed)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import pyarrow as pa
+import simpy
+
+from abm.behaviour import Foraging
+from abm.config import Config
+from abm.games import make_game
+from abm.interactions import NestCommunication, StepClock
+from abm.motion import Arena
+from abm.records import RunRecords
+from abm.streams import Streams
+from abm.swarm import Swarm
+
+
+@dataclass
+class RunResult:
+    """A finished run: its id, its tables (the store's schema) and its summary row."""
+
+    run_id: str
+    tables: dict[str, pa.Table]
+    summary: dict[str, Any]
+
+
+class Simulation:
+    """The SimPy environment of one run and everything that lives in it."""
+
+    def __init__(self, config: Config, seed: int) -> None:
+        self.config = config
+        self.seed = seed
+        self.env = simpy.Environment()
+        self.streams = Streams(seed, config.n_robots)
+        self.arena = Arena.from_config(config)
+        self.clock = StepClock(config.tau_c)
+        self.records = RunRecords(keep_trajectories=config.record_trajectories)
+        self.swarm = Swarm(config.n_robots, trajectory_log=self.records.trajectory_log)
+        self.game = make_game(self)
+        self.behaviour = Foraging(self)
+        self.nest = NestCommunication(self)
+        self.stopped = self.env.event()
+
+    # ------------------------------------------------------------------ lifecycle
+    def place_robots(self):
+        """Uniform positions in the starting square around the nest, uniform headings."""
+        cfg = self.config
+        rng = self.streams.placement
+        half = cfg.start_square / 2.0
+        n = cfg.n_robots
+        x = self.arena.centres[0, 0] + rng.uniform(-half, half, n)
+        y = self.arena.centres[0, 1] + rng.uniform(-half, half, n)
+        h = rng.uniform(-math.pi, math.pi, n)
+        return x, y, h
+
+    def stop(self) -> None:
+        """End the run now (t_max, or convergence with stop_at_convergence)."""
+        if not self.stopped.triggered:
+            self.stopped.succeed()
+
+    def _timer(self):
+        yield self.env.timeout(self.config.t_max)
+        self.stop()
+
+    def _snapshots(self):
+        every = self.config.snapshot_every_s
+        k = 0
+        while True:
+            t = k * every
+            yield self.env.timeout(max(0.0, t - self.env.now))
+            self.take_snapshot(t)
+            k += 1
+
+    def take_snapshot(self, t: float) -> None:
+        self.records.snapshot(t, self.swarm.counts(), self.game.snapshot(t))
+
+    def run(self) -> float:
+        """Simulate until ``t_max`` or convergence; returns the stop time."""
+        x, y, h = self.place_robots()
+        self.initial_poses = (x, y, h)
+        self.behaviour.start(x, y, h)
+        self.nest.start()
+        self.env.process(self._timer())
+        self.env.process(self._snapshots())
+        self.env.run(until=self.stopped)
+        t_end = self.env.now
+        # SimPy numbers every scheduled event; the next number is how many there were
+        self.n_events = next(self.env._eid)
+        last = self.records.snapshot_rows[-1][0] if self.records.snapshot_rows else -1.0
+        if last < t_end:
+            self.take_snapshot(t_end)
+        self.swarm.flush(t_end)
+        return t_end
+
+
+def run(config: Config, seed: int, experiment: str = "adhoc",
+        swept: tuple[str, ...] = ()) -> RunResult:
+    """Simulate one run and return its records as Arrow tables."""
+    from abm.config import run_id as make_run_id
+
+    rid = make_run_id(experiment, config, seed)
+    wall = time.perf_counter()
+    sim = Simulation(config, seed)
+    t_end = sim.run()
+    wall = time.perf_counter() - wall
+    n_u, n_a, n_b = sim.swarm.counts()
+    summary = {
+        "run_id": rid,
+        "experiment": experiment,
+        "seed": seed,
+        "status": "ok",
+        "error": None,
+        "swept": ",".join(swept),
+        "t_end": t_end,
+        "wall_s": wall,
+        "n_events": sim.n_events,
+        "n_a_end": n_a,
+        "n_b_end": n_b,
+        "n_u_end": n_u,
+        **sim.game.summary(),
+        "config": config.to_dict(),
+    }
+    for name, columns in sim.game.tables().items():
+        sim.records.add_table(name, columns)
+    return RunResult(rid, sim.records.tables(rid, summary, sim.arena), summary)

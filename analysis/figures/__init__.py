@@ -1,0 +1,23 @@
+"""The paper's figures, each a function of a query result (never of simulator objects)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+from abm.store import Store  # noqa: E402
+from analysis.figures import nss  # noqa: E402
+
+FIGURES: dict[str, Callable[[Store, Path], list[Path]]] = {
+    "nss_end": nss.draw_nss_end,
+}
+
+
+def draw(name: str, store: Store, out: Path) -> list[Path]:
+    """Draw figure ``name`` from ``store`` into ``out``; returns the files written."""
+    out.mkdir(parents=True, exist_ok=True)
+    return FIGURES[name](store, out)

@@ -1,0 +1,53 @@
+# Every default of the model, once (MODEL.md). Experiment files override a few keys.
+# Units: metres, seconds, radians. Keys are the model's symbols in snake case and are
+# also the columns of the `runs` table.
+
+# --- swarm and world (MODEL.md 1, 2) ---
+n_robots: 50            # N
+area_radius: 0.3        # R, radius of nest and sources
+source_distance: 2.5    # d, nest centre to each source centre (A at -d, B at +d on x)
+v: 0.1                  # straight-line speed (m/s)
+wheel_base: 0.053       # L; rotation in place at omega = 2 v / L = 3.77 rad/s
+body_radius: 0.035      # used only by collision avoidance
+d_comm: 0.2             # d_I, communication range (centre to centre)
+tau_c: 0.1              # control step; every per-step probability lives on this grid
+start_square: 0.8       # robots start uniformly in a square of this side centred on the nest
+
+# --- time (MODEL.md 3, 7) ---
+t_max: 12000.0          # end of a run when it does not stop earlier
+t_warmup: 200.0         # blind random walk: no communication, no perception, no homing
+
+# --- exploration: correlated random walk (MODEL.md 4) ---
+crw_rho: 0.5            # wrapped Cauchy concentration of the turn angles
+crw_sigma: 2.0          # scale (s) of the run durations |X|
+crw_alpha: 2.0          # [choice] stability index of X: 2 = Gaussian N(0, crw_sigma), < 2 = Levy walk
+p_return: 0.002         # [choice] per-step probability that an explorer starts homing
+
+# --- foraging decisions (MODEL.md 4) ---
+p_rho: 0.7              # recruitment probability
+p_sigma: 0.7            # cross-inhibition probability (0.7 strong, 0.1 weak)
+p_alpha: 0.0            # per-step abandonment probability (0 in the paper)
+interaction: per_visit  # [choice] per_visit | per_step
+p_read: 0.3             # [choice] per_visit: probability of reading one message at a nest visit
+visit: uniform          # [choice] uniform | depth: how target points in an area are drawn
+
+# --- collision avoidance (MODEL.md 2) ---
+avoidance: false        # [choice] off by default
+avoid_gap: 0.03         # avoidance triggers at 2 * body_radius + avoid_gap centre distance
+avoid_straight_s: 1.0   # after turning away, travel straight this long before resuming
+
+# --- language game (MODEL.md 5-9) ---
+game: none              # none | classic | spatial | category
+p_s: 0.001              # per-step speaking probability
+hear_while_speaking: false   # [choice] a robot does not hear in a step in which it speaks
+stop_at_convergence: true    # stop the run at the convergence instant t*
+r0: 0.3                 # category game: initial category radius
+
+# --- locked populations (MODEL.md 8) ---
+locked: none            # none | committed | exploring
+locked_p: 25            # locked: committed -> |P_A| = locked_p, |P_B| = N - locked_p
+
+# --- records ---
+snapshot_every_s: 10.0  # snapshots of population counts (and game observables)
+record_trajectories: false   # write the `segments` table (every motion segment)
+record_contacts: false       # write the `contacts` table (exact proximity intervals)

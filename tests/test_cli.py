@@ -1,0 +1,73 @@
+"""The command line: run, query, summary, figures."""
+
+from __future__ import annotations
+
+import pytest
+
+from abm import cli
+
+
+@pytest.fixture(scope="module")
+def small_db(tmp_path_factory):
+    db = tmp_path_factory.mktemp("cli") / "demo.duckdb"
+    code = cli.main(["run", "configs/demo.yaml", "--db", str(db), "--quiet", "--seeds", "3",
+                     "--set", "t_max=2000"])
+    assert code == 0
+    return db
+
+
+def test_run_reports_what_it_wrote_and_a_rerun_skips_it(small_db, capsys):
+    code = cli.main(["run", "configs/demo.yaml", "--db", str(small_db), "--quiet",
+                     "--seeds", "3", "--set", "t_max=2000"])
+    assert code == 0
+    assert "0 runs written, 6 already in the database" in capsys.readouterr().out
+
+
+def test_query_inline_sql_as_table_and_csv(small_db, capsys):
+    assert cli.main(["query", str(small_db), "-e", "SELECT count(*) AS n FROM runs"]) == 0
+    out = capsys.readouterr().out
+    assert out.split() == ["n", "6"]
+    assert cli.main(["query", str(small_db), "--csv", "-e",
+                     "SELECT p_sigma, count(*) AS n FROM runs GROUP BY 1 ORDER BY 1"]) == 0
+    assert capsys.readouterr().out.splitlines() == ["p_sigma,n", "0.1,3", "0.7,3"]
+
+
+def test_query_a_sql_file_with_parameters(small_db, capsys):
+    assert cli.main(["query", str(small_db), "sql/nss_end.sql", "--csv",
+                     "-p", "times=[1000, 2000]"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("run_id,experiment,seed,p_rho,p_sigma,t,pct_a")
+    assert len(lines) == 1 + 6 * 2
+    assert cli.main(["query", str(small_db), "nss_end.sql"]) == 2
+    assert "needs parameter(s) times" in capsys.readouterr().err
+
+
+def test_query_errors_exit_2(small_db, tmp_path, capsys):
+    assert cli.main(["query", str(small_db), "-e", "SELECT nope FROM runs"]) == 2
+    assert "query failed" in capsys.readouterr().err
+    assert cli.main(["query", str(tmp_path / "none.duckdb"), "-e", "SELECT 1"]) == 2
+    assert "no such database" in capsys.readouterr().err
+    assert cli.main(["query", str(small_db), "missing.sql"]) == 2
+    assert "no such SQL file" in capsys.readouterr().err
+
+
+def test_summary_has_one_line_per_condition(small_db, capsys):
+    assert cli.main(["summary", str(small_db)]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 3 and lines[0].split()[:4] == ["experiment", "game", "p_rho", "p_sigma"]
+
+
+def test_figures_nss_end_png_and_pdf(small_db, tmp_path, capsys):
+    out = tmp_path / "figs"
+    assert cli.main(["figures", str(small_db), "--only", "nss_end", "--out", str(out)]) == 0
+    png = out / "nss_end.png"
+    assert png.stat().st_size > 20_000 and (out / "nss_end.pdf").exists()
+    assert str(png) in capsys.readouterr().out
+    assert cli.main(["figures", str(small_db), "--only", "nope", "--out", str(out)]) == 2
+    assert "unknown figure 'nope'" in capsys.readouterr().err
+
+
+def test_config_prints_the_resolved_experiment(capsys):
+    assert cli.main(["config", "configs/paper/nss_end.yaml"]) == 0
+    out = capsys.readouterr().out
+    assert "100 seeds x 2 conditions = 200 runs" in out and "p_sigma:\n  - 0.7\n  - 0.1" in out

@@ -1,0 +1,121 @@
+"""Configuration: defaults, experiments, grids, and every kind of bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from abm import cli
+from abm.config import (
+    CONFIG_KEYS,
+    DEFAULTS_PATH,
+    ConfigError,
+    default_config,
+    load_experiment,
+    run_id,
+)
+from abm.store import schema_columns
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_defaults_hold_every_key_once_with_the_model_values():
+    data = yaml.safe_load(DEFAULTS_PATH.read_text())
+    assert set(data) == set(CONFIG_KEYS)
+    cfg = default_config()
+    assert cfg.n_robots == 50 and cfg.d_comm == 0.2 and cfg.tau_c == 0.1
+    assert cfg.omega == pytest.approx(3.77, abs=0.01)
+    assert (cfg.p_rho, cfg.p_sigma, cfg.p_return, cfg.p_read) == (0.7, 0.7, 0.002, 0.3)
+    assert (cfg.interaction, cfg.visit, cfg.game) == ("per_visit", "uniform", "none")
+
+
+def test_every_config_key_is_a_column_of_runs():
+    columns = {name for name, _ in schema_columns()["runs"]}
+    assert set(CONFIG_KEYS) <= columns
+
+
+def test_experiment_grid_and_seeds_expand_to_stable_run_ids(tmp_path):
+    path = tmp_path / "exp.yaml"
+    path.write_text("experiment: e\nseeds: '3:5'\np_rho: 0.5\ngrid:\n  p_sigma: [0.7, 0.1]\n")
+    exp = load_experiment(path)
+    specs = exp.run_specs()
+    assert [(s.config.p_sigma, s.seed) for s in specs] == [(0.7, 3), (0.7, 4), (0.1, 3), (0.1, 4)]
+    assert all(s.config.p_rho == 0.5 for s in specs)
+    assert len({s.run_id for s in specs}) == 4
+    again = load_experiment(path).run_specs()
+    assert [s.run_id for s in specs] == [s.run_id for s in again]
+    # --set overrides; a list value on the command line sweeps that key
+    exp2 = load_experiment(path, overrides=[("p_s", [0.001, 0.002]), ("p_sigma", 0.3)],
+                           seeds=2)
+    assert len(exp2.run_specs()) == 4 and set(exp2.grid) == {"p_s"}
+    assert exp2.base.p_sigma == 0.3
+    assert run_id("e", specs[0].config, 3) == specs[0].run_id
+
+
+BAD_INPUTS = [
+    ("p_rhoo: 0.5\n", "p_rhoo: unknown key; did you mean 'p_rho'?"),
+    ("n_robots: fifty\n", "n_robots: expected an integer >= 1, got 'fifty'"),
+    ("n_robots: 0\n", "n_robots: expected an integer >= 1, got 0"),
+    ("n_robots: 2.5\n", "n_robots: expected an integer >= 1, got 2.5"),
+    ("p_rho: 1.5\n", "p_rho: expected a probability in [0, 1], got 1.5"),
+    ("p_sigma: -0.1\n", "p_sigma: expected a probability in [0, 1], got -0.1"),
+    ("t_max: -5\n", "t_max: expected a number > 0, got -5"),
+    ("t_warmup: -1\n", "t_warmup: expected a number >= 0, got -1"),
+    ("interaction: sometimes\n", "interaction: expected one of per_visit, per_step; got"),
+    ("game: chess\n", "game: expected one of none, classic, spatial, category; got 'chess'"),
+    ("game: classic\n", "game: 'classic' is not implemented yet"),
+    ("record_contacts: maybe\n", "record_contacts: expected true or false, got 'maybe'"),
+    ("grid:\n  p_s: 0.1\n", "grid.p_s: expected a non-empty list of values"),
+    ("grid:\n  p_s: [0.1, 2]\n", "p_s: expected a probability in [0, 1], got 2"),
+    ("seeds: -3\n", "seeds: expected an integer N"),
+    ("p_rho: [0.5\n", "malformed YAML (line 2, column 1)"),
+    ("- a\n- b\n", "expected a mapping of keys to values at top level"),
+]
+
+
+@pytest.mark.parametrize("text,message", BAD_INPUTS)
+def test_bad_input_names_the_key_exits_2_and_writes_nothing(tmp_path, capsys, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    db = tmp_path / "out" / "bad.duckdb"
+    code = cli.main(["run", str(path), "--db", str(db), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err
+    assert len(err.strip().splitlines()) == 1
+    assert not db.exists() and not db.parent.exists()
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--set", "p_read=2"], "p_read: expected a probability in [0, 1], got 2"),
+    (["--set", "nope=1"], "nope: unknown key"),
+    (["--set", "p_read"], "--set p_read: expected key=value"),
+    (["--seeds", "5:2"], "--seeds: expected an integer N"),
+    (["--workers", "0"], "--workers: expected an integer >= 1"),
+])
+def test_bad_command_line_overrides_exit_2(tmp_path, capsys, args, message):
+    db = tmp_path / "x.duckdb"
+    code = cli.main(["run", str(REPO / "configs" / "demo.yaml"), "--db", str(db), "--quiet", *args])
+    assert code == 2
+    assert message in capsys.readouterr().err
+    assert not db.exists()
+
+
+def test_missing_file_exits_2_from_the_console_script(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "abm.cli", "run", str(tmp_path / "nope.yaml"), "--quiet"],
+        capture_output=True, text=True, cwd=tmp_path,
+    )
+    assert proc.returncode == 2
+    assert "nope.yaml: no such config file" in proc.stderr
+    assert not (tmp_path / "results").exists()
+
+
+def test_config_error_is_a_value_error_with_one_line():
+    with pytest.raises(ConfigError) as info:
+        default_config().replace(p_s=3)
+    assert "\n" not in str(info.value)

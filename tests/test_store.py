@@ -1,0 +1,79 @@
+"""The DuckDB store: one schema, atomic runs, a clear error when the file is busy."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import duckdb
+import pyarrow as pa
+import pytest
+
+from abm import cli
+from abm.config import default_config
+from abm.simulation import run
+from abm.store import Store, StoreBusyError, schema_columns
+
+
+def test_records_write_exactly_the_columns_of_the_schema(tmp_path):
+    result = run(default_config().replace(t_max=600.0, record_trajectories=True), 0)
+    schema = schema_columns()
+    for name, table in result.tables.items():
+        assert name in schema, f"{name} is not in sql/schema.sql"
+        assert set(table.column_names) <= {c for c, _ in schema[name]}, name
+    for name in ("commitment_events", "snapshots", "segments"):
+        assert set(result.tables[name].column_names) == {c for c, _ in schema[name]}
+    with Store(tmp_path / "s.duckdb") as store:
+        store.write_run(result.tables)
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 1
+        n_seg = store.query("SELECT count(*) AS n FROM segments").n[0]
+        assert n_seg == result.tables["segments"].num_rows
+
+
+def test_a_run_is_written_whole_or_not_at_all(tmp_path):
+    result = run(default_config().replace(t_max=600.0), 1)
+    tables = dict(result.tables)
+    tables["snapshots"] = tables["snapshots"].append_column("no_such_column", pa.array(
+        [1] * tables["snapshots"].num_rows))
+    with Store(tmp_path / "s.duckdb") as store:
+        with pytest.raises(duckdb.Error):
+            store.write_run(tables)
+        for table in ("runs", "commitment_events", "snapshots"):
+            assert store.query(f"SELECT count(*) AS n FROM {table}").n[0] == 0
+        store.write_run(result.tables)  # the connection is usable afterwards
+        assert store.finished_run_ids() == {result.run_id}
+
+
+def test_a_second_writer_gets_a_clear_error(tmp_path):
+    db = tmp_path / "busy.duckdb"
+    holder = subprocess.Popen(
+        [sys.executable, "-c",
+         "import duckdb, sys, time; c = duckdb.connect(sys.argv[1]); print('ready', flush=True);"
+         " time.sleep(60)", str(db)],
+        stdout=subprocess.PIPE, text=True,
+    )
+    try:
+        assert holder.stdout.readline().strip() == "ready"
+        with pytest.raises(StoreBusyError, match="in use by another process"):
+            Store(db)
+        code = cli.main(["run", "configs/demo.yaml", "--db", str(db), "--quiet",
+                         "--seeds", "1", "--set", "t_max=300"])
+        assert code == 2
+    finally:
+        holder.kill()
+        holder.wait()
+    time.sleep(0.1)
+    with Store(db) as store:  # the holder is gone: the file is fine
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 0
+
+
+def test_an_older_file_gains_the_new_columns(tmp_path):
+    db = tmp_path / "old.duckdb"
+    con = duckdb.connect(str(db))
+    con.execute("CREATE TABLE snapshots (run_id VARCHAR, t DOUBLE)")
+    con.close()
+    with Store(db) as store:
+        cols = set(store.query("SELECT column_name FROM duckdb_columns() "
+                               "WHERE table_name = 'snapshots'").column_name)
+    assert {"n_a", "n_b", "n_u"} <= cols

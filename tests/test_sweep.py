@@ -1,0 +1,101 @@
+"""Sweeps and reproducibility (MODEL.md 11): same (config, seed), same tables."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from abm import sweep as sweep_mod
+from abm.config import build_experiment, default_config
+from abm.simulation import run
+from abm.store import Store
+
+TABLES = ("runs", "commitment_events", "snapshots", "segments")
+VOLATILE = {"wall_s"}
+
+
+def experiment(seeds=4, **extra):
+    data = {"experiment": "t", "t_max": 1500.0, "record_trajectories": True,
+            "grid": {"p_sigma": [0.7, 0.1]}, **extra}
+    return build_experiment(data, "t", seeds=seeds)
+
+
+def dump(db) -> dict[str, pd.DataFrame]:
+    with Store(db, read_only=True) as store:
+        out = {}
+        for table in TABLES:
+            df = store.query(f"SELECT * FROM {table}")
+            df = df.drop(columns=[c for c in VOLATILE if c in df.columns])
+            out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
+        return out
+
+
+def test_the_same_config_and_seed_give_identical_tables():
+    cfg = default_config().replace(t_max=2000.0, record_trajectories=True)
+    a, b = run(cfg, 3), run(cfg, 3)
+    for name in a.tables:
+        left = a.tables[name].drop_columns(["wall_s"]) if name == "runs" else a.tables[name]
+        right = b.tables[name].drop_columns(["wall_s"]) if name == "runs" else b.tables[name]
+        assert left.equals(right), name
+    c = run(cfg, 4)
+    assert not a.tables["commitment_events"].equals(c.tables["commitment_events"])
+
+
+def test_one_or_two_workers_and_any_run_order_give_identical_databases(tmp_path):
+    specs = experiment().run_specs()
+    sweep_mod.sweep(specs, tmp_path / "one.duckdb", workers=1, progress=False)
+    sweep_mod.sweep(list(reversed(specs)), tmp_path / "two.duckdb", workers=2, progress=False)
+    one, two = dump(tmp_path / "one.duckdb"), dump(tmp_path / "two.duckdb")
+    for table in TABLES:
+        pd.testing.assert_frame_equal(one[table], two[table], check_exact=True)
+    assert len(one["runs"]) == 8
+
+
+def test_a_rerun_skips_finished_runs_and_resumes_the_rest(tmp_path):
+    db = tmp_path / "r.duckdb"
+    specs = experiment().run_specs()
+    first = sweep_mod.sweep(specs[:3], db, progress=False)
+    assert (first.done, first.skipped) == (3, 0)
+    second = sweep_mod.sweep(specs, db, progress=False)
+    assert (second.done, second.skipped) == (5, 3)
+    sweep_mod.sweep(specs, tmp_path / "whole.duckdb", progress=False)
+    resumed, whole = dump(db), dump(tmp_path / "whole.duckdb")
+    for table in TABLES:
+        pd.testing.assert_frame_equal(resumed[table], whole[table], check_exact=True)
+
+
+def test_a_failing_run_is_recorded_with_its_error_and_retried_later(tmp_path, monkeypatch):
+    db = tmp_path / "f.duckdb"
+    specs = experiment(seeds=2, record_trajectories=False).run_specs()
+    real_run = sweep_mod.run
+
+    def flaky(config, seed, experiment, swept):
+        if seed == 1 and config.p_sigma == 0.1:
+            raise RuntimeError("boom in the middle of a run")
+        return real_run(config, seed, experiment, swept)
+
+    monkeypatch.setattr(sweep_mod, "run", flaky)
+    report = sweep_mod.sweep(specs, db, progress=False)
+    assert (report.done, report.failed) == (3, 1)
+    with Store(db, read_only=True) as store:
+        failed = store.query("SELECT * FROM runs WHERE status = 'failed'")
+        assert len(failed) == 1
+        assert "RuntimeError: boom in the middle of a run" in failed.error[0]
+        assert failed.p_sigma[0] == 0.1 and failed.seed[0] == 1
+        events = store.query(
+            "SELECT count(*) AS n FROM commitment_events WHERE run_id = ?", [failed.run_id[0]])
+        assert events.n[0] == 0
+    monkeypatch.setattr(sweep_mod, "run", real_run)
+    again = sweep_mod.sweep(specs, db, progress=False)
+    assert (again.done, again.skipped, again.failed) == (1, 3, 0)
+    with Store(db, read_only=True) as store:
+        assert store.query("SELECT count(*) AS n FROM runs WHERE status = 'ok'").n[0] == 4
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 4
+
+
+@pytest.mark.parametrize("bad_seed_list", [[-1]])
+def test_seeds_must_be_non_negative(bad_seed_list):
+    from abm.config import ConfigError
+
+    with pytest.raises(ConfigError):
+        build_experiment({}, "x", seeds=bad_seed_list)
