@@ -66,6 +66,7 @@ class Foraging:
         self.n_decisions = 0
         self.processes: list[simpy.Process] = []
         self.discovery_allowed = cfg.locked == "none"
+        self.game = sim.game
         self.source_entry_hook = sim.game.on_source_entry if sim.game.wants_source_entries else None
 
     # ------------------------------------------------------------------ processes
@@ -182,7 +183,7 @@ class Foraging:
         nx, ny = self.target_point(r, NEST, sx, sy)
         seg = motion.go_via(t, x, y, h, [(sx, sy), (nx, ny)], self.v, self.omega)
         decisions = []
-        if self.source_entry_hook is not None:
+        if self.source_entry_hook is not None and self.game.watches_entries_of(r):
             run = seg[1]
             cx, cy = self.arena.centres[source]
             te = motion.segment_entry(run, cx, cy, self.arena.radius)

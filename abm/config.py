@@ -202,7 +202,7 @@ def check_value(key: str, value: Any) -> Any:
 
 # options of configs/defaults.yaml whose implementation has not landed yet
 _NOT_YET = {
-    "game": ("classic", "spatial", "category"),
+    "game": ("category",),
     "avoidance": (True,),
     "record_contacts": (True,),
 }

@@ -16,6 +16,7 @@ from abm.games import make_game
 from abm.interactions import NestCommunication, StepClock
 from abm.motion import Arena
 from abm.records import RunRecords
+from abm.speaking import Speaking
 from abm.streams import Streams
 from abm.swarm import Swarm
 
@@ -44,7 +45,9 @@ class Simulation:
         self.game = make_game(self)
         self.behaviour = Foraging(self)
         self.nest = NestCommunication(self)
+        self.speaking = Speaking(self)
         self.stopped = self.env.event()
+        self.t_converged: float | None = None
 
     # ------------------------------------------------------------------ lifecycle
     def place_robots(self):
@@ -62,6 +65,13 @@ class Simulation:
         """End the run now (t_max, or convergence with stop_at_convergence)."""
         if not self.stopped.triggered:
             self.stopped.succeed()
+
+    def on_converged(self, t: float) -> None:
+        """The language converged at ``t`` (called once by the speaking process)."""
+        if self.t_converged is None:
+            self.t_converged = t
+            if self.config.stop_at_convergence:
+                self.stop()
 
     def _timer(self):
         yield self.env.timeout(self.config.t_max)
@@ -85,6 +95,7 @@ class Simulation:
         self.initial_poses = (x, y, h)
         self.behaviour.start(x, y, h)
         self.nest.start()
+        self.speaking.start()
         self.env.process(self._timer())
         self.env.process(self._snapshots())
         self.env.run(until=self.stopped)
@@ -127,4 +138,6 @@ def run(config: Config, seed: int, experiment: str = "adhoc",
     }
     for name, columns in sim.game.tables().items():
         sim.records.add_table(name, columns)
+    if sim.game.speaks:
+        sim.records.add_table("games", sim.speaking.table())
     return RunResult(rid, sim.records.tables(rid, summary, sim.arena), summary)

@@ -1,17 +1,18 @@
 """The swarm's kinematic state: every robot's current plan, evaluated for all at once.
 
 Each robot's plan (a few closed-form segments, see ``abm.motion``) is copied into one row
-of a padded ``(N, K, columns)`` array, so the positions of the whole swarm at any instant
-are a handful of numpy operations: find each robot's active segment, evaluate it. Past
-the end of its plan a robot holds the plan's final pose, so a query at the very instant
-a robot replans is exact whichever of the two happens first.
+of padded column arrays ``C[column, robot, slot]``, so the positions of the whole swarm
+at any instant are a handful of numpy operations: find each robot's active segment,
+evaluate it. One slot past the end of its plan holds the plan's final pose (a segment
+that never ends and does not move), so a query at the very instant a robot replans is
+exact whichever of the two happens first.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from abm.motion import H0, N_COLUMNS, T0, T1, VX, VY, X0, Y0, W, cut
+from abm.motion import H0, N_COLUMNS, ROTATE, T0, T1, VX, VY, X0, Y0, W, cut
 
 UNCOMMITTED, COMMITTED_A, COMMITTED_B = 0, 1, 2
 STATE_NAMES = ("U", "A", "B")
@@ -23,10 +24,10 @@ class Swarm:
 
     def __init__(self, n: int, trajectory_log: list | None = None) -> None:
         self.n = n
-        self.P = np.zeros((n, PLAN_SLOTS, N_COLUMNS))
-        self.T1 = np.full((n, PLAN_SLOTS), np.inf)  # segment ends, inf past a plan's end
-        self.n_seg = np.zeros(n, dtype=np.int64)
+        self.C = np.zeros((N_COLUMNS, n, PLAN_SLOTS))
+        self.C[T1] = np.inf
         self._rows = np.arange(n)
+        self._len = np.zeros(n, dtype=np.int64)  # slots in use, the final-pose slot included
         self.plans: list[np.ndarray | None] = [None] * n
         self.plan_state = np.zeros(n, dtype=np.int8)
         self.state = np.zeros(n, dtype=np.int8)
@@ -44,11 +45,16 @@ class Swarm:
             self.trajectory_log.append((r, int(self.plan_state[r]), done))
         self.plans[r] = seg
         self.plan_state[r] = self.state[r]
-        self.P[r, :n] = seg
-        t1 = self.T1[r]
-        t1[:n] = seg[:, T1]
-        t1[n:self.n_seg[r]] = np.inf
-        self.n_seg[r] = n
+        C = self.C
+        C[:, r, :n] = seg.T
+        last = seg[-1]
+        dt = last[T1] - last[T0]
+        C[:, r, n] = (last[T1], np.inf, last[X0] + last[VX] * dt, last[Y0] + last[VY] * dt,
+                      last[H0] + last[W] * dt, 0.0, 0.0, 0.0, ROTATE)
+        old_len = self._len[r]
+        if old_len > n + 1:
+            C[T1, r, n + 1:old_len] = np.inf
+        self._len[r] = n + 1
 
     def flush(self, now: float) -> None:
         """Keep every robot's plan up to ``now`` in the trajectory log (end of run)."""
@@ -60,22 +66,22 @@ class Swarm:
                 self.plans[r] = None
 
     # ----------------------------------------------------------------- queries
-    def _active(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Each robot's segment at ``t`` and the time spent on it (past a plan's end the
-        robot holds the plan's final pose)."""
-        i = np.minimum(np.count_nonzero(t > self.T1, axis=1), self.n_seg - 1)
-        a = self.P[self._rows, i]
-        return a, np.minimum(t - a[:, T0], a[:, T1] - a[:, T0])
+    def _active(self, t: float) -> np.ndarray:
+        """Each robot's segment at ``t``, as columns ``(N_COLUMNS, n)``: the first slot
+        ending at or after ``t`` (slots past a plan are inf-padded, so one exists)."""
+        return self.C[:, self._rows, np.argmax(self.C[T1] >= t, axis=1)]
 
     def positions(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Positions of all robots at time ``t`` (not before their plans' starts)."""
-        a, dt = self._active(t)
-        return a[:, X0] + a[:, VX] * dt, a[:, Y0] + a[:, VY] * dt
+        a = self._active(t)
+        dt = t - a[T0]
+        return a[X0] + a[VX] * dt, a[Y0] + a[VY] * dt
 
     def poses(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions and headings of all robots at time ``t``."""
-        a, dt = self._active(t)
-        return a[:, X0] + a[:, VX] * dt, a[:, Y0] + a[:, VY] * dt, a[:, H0] + a[:, W] * dt
+        a = self._active(t)
+        dt = t - a[T0]
+        return a[X0] + a[VX] * dt, a[Y0] + a[VY] * dt, a[H0] + a[W] * dt
 
     def pose(self, r: int, t: float) -> tuple[float, float, float]:
         """Position and heading of one robot at time ``t``."""
@@ -93,4 +99,3 @@ class Swarm:
         """(|P_U|, |P_A|, |P_B|) now."""
         c = np.bincount(self.state, minlength=3)
         return int(c[0]), int(c[1]), int(c[2])
-

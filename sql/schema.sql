@@ -18,6 +18,24 @@ CREATE TABLE IF NOT EXISTS runs (
     n_a_end INTEGER,                -- |P_A|, |P_B|, |P_U| at t_end
     n_b_end INTEGER,
     n_u_end INTEGER,
+    -- language game (MODEL.md 7); NULL for game none
+    n_words_created INTEGER,
+    converged BOOLEAN,              -- every inventory the same single word before t_max
+    t_conv DOUBLE,                  -- t*, the convergence instant
+    w_f BIGINT,                     -- the final word
+    w_e BIGINT,                     -- the last other word to become extinct
+    w_f_source VARCHAR,             -- A | B, the source each word is associated with
+    w_e_source VARCHAR,
+    t2 DOUBLE,                      -- start of the final two-word period
+    direct_drop BOOLEAN,            -- no final two-word period: t2 = extinction of w_e
+    selected_at_conv VARCHAR,       -- selected source at t_conv: A | B | tie
+    selected_at_t2 VARCHAR,         -- selected source at t2: A | B | tie
+    "class" VARCHAR,                -- OO | OX | XO | XX, 'tie' when split by the tie rules
+    w_oo DOUBLE,                    -- class weights (1 for the class, halves under ties)
+    w_ox DOUBLE,
+    w_xo DOUBLE,
+    w_xx DOUBLE,
+    split_at_conv DOUBLE,           -- P_X / (P_O + P_X) at t_conv
     config_json VARCHAR,            -- the resolved configuration as JSON
     -- configuration keys (configs/defaults.yaml)
     n_robots INTEGER,
@@ -68,12 +86,24 @@ CREATE TABLE IF NOT EXISTS commitment_events (
 );
 
 -- Population counts every snapshot_every_s, plus one row at t_end.
+-- Language-game columns (MODEL.md 6) are NULL for game none.
 CREATE TABLE IF NOT EXISTS snapshots (
     run_id VARCHAR NOT NULL,
     t DOUBLE NOT NULL,
     n_a INTEGER NOT NULL,
     n_b INTEGER NOT NULL,
-    n_u INTEGER NOT NULL
+    n_u INTEGER NOT NULL,
+    n_words INTEGER,                -- distinct words present (union of all inventories)
+    n_words_a INTEGER,              -- |W_A| present
+    n_words_b INTEGER,              -- |W_B| present
+    n_pwa INTEGER,                  -- |P_WA|: robots holding a word of W_A
+    n_pwb INTEGER,                  -- |P_WB|
+    n_pw0 INTEGER,                  -- |P_W0|: robots with an empty inventory
+    n_pm INTEGER,                   -- |P_M| = |(P_WA & P_A) | (P_WB & P_B)|
+    n_ps INTEGER,                   -- |P_S| = |(P_A & P_WB) | (P_B & P_WA)|
+    polarised BOOLEAN,              -- P_S empty
+    matching BOOLEAN,               -- W_X empty and W_O not (NULL when P_A = P_B)
+    complete BOOLEAN                -- |W_O| = 1 and |W_X| = 1 (NULL when P_A = P_B)
 );
 
 -- Every motion segment (record_trajectories on). Position at t in [t0, t1]:
@@ -94,4 +124,56 @@ CREATE TABLE IF NOT EXISTS segments (
     kind VARCHAR NOT NULL,          -- rotate | straight
     area VARCHAR,                   -- nest | A | B | NULL (outside)
     state VARCHAR NOT NULL          -- the robot's commitment during the segment
+);
+
+-- Every played game: an interaction edge of the language game (MODEL.md 5). The hearer
+-- chose this message among those it received in the step.
+CREATE TABLE IF NOT EXISTS games (
+    run_id VARCHAR NOT NULL,
+    t DOUBLE NOT NULL,
+    speaker INTEGER NOT NULL,
+    hearer INTEGER NOT NULL,
+    word BIGINT NOT NULL,
+    outcome VARCHAR NOT NULL,       -- success (known word: collapse) | failure (word added)
+    speaker_state VARCHAR NOT NULL,
+    hearer_state VARCHAR NOT NULL,
+    speaker_in_nest BOOLEAN NOT NULL,
+    hearer_in_nest BOOLEAN NOT NULL,
+    speaker_x DOUBLE NOT NULL,
+    speaker_y DOUBLE NOT NULL,
+    hearer_x DOUBLE NOT NULL,
+    hearer_y DOUBLE NOT NULL
+);
+
+-- Every word, at its creation (MODEL.md 5).
+CREATE TABLE IF NOT EXISTS words (
+    run_id VARCHAR NOT NULL,
+    word BIGINT NOT NULL,
+    t_created DOUBLE NOT NULL,
+    creator INTEGER NOT NULL,
+    source VARCHAR NOT NULL,        -- A | B: the source nearest the creator
+    creator_state VARCHAR NOT NULL, -- U | A | B
+    how VARCHAR NOT NULL,           -- speaking (classic) | source_entry (spatial)
+    tiebreak DOUBLE NOT NULL        -- random key: the last tie rule between extinctions
+);
+
+-- Each robot's first word (paper Fig. disco).
+CREATE TABLE IF NOT EXISTS first_words (
+    run_id VARCHAR NOT NULL,
+    robot INTEGER NOT NULL,
+    t DOUBLE NOT NULL,
+    word BIGINT NOT NULL,
+    origin VARCHAR NOT NULL,        -- Cr (created) | Re (received)
+    state VARCHAR NOT NULL          -- Un (uncommitted) | Co (committed) at that instant
+);
+
+-- Creation and extinction of every word, in time order, with the vocabulary size after.
+CREATE TABLE IF NOT EXISTS word_events (
+    run_id VARCHAR NOT NULL,
+    seq INTEGER NOT NULL,           -- order of the events within the run
+    t DOUBLE NOT NULL,
+    word BIGINT NOT NULL,
+    event VARCHAR NOT NULL,         -- created | extinct
+    holders_before INTEGER,         -- extinct: holders at the start of that control step
+    vocab_size INTEGER NOT NULL     -- distinct words present after the event
 );

@@ -17,13 +17,17 @@ from abm.store import Store, StoreBusyError, schema_columns
 
 
 def test_records_write_exactly_the_columns_of_the_schema(tmp_path):
-    result = run(default_config().replace(t_max=600.0, record_trajectories=True), 0)
     schema = schema_columns()
-    for name, table in result.tables.items():
+    foraging = run(default_config().replace(t_max=600.0, record_trajectories=True), 0)
+    for name, table in foraging.tables.items():
         assert name in schema, f"{name} is not in sql/schema.sql"
         assert set(table.column_names) <= {c for c, _ in schema[name]}, name
-    for name in ("commitment_events", "snapshots", "segments"):
-        assert set(result.tables[name].column_names) == {c for c, _ in schema[name]}
+    result = run(default_config().replace(t_max=600.0, record_trajectories=True,
+                                          game="spatial", p_s=0.002), 0)
+    for name, table in result.tables.items():
+        if name != "runs":
+            assert set(table.column_names) == {c for c, _ in schema[name]}, name
+    assert set(result.tables["runs"].column_names) == {c for c, _ in schema["runs"]}
     with Store(tmp_path / "s.duckdb") as store:
         store.write_run(result.tables)
         assert store.query("SELECT count(*) AS n FROM runs").n[0] == 1

@@ -24,8 +24,33 @@ class LanguageGame:
     def __init__(self, sim: Simulation) -> None:
         self.sim = sim
 
+    def watches_entries_of(self, robot: int) -> bool:
+        """Whether ``robot``'s next source entry may matter (asked when its trip is
+        planned, so an entry that cannot change anything costs no event)."""
+        return self.wants_source_entries
+
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
         """Robot ``robot`` crossed into ``source`` at ``(x, y)`` at time ``t``."""
+
+    # speaking (called by abm.speaking when ``speaks``): one control step at a time
+    def begin_step(self, t: float) -> None:
+        """A control step with at least one speaker starts."""
+
+    def message(self, speaker: int, t: float) -> object | None:
+        """What ``speaker`` broadcasts now (None: it stays silent)."""
+        return None
+
+    def hear(self, hearer: int, message: object, speaker: int, t: float) -> tuple[int, str]:
+        """``hearer`` plays its one chosen message; returns (word, outcome) for the log."""
+        raise NotImplementedError
+
+    def end_step(self, t: float) -> None:
+        """Every hearer of the step has resolved."""
+
+    @property
+    def converged(self) -> bool:
+        """Whether the run's language has converged (MODEL.md 7, 9)."""
+        return False
 
     def snapshot(self, t: float) -> dict[str, Any]:
         """Observables for the snapshots table at time ``t``."""

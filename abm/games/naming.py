@@ -1,0 +1,244 @@
+"""The minimal naming game, classic and spatial (MODEL.md 5-7).
+
+Each robot holds an inventory of words (unique integers of the run). A speaker broadcasts
+a word drawn uniformly from its inventory; a hearer that knows the received word
+collapses its inventory to it (success), otherwise adds it (failure). Only hearers
+update. Words are created by a speaker with an empty inventory (``classic``) or by a
+robot with an empty inventory entering a source (``spatial``); each word is associated
+with the source nearest its creator.
+
+Holder counts are kept per word, so extinctions, the vocabulary size and convergence are
+known at every instant without scanning inventories.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from abm.games.base import LanguageGame
+from abm.games.classification import classify
+from abm.motion import SOURCE_A, SOURCE_B
+from abm.streams import Uniforms
+from abm.swarm import STATE_NAMES, UNCOMMITTED
+
+if TYPE_CHECKING:
+    from abm.simulation import Simulation
+
+SUCCESS, FAILURE = "success", "failure"
+SOURCES = ("", "A", "B")
+
+
+class NamingGame(LanguageGame):
+    """State and rules shared by both variants; subclasses say when words are created."""
+
+    speaks = True
+
+    def __init__(self, sim: Simulation) -> None:
+        super().__init__(sim)
+        n = sim.config.n_robots
+        self.u = Uniforms(sim.streams.game)
+        self.inventory: list[set[int]] = [set() for _ in range(n)]
+        # per word
+        self.word_source: list[int] = []
+        self.holders: list[int] = []
+        self.words: list[tuple] = []       # (word, t, creator, source, creator_state, how, key)
+        # per robot: how many A and B words it holds
+        self.n_a_words = np.zeros(n, dtype=np.int64)
+        self.n_b_words = np.zeros(n, dtype=np.int64)
+        self.alive = 0                     # distinct words present
+        self.alive_by_source = [0, 0, 0]
+        self.n_empty = n
+        self.first_words: list[tuple] = []  # (robot, t, word, origin, state)
+        self.word_events: list[tuple] = []  # (t, word, event, holders_before, vocab_size)
+        self.t_converged: float | None = None
+
+    # ------------------------------------------------------------------ words
+    def create_word(self, robot: int, t: float, how: str, x: float, y: float) -> int:
+        """A new word in ``robot``'s empty inventory, associated with the nearest source."""
+        word = len(self.word_source)
+        source = self.sim.arena.nearest_source(x, y)
+        if source < 0:  # equidistant: a fair coin
+            source = SOURCE_A if self.u.next() < 0.5 else SOURCE_B
+        self.word_source.append(source)
+        self.holders.append(0)
+        state = int(self.sim.swarm.state[robot])
+        self.words.append((word, t, robot, source, state, how, self.u.next()))
+        self.alive += 1
+        self.alive_by_source[source] += 1
+        self.word_events.append((t, word, "created", 0, self.alive))
+        self._add(robot, word, t, "Cr")
+        return word
+
+    def _add(self, robot: int, word: int, t: float, origin: str) -> None:
+        inv = self.inventory[robot]
+        if not inv:
+            self.n_empty -= 1
+            state = "Un" if self.sim.swarm.state[robot] == UNCOMMITTED else "Co"
+            self.first_words.append((robot, t, word, origin, state))
+        inv.add(word)
+        self.holders[word] += 1
+        if self.word_source[word] == SOURCE_A:
+            self.n_a_words[robot] += 1
+        else:
+            self.n_b_words[robot] += 1
+
+    def _collapse(self, robot: int, word: int, t: float) -> None:
+        inv = self.inventory[robot]
+        for other in inv:
+            if other == word:
+                continue
+            self.holders[other] -= 1
+            if self.word_source[other] == SOURCE_A:
+                self.n_a_words[robot] -= 1
+            else:
+                self.n_b_words[robot] -= 1
+            if self.holders[other] == 0:
+                self.alive -= 1
+                self.alive_by_source[self.word_source[other]] -= 1
+                self._step_losses.setdefault(other, 0)
+                self.word_events.append((t, other, "extinct", None, self.alive))
+            else:
+                self._step_losses[other] = self._step_losses.get(other, 0) + 1
+        inv.clear()
+        inv.add(word)
+
+    # ------------------------------------------------------------------ the game
+    def begin_step(self, t: float) -> None:
+        """A speaking step starts: holders lost in it are counted for extinction ties."""
+        self._step_losses: dict[int, int] = {}
+        self._step_first_event = len(self.word_events)
+
+    def message(self, speaker: int, t: float) -> int | None:
+        inv = self.inventory[speaker]
+        if not inv:
+            return None
+        if len(inv) == 1:
+            return next(iter(inv))
+        words = sorted(inv)
+        return words[self.u.index(len(words))]
+
+    def hear(self, hearer: int, word: int, speaker: int, t: float) -> tuple[int, str]:
+        inv = self.inventory[hearer]
+        if word in inv:
+            if len(inv) > 1:
+                self._collapse(hearer, word, t)
+            return word, SUCCESS
+        self._add(hearer, word, t, "Re")
+        return word, FAILURE
+
+    def end_step(self, t: float) -> None:
+        """Fill in, for words that went extinct in this step, their holders at its start."""
+        events = self.word_events
+        for i in range(self._step_first_event, len(events)):
+            t_e, word, kind, _, size = events[i]
+            if kind == "extinct":
+                events[i] = (t_e, word, kind, 1 + self._step_losses.get(word, 0), size)
+        if self.t_converged is None and self.alive == 1 and self.n_empty == 0:
+            self.t_converged = t
+
+    @property
+    def converged(self) -> bool:
+        return self.t_converged is not None
+
+    # ------------------------------------------------------------------ observables
+    def snapshot(self, t: float) -> dict[str, Any]:
+        """MODEL.md 6 at time ``t``: populations by vocabulary, polarisation, matching."""
+        state = self.sim.swarm.state
+        has_a = self.n_a_words > 0
+        has_b = self.n_b_words > 0
+        in_a = state == SOURCE_A
+        in_b = state == SOURCE_B
+        n_a, n_b = int(in_a.sum()), int(in_b.sum())
+        p_s = int(((in_a & has_b) | (in_b & has_a)).sum())
+        w_a, w_b = self.alive_by_source[SOURCE_A], self.alive_by_source[SOURCE_B]
+        if n_a == n_b:
+            matching = complete = None  # no selected source: O and X undefined
+        else:
+            w_o, w_x = (w_a, w_b) if n_a > n_b else (w_b, w_a)
+            matching = w_x == 0 and w_o > 0
+            complete = w_o == 1 and w_x == 1
+        return {
+            "n_words": self.alive,
+            "n_words_a": w_a,
+            "n_words_b": w_b,
+            "n_pwa": int(has_a.sum()),
+            "n_pwb": int(has_b.sum()),
+            "n_pw0": self.n_empty,
+            "n_pm": int(((has_a & in_a) | (has_b & in_b)).sum()),
+            "n_ps": p_s,
+            "polarised": p_s == 0,
+            "matching": matching,
+            "complete": complete,
+        }
+
+    def summary(self) -> dict[str, Any]:
+        """The runs-table columns of MODEL.md 7 (convergence, last two words, class)."""
+        rec = self.sim.records
+        result = classify(
+            word_events=self.word_events,
+            word_source={w[0]: w[3] for w in self.words},
+            word_key={w[0]: w[6] for w in self.words},
+            commitments=[(t, old, new) for t, _, old, new, _, _ in rec.commitments],
+            t_conv=self.t_converged,
+        )
+        return {"n_words_created": len(self.words), **result.columns()}
+
+    def tables(self) -> dict[str, dict[str, Any]]:
+        words = list(zip(*self.words, strict=True)) if self.words else [()] * 7
+        first = list(zip(*self.first_words, strict=True)) if self.first_words else [()] * 5
+        events = list(zip(*self.word_events, strict=True)) if self.word_events else [()] * 5
+        return {
+            "words": {
+                "word": np.asarray(words[0], dtype=np.int64),
+                "t_created": np.asarray(words[1], dtype=float),
+                "creator": np.asarray(words[2], dtype=np.int32),
+                "source": [SOURCES[s] for s in words[3]],
+                "creator_state": [STATE_NAMES[s] for s in words[4]],
+                "how": list(words[5]),
+                "tiebreak": np.asarray(words[6], dtype=float),
+            },
+            "first_words": {
+                "robot": np.asarray(first[0], dtype=np.int32),
+                "t": np.asarray(first[1], dtype=float),
+                "word": np.asarray(first[2], dtype=np.int64),
+                "origin": list(first[3]),
+                "state": list(first[4]),
+            },
+            "word_events": {
+                "seq": np.arange(len(self.word_events), dtype=np.int32),
+                "t": np.asarray(events[0], dtype=float),
+                "word": np.asarray(events[1], dtype=np.int64),
+                "event": list(events[2]),
+                "holders_before": [h for h in events[3]],
+                "vocab_size": np.asarray(events[4], dtype=np.int32),
+            },
+        }
+
+
+class ClassicGame(NamingGame):
+    """Words are created by speakers with an empty inventory (MODEL.md 5)."""
+
+    name = "classic"
+
+    def message(self, speaker: int, t: float) -> int | None:
+        if not self.inventory[speaker]:
+            x, y = self.sim.swarm.pose(speaker, t)[:2]
+            return self.create_word(speaker, t, "speaking", x, y)
+        return super().message(speaker, t)
+
+
+class SpatialGame(NamingGame):
+    """Words are created on source entry with an empty inventory; empty speakers are
+    silent (MODEL.md 5)."""
+
+    name = "spatial"
+    wants_source_entries = True
+
+    def watches_entries_of(self, robot: int) -> bool:
+        return not self.inventory[robot]  # an inventory never empties again
+
+    def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
+        if t > self.sim.config.t_warmup and not self.inventory[robot]:
+            self.create_word(robot, t, "source_entry", x, y)

@@ -1,0 +1,146 @@
+"""The engine side of a language game: who speaks when, who hears what (MODEL.md 5).
+
+At every control step after warm-up each robot speaks with probability ``P_s``. Rather
+than polling every step, the process draws the number of steps until the next step in
+which at least one robot speaks (geometric, ``q = 1 - (1 - P_s)^N``), then the speakers
+of that step (each robot independently, conditioned on at least one). All broadcasts of
+the step are collected before any hearer resolves; each robot within ``d_comm`` of one
+or more speakers hears exactly one of their messages, chosen uniformly. Every played
+game is an interaction edge of the ``games`` table. The engine never looks inside a
+message: the game says what is spoken and what hearing it does.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from abm.streams import Uniforms
+
+if TYPE_CHECKING:
+    from abm.simulation import Simulation
+
+
+class Speaking:
+    """The speaking process and the log of played games."""
+
+    def __init__(self, sim: Simulation) -> None:
+        self.sim = sim
+        cfg = sim.config
+        self.game = sim.game
+        self.p = cfg.p_s
+        self.n = cfg.n_robots
+        self.d2 = cfg.d_comm**2
+        self.r2 = cfg.area_radius**2
+        self.u = Uniforms(sim.streams.speaking)
+        self.rng = sim.streams.speaking
+        self.log: list[tuple] = []
+        self.n_steps = 0
+        # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
+        self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
+
+    def start(self) -> None:
+        if self.game.speaks and self.p > 0:
+            self.sim.env.process(self.loop())
+
+    def speakers(self) -> list[int]:
+        """The robots speaking in a step known to have at least one speaker."""
+        p, n = self.p, self.n
+        if p >= 1.0:
+            return list(range(n))
+        # smallest speaker index i: P(i <= k | any) = (1 - (1 - p)^(k + 1)) / q
+        u = self.u.next()
+        first = math.ceil(math.log1p(-u * self.q) / math.log1p(-p)) - 1
+        first = min(max(first, 0), n - 1)
+        # each later robot speaks independently: a binomial count, uniformly placed
+        later = n - first - 1
+        extra = int(self.rng.binomial(later, p)) if later else 0
+        if extra == 0:
+            return [first]
+        rest = self.rng.choice(later, extra, replace=False) + first + 1
+        return [first, *sorted(rest.tolist())]
+
+    def loop(self):
+        env = self.sim.env
+        clock = self.sim.clock
+        step = clock.steps_after(self.sim.config.t_warmup) - 1
+        while True:  # after convergence games go on (all successes), for the topology
+            step += self.u.steps(self.q)
+            t = clock.time_of(step)
+            yield env.timeout(max(0.0, t - env.now))
+            self.step(t, self.speakers())
+
+    def step(self, t: float, speakers) -> None:
+        """One control step: collect every broadcast, then let each hearer resolve one."""
+        game = self.game
+        game.begin_step(t)
+        said = []
+        for s in speakers:
+            message = game.message(s, t)
+            if message is not None:
+                said.append((s, message))
+        self.n_steps += 1
+        if said:
+            self.deliver(t, said)
+        game.end_step(t)
+        if game.converged:
+            self.sim.on_converged(t)
+
+    def deliver(self, t: float, said: list[tuple[int, object]]) -> None:
+        x, y = self.sim.swarm.positions(t)
+        if len(said) == 1:  # the common case: every robot in range hears the one speaker
+            s = said[0][0]
+            reach = (x - x[s]) ** 2 + (y - y[s]) ** 2 < self.d2
+            reach[s] = False
+            hearers = reach.nonzero()[0].tolist()
+            choice = None
+        else:
+            who = np.array([s for s, _ in said])
+            reach2 = (x[who, None] - x) ** 2 + (y[who, None] - y) ** 2 < self.d2
+            reach2[np.arange(len(who)), who] = False
+            if not self.sim.config.hear_while_speaking:
+                reach2[:, who] = False
+            hearers = np.flatnonzero(reach2.any(axis=0)).tolist()
+            choice = reach2
+        if not hearers:
+            return
+        xs, ys = x.tolist(), y.tolist()
+        r2 = self.r2
+        state = self.sim.swarm.state.tolist()
+        game = self.game
+        log = self.log
+        for h in hearers:
+            if choice is None:
+                k = 0
+            else:
+                options = np.flatnonzero(choice[:, h])
+                k = int(options[0]) if len(options) == 1 else int(
+                    options[self.u.index(len(options))])
+            s, message = said[k]
+            word, outcome = game.hear(h, message, s, t)
+            sx, sy, hx, hy = xs[s], ys[s], xs[h], ys[h]
+            log.append((t, s, h, word, outcome, state[s], state[h], sx * sx + sy * sy < r2,
+                        hx * hx + hy * hy < r2, sx, sy, hx, hy))
+
+    def table(self) -> dict:
+        from abm.swarm import STATE_NAMES
+
+        cols = list(zip(*self.log, strict=True)) if self.log else [()] * 13
+        names = np.array(STATE_NAMES)
+        return {
+            "t": np.asarray(cols[0], dtype=float),
+            "speaker": np.asarray(cols[1], dtype=np.int32),
+            "hearer": np.asarray(cols[2], dtype=np.int32),
+            "word": np.asarray(cols[3], dtype=np.int64),
+            "outcome": list(cols[4]),
+            "speaker_state": names[np.asarray(cols[5], dtype=np.int64)],
+            "hearer_state": names[np.asarray(cols[6], dtype=np.int64)],
+            "speaker_in_nest": np.asarray(cols[7], dtype=bool),
+            "hearer_in_nest": np.asarray(cols[8], dtype=bool),
+            "speaker_x": np.asarray(cols[9], dtype=float),
+            "speaker_y": np.asarray(cols[10], dtype=float),
+            "hearer_x": np.asarray(cols[11], dtype=float),
+            "hearer_y": np.asarray(cols[12], dtype=float),
+        }
