@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test bench lint fig-nss clean
+.PHONY: help demo test bench lint fig-nss fig-cv clean
 
 help:  ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_.-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -20,10 +20,10 @@ $(STAMP): pyproject.toml
 
 .venv: $(STAMP)  ## create the virtual environment, install the project with its dev extra
 
-demo: $(STAMP)  ## run the demo experiment (~1 min), print a summary, draw Fig. nss_end
+demo: $(STAMP)  ## run the demo experiment (~1 min), print a summary, draw its figures
 	$(BIN)/abm run configs/demo.yaml --workers $(WORKERS) --db results/demo.duckdb
 	$(BIN)/abm summary results/demo.duckdb
-	$(BIN)/abm figures results/demo.duckdb --only nss_end --out results/figures/demo
+	$(BIN)/abm figures results/demo.duckdb --only nss_end,cv,cvSpread,disco --out results/figures/demo
 	@echo "wrote results/demo.duckdb and results/figures/demo/ (query it: $(BIN)/abm query results/demo.duckdb -e 'SELECT * FROM runs LIMIT 5')"
 
 test: $(STAMP)  ## run the test suite
@@ -38,6 +38,11 @@ lint: $(STAMP)  ## ruff
 fig-nss: $(STAMP)  ## paper Fig. nss_end: 100 runs each of strong and weak cross-inhibition
 	$(BIN)/abm run configs/paper/nss_end.yaml --workers $(WORKERS) --db results/paper/nss_end.duckdb
 	$(BIN)/abm figures results/paper/nss_end.duckdb --only nss_end --out results/figures
+
+fig-cv: $(STAMP)  ## paper section 3: 2 games x 2 conditions x 4 P_s x 100 runs, Figs. cv, cvSpread, disco, S1-S3 (~5 min)
+	$(BIN)/abm run configs/paper/naming/*.yaml --workers $(WORKERS) --db results/paper/naming.duckdb
+	$(BIN)/abm query results/paper/naming.duckdb cv.sql
+	$(BIN)/abm figures results/paper/naming.duckdb --only cv,cvSpread,disco,S1,S2,S3 --out results/figures
 
 clean:  ## remove results/ (databases and figures); keeps .venv
 	rm -rf results

@@ -1,9 +1,10 @@
 """``make bench``: wall-clock figures of the engine on this machine.
 
-Reports, for a 12000 s foraging run of 50 robots: wall-clock seconds, SimPy events per
-second, and SimPy's own floor (a bare timeout loop with the same number of events and
-processes, measured in the same session), so the engine's overhead over SimPy is
-visible; then the speed-up of 2 worker processes over 1 on a small sweep.
+Reports, for 12000 s runs of 50 robots (foraging only, the spatial naming game, the
+per-step scheme, trajectories recorded): wall-clock seconds, SimPy events per second,
+and SimPy's own floor (a bare timeout loop with the same number of events and processes,
+measured in the same session), so the engine's overhead over SimPy is visible; then one
+paper condition of 100 runs on 2 workers, and the speed-up of 2 workers over 1.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ def simpy_floor(n_events: int, n_processes: int = 50) -> float:
 
 
 def bench_run(label: str, config, seeds: range) -> dict:
+    """Wall-clock statistics of single runs (median, min, max over ``seeds``)."""
     run(config, 1000)  # warm caches and imports
     walls, events, t_ends = [], [], []
     for seed in seeds:
@@ -49,12 +51,13 @@ def bench_run(label: str, config, seeds: range) -> dict:
         t_ends.append(result.summary["t_end"])
     mean_events = statistics.mean(events)
     floor = statistics.median(simpy_floor(int(mean_events)) for _ in range(3))
-    wall = statistics.mean(walls)
+    wall = statistics.median(walls)
     return {
         "benchmark": label,
         "runs": len(walls),
         "simulated_s": statistics.mean(t_ends),
-        "wall_s_mean": wall,
+        "wall_s_median": wall,
+        "wall_s_mean": statistics.mean(walls),
         "wall_s_min": min(walls),
         "wall_s_max": max(walls),
         "events_per_run": mean_events,
@@ -64,18 +67,36 @@ def bench_run(label: str, config, seeds: range) -> dict:
     }
 
 
-def bench_scaling(runs: int = 20) -> dict:
+def bench_condition(runs: int = 100, workers: int = 2) -> dict:
+    """One condition of the paper, stop at convergence, written to DuckDB."""
+    from abm.sweep import sweep
+
+    exp = build_experiment({"experiment": "bench_condition", "game": "spatial",
+                            "p_sigma": 0.1, "p_s": 0.001}, "bench_condition", seeds=runs)
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        report = sweep(exp.run_specs(), Path(tmp) / "c.duckdb", workers=workers,
+                       progress=False)
+        wall = time.perf_counter() - start
+    return {"benchmark": f"{runs} runs, spatial game, weak, P_s 0.001, stop at convergence, "
+                         f"{workers} workers, records written",
+            "runs": report.done, "wall_s": wall}
+
+
+def bench_scaling(runs: int = 30, repeats: int = 2) -> dict:
+    """The same sweep on 1 and on 2 workers (best of ``repeats``; spawn start-up included)."""
     from abm.sweep import sweep
 
     exp = build_experiment({"experiment": "bench", "grid": {"p_sigma": [0.7, 0.1]}}, "bench",
                            seeds=runs // 2)
     specs = exp.run_specs()
-    walls = {}
-    for workers in (1, 2):
-        with tempfile.TemporaryDirectory() as tmp:
-            start = time.perf_counter()
-            sweep(specs, Path(tmp) / "b.duckdb", workers=workers, progress=False)
-            walls[workers] = time.perf_counter() - start
+    walls = {1: float("inf"), 2: float("inf")}
+    for _ in range(repeats):
+        for workers in (1, 2):
+            with tempfile.TemporaryDirectory() as tmp:
+                start = time.perf_counter()
+                sweep(specs, Path(tmp) / "b.duckdb", workers=workers, progress=False)
+                walls[workers] = min(walls[workers], time.perf_counter() - start)
     return {
         "benchmark": f"sweep of {runs} foraging runs, records included",
         "wall_s_1_worker": walls[1],
@@ -94,19 +115,25 @@ def main(argv: list[str] | None = None) -> int:
     rows = [bench_run("foraging, 50 robots, 12000 s (strong)", cfg, range(args.runs))]
     rows.append(bench_run("foraging, 50 robots, 12000 s (weak)", cfg.replace(p_sigma=0.1),
                           range(args.runs)))
+    rows.append(bench_run("spatial game, P_s 0.002, no stop at convergence",
+                          cfg.replace(game="spatial", p_s=0.002, stop_at_convergence=False),
+                          range(max(3, args.runs // 2))))
     rows.append(bench_run("foraging, per_step interaction", cfg.replace(interaction="per_step"),
                           range(max(2, args.runs // 3))))
     rows.append(bench_run("foraging, trajectories recorded",
                           cfg.replace(record_trajectories=True), range(max(2, args.runs // 3))))
     for row in rows:
-        print(f"{row['benchmark']:<44} wall {row['wall_s_mean']:.3f} s "
+        print(f"{row['benchmark']:<48} wall {row['wall_s_median']:.3f} s median "
               f"(min {row['wall_s_min']:.3f}, max {row['wall_s_max']:.3f}) | "
               f"{row['events_per_run']:.0f} events, {row['events_per_s'] / 1e3:.0f} k events/s | "
               f"SimPy floor {row['simpy_floor_s']:.3f} s, overhead x{row['overhead_vs_simpy']:.1f}")
     if not args.no_scaling:
+        condition = bench_condition()
+        rows.append(condition)
+        print(f"{condition['benchmark']}: {condition['wall_s']:.1f} s")
         scaling = bench_scaling()
         rows.append(scaling)
-        print(f"{scaling['benchmark']:<44} 1 worker {scaling['wall_s_1_worker']:.1f} s, "
+        print(f"{scaling['benchmark']:<48} 1 worker {scaling['wall_s_1_worker']:.1f} s, "
               f"2 workers {scaling['wall_s_2_workers']:.1f} s, speed-up "
               f"x{scaling['speedup']:.2f}")
     out = Path(args.out)

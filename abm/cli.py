@@ -22,25 +22,34 @@ class UsageError(Exception):
     """A user-facing error: one line, exit code 2."""
 
 
-def _experiment(args):
+def _experiments(args):
     overrides = [parse_override(s) for s in args.set or []]
-    return load_experiment(args.config, overrides, seeds=args.seeds)
+    return [load_experiment(path, overrides, seeds=args.seeds) for path in args.config]
 
 
 # ---------------------------------------------------------------------------------------
 def cmd_run(args) -> int:
     from abm.sweep import sweep
 
-    exp = _experiment(args)
-    db = Path(args.db) if args.db else RESULTS / f"{exp.name}.duckdb"
+    experiments = _experiments(args)
+    names = [e.name for e in experiments]
+    if len(set(names)) < len(names):
+        raise ConfigError(f"experiment names must differ, got {names}")
+    if args.db:
+        db = Path(args.db)
+    elif len(experiments) == 1:
+        db = RESULTS / f"{names[0]}.duckdb"
+    else:
+        db = RESULTS / f"{Path(args.config[0]).resolve().parent.name}.duckdb"
     if args.workers < 1:
         raise ConfigError(f"--workers: expected an integer >= 1, got {args.workers}")
-    specs = exp.run_specs()
+    specs = [spec for e in experiments for spec in e.run_specs()]
+    label = names[0] if len(names) == 1 else f"{len(names)} experiments"
     report = sweep(specs, db, workers=args.workers, dask=args.dask, progress=not args.quiet,
-                   desc=exp.name)
+                   desc=label)
     state = "interrupted" if report.interrupted else "done"
     print(
-        f"{exp.name}: {state}; {report.done} runs written, {report.skipped} already in the "
+        f"{label}: {state}; {report.done} runs written, {report.skipped} already in the "
         f"database, {report.failed} failed, in {report.wall_s:.1f} s -> {db}"
     )
     if report.interrupted:
@@ -50,14 +59,18 @@ def cmd_run(args) -> int:
 
 
 def cmd_config(args) -> int:
-    exp = _experiment(args)
+    for exp in _experiments(args):
+        _print_experiment(exp)
+    return 0
+
+
+def _print_experiment(exp) -> None:
     print(f"# experiment: {exp.name} ({len(exp.seeds)} seeds x {len(exp.conditions())} "
           f"conditions = {len(exp.run_specs())} runs)")
     if exp.grid:
         print(yaml.safe_dump({"grid": {k: list(v) for k, v in exp.grid.items()}},
                              sort_keys=False).rstrip())
     print(yaml.safe_dump(exp.base.to_dict(), sort_keys=False).rstrip())
-    return 0
 
 
 def _sql_params(sql: str, pairs: list[str]) -> dict:
@@ -110,7 +123,11 @@ def cmd_figures(args) -> int:
     out = Path(args.out) if args.out else RESULTS / "figures"
     with Store(args.db, read_only=True) as store:
         for name in names:
-            for path in draw(name, store, out):
+            try:
+                paths = draw(name, store, out)
+            except ValueError as exc:  # the database lacks the runs the figure needs
+                raise UsageError(str(exc)) from None
+            for path in paths:
                 print(path)
     return 0
 
@@ -121,15 +138,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     def experiment_args(q):
-        q.add_argument("config", help="experiment YAML file (see configs/)")
+        q.add_argument("config", nargs="+", help="experiment YAML file(s) (see configs/)")
         q.add_argument("--set", action="append", metavar="KEY=VALUE",
                        help="override a key (a list value sweeps it); repeatable")
         q.add_argument("--seeds", help="seeds: N, A:B or a YAML list (overrides the file)")
 
-    q = sub.add_parser("run", help="run an experiment's runs into a DuckDB file")
+    q = sub.add_parser("run", help="run experiments' runs into one DuckDB file")
     experiment_args(q)
     q.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
-    q.add_argument("--db", help="database file (default results/EXPERIMENT.duckdb)")
+    q.add_argument("--db", help="database file (default results/EXPERIMENT.duckdb, or "
+                   "results/FOLDER.duckdb for several files of one folder)")
     q.add_argument("--dask", metavar="local|tcp://HOST:PORT",
                    help="run on Dask: 'local' starts a LocalCluster, else a scheduler address")
     q.add_argument("--dask-scheduler", dest="dask", help="alias of --dask ADDRESS")

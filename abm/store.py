@@ -8,6 +8,7 @@ file holds every finished run whole and no partial one.
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Mapping
 from pathlib import Path
@@ -33,6 +34,7 @@ def schema_sql() -> str:
     return SCHEMA_PATH.read_text()
 
 
+@functools.cache
 def schema_columns() -> dict[str, list[tuple[str, str]]]:
     """Table -> [(column, type)] as sql/schema.sql defines them."""
     con = duckdb.connect()
@@ -59,8 +61,20 @@ class Store:
             raise StoreError(f"{self.path}: no such database")
         if not read_only:
             self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.con = self._connect(read_only)
+        if not read_only:
+            self._add_missing_columns()
+        elif self._missing_columns():
+            # a file written by an older version: bring it up to date once, then read
+            self.con.close()
+            self.con = self._connect(False)
+            self._add_missing_columns()
+            self.con.close()
+            self.con = self._connect(True)
+
+    def _connect(self, read_only: bool) -> duckdb.DuckDBPyConnection:
         try:
-            self.con = duckdb.connect(str(self.path), read_only=read_only)
+            return duckdb.connect(str(self.path), read_only=read_only)
         except duckdb.IOException as exc:
             text = str(exc)
             if "lock" in text.lower():
@@ -71,21 +85,21 @@ class Store:
                     "wait for it to finish or use another --db"
                 ) from None
             raise StoreError(f"{self.path}: cannot open the database: {text}") from None
-        if not read_only:
-            self.con.execute(schema_sql())
-            self._add_missing_columns()
+
+    def _missing_columns(self) -> list[tuple[str, str, str]]:
+        """(table, column, type) of the schema that the file lacks."""
+        have: dict[str, set[str]] = {}
+        for table, column in self.con.execute(
+                "SELECT table_name, column_name FROM duckdb_columns()").fetchall():
+            have.setdefault(table, set()).add(column)
+        return [(table, name, dtype) for table, columns in schema_columns().items()
+                if table in have for name, dtype in columns if name not in have[table]]
 
     def _add_missing_columns(self) -> None:
         """Bring an older file up to the current schema (columns are only ever added)."""
-        for table, columns in schema_columns().items():
-            have = {
-                r[0] for r in self.con.execute(
-                    "SELECT column_name FROM duckdb_columns() WHERE table_name = ?", [table]
-                ).fetchall()
-            }
-            for name, dtype in columns:
-                if name not in have:
-                    self.con.execute(f'ALTER TABLE {table} ADD COLUMN "{name}" {dtype}')
+        self.con.execute(schema_sql())  # tables added since
+        for table, name, dtype in self._missing_columns():
+            self.con.execute(f'ALTER TABLE {table} ADD COLUMN "{name}" {dtype}')
 
     def close(self) -> None:
         self.con.close()

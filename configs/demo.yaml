@@ -1,8 +1,11 @@
-# The demo of `make demo`: the paper's foraging experiment (Fig. nss_end) on a small
-# scale, strong and weak cross-inhibition, 20 seeds each, 12000 s per run.
+# The demo of `make demo`: the paper's experiments on a small scale. Foraging only
+# (Fig. nss_end) and both naming games (Figs. cv, cvSpread, disco) under strong and weak
+# cross-inhibition at P_s = 0.001, 20 seeds each: 120 runs, about a minute on 2 cores.
+# Naming-game runs stop at convergence; foraging-only runs last 12000 s.
 experiment: demo
-description: foraging only, strong vs weak cross-inhibition (Fig. nss_end, 20 seeds each)
+description: foraging and naming games, strong vs weak cross-inhibition, 20 seeds each
 seeds: 20
-game: none
+p_s: 0.001
 grid:
+  game: [none, classic, spatial]
   p_sigma: [0.7, 0.1]     # strong, weak (p_rho = 0.7 in both)

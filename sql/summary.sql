@@ -1,10 +1,10 @@
--- One line per experiment condition: runs, failures, end-state populations, consensus.
+-- One line per experiment condition: runs, failures, end-state populations, consensus,
+-- and for the naming games convergence and the classes of the last two words.
 -- P_O / P_X: the larger / smaller committed population at t_end (MODEL.md 4).
 -- Usage: abm summary DB   (or: abm query DB sql/summary.sql)
 SELECT
     experiment,
     game,
-    p_rho,
     p_sigma,
     CASE WHEN game = 'none' THEN NULL ELSE p_s END AS p_s,
     count(*) FILTER (WHERE status = 'ok') AS runs,
@@ -16,7 +16,10 @@ SELECT
     count(*) FILTER (
         WHERE least(n_a_end, n_b_end) >= 0.2 * (n_a_end + n_b_end)
     ) AS split,
-    round(avg(t_end), 0) AS mean_t_end,
+    count(*) FILTER (WHERE converged) AS converged,
+    round(median(t_conv), 0) AS median_t_conv,
+    CASE WHEN bool_or(game <> 'none') THEN
+        printf('%g/%g/%g/%g', sum(w_oo), sum(w_ox), sum(w_xo), sum(w_xx)) END AS "OO/OX/XO/XX",
     round(avg(wall_s), 3) AS wall_s_per_run
 FROM runs
 GROUP BY ALL

@@ -10,14 +10,14 @@ from abm import cli
 @pytest.fixture(scope="module")
 def small_db(tmp_path_factory):
     db = tmp_path_factory.mktemp("cli") / "demo.duckdb"
-    code = cli.main(["run", "configs/demo.yaml", "--db", str(db), "--quiet", "--seeds", "3",
+    code = cli.main(["run", "configs/paper/nss_end.yaml", "--db", str(db), "--quiet", "--seeds", "3",
                      "--set", "t_max=2000"])
     assert code == 0
     return db
 
 
 def test_run_reports_what_it_wrote_and_a_rerun_skips_it(small_db, capsys):
-    code = cli.main(["run", "configs/demo.yaml", "--db", str(small_db), "--quiet",
+    code = cli.main(["run", "configs/paper/nss_end.yaml", "--db", str(small_db), "--quiet",
                      "--seeds", "3", "--set", "t_max=2000"])
     assert code == 0
     assert "0 runs written, 6 already in the database" in capsys.readouterr().out
@@ -54,7 +54,7 @@ def test_query_errors_exit_2(small_db, tmp_path, capsys):
 def test_summary_has_one_line_per_condition(small_db, capsys):
     assert cli.main(["summary", str(small_db)]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == 3 and lines[0].split()[:4] == ["experiment", "game", "p_rho", "p_sigma"]
+    assert len(lines) == 3 and lines[0].split()[:4] == ["experiment", "game", "p_sigma", "p_s"]
 
 
 def test_figures_nss_end_png_and_pdf(small_db, tmp_path, capsys):

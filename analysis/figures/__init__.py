@@ -10,10 +10,16 @@ import matplotlib
 matplotlib.use("Agg")
 
 from abm.store import Store  # noqa: E402
-from analysis.figures import nss  # noqa: E402
+from analysis.figures import naming, nss  # noqa: E402
 
 FIGURES: dict[str, Callable[[Store, Path], list[Path]]] = {
     "nss_end": nss.draw_nss_end,
+    "cv": naming.draw_cv,
+    "cvSpread": naming.draw_cv_spread,
+    "disco": naming.draw_disco,
+    "S1": naming.draw_s1,
+    "S2": naming.draw_s2,
+    "S3": naming.draw_s3,
 }
 
 

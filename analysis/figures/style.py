@@ -14,10 +14,15 @@ def setup() -> None:
     sns.set_theme(style="whitegrid", context="paper", font_scale=1.1)
 
 
+def condition_name(p_sigma: float) -> str:
+    """'strong' / 'weak' for the paper's two conditions, else the value itself."""
+    return {0.7: "strong", 0.1: "weak"}.get(round(p_sigma, 6), f"P_sigma={p_sigma:g}")
+
+
 def condition_label(p_rho: float, p_sigma: float) -> str:
-    strength = {0.7: "strong", 0.1: "weak"}.get(round(p_sigma, 6), "")
-    name = f"{strength} cross-inhibition\n" if strength else ""
-    return f"{name}$P_\\rho$={p_rho:g}, $P_\\sigma$={p_sigma:g}"
+    name = condition_name(p_sigma)
+    head = f"{name} cross-inhibition\n" if name in ("strong", "weak") else ""
+    return f"{head}$P_\\rho$={p_rho:g}, $P_\\sigma$={p_sigma:g}"
 
 
 def save(fig, out: Path, name: str) -> list[Path]:
