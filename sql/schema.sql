@@ -177,3 +177,18 @@ CREATE TABLE IF NOT EXISTS word_events (
     holders_before INTEGER,         -- extinct: holders at the start of that control step
     vocab_size INTEGER NOT NULL     -- distinct words present after the event
 );
+
+-- Every proximity edge (record_contacts on): a maximal interval during which two robots
+-- are within d_comm of each other, found analytically from the segments (the relative
+-- motion of two straight segments is a quadratic in time). robot_i < robot_j.
+CREATE TABLE IF NOT EXISTS contacts (
+    run_id VARCHAR NOT NULL,
+    robot_i INTEGER NOT NULL,
+    robot_j INTEGER NOT NULL,
+    t_start DOUBLE NOT NULL,
+    t_end DOUBLE NOT NULL,
+    state_i VARCHAR NOT NULL,       -- commitment of each robot at t_start: U | A | B
+    state_j VARCHAR NOT NULL,
+    in_nest_i BOOLEAN NOT NULL,     -- whether each robot was inside the nest at t_start
+    in_nest_j BOOLEAN NOT NULL
+);
