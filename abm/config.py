@@ -204,7 +204,6 @@ def check_value(key: str, value: Any) -> Any:
 _NOT_YET = {
     "game": ("category",),
     "avoidance": (True,),
-    "record_contacts": (True,),
 }
 
 

@@ -47,7 +47,8 @@ def _strings(codes: np.ndarray, names: np.ndarray) -> pa.Array:
 class RunRecords:
     """Everything one run logs, buffered in columns until the run ends."""
 
-    def __init__(self, keep_trajectories: bool) -> None:
+    def __init__(self, keep_trajectories: bool, write_segments: bool = True) -> None:
+        self.write_segments = write_segments
         self.commitments: list[tuple] = []
         self.snapshot_rows: list[tuple] = []
         self.snapshot_extra: dict[str, list] = {}
@@ -74,7 +75,7 @@ class RunRecords:
         out = {"runs": runs_table([run_row])}
         out["commitment_events"] = self._commitment_table(run_id)
         out["snapshots"] = self._snapshot_table(run_id)
-        if self.trajectory_log is not None:
+        if self.trajectory_log is not None and self.write_segments:
             out["segments"] = segments_table(run_id, self.trajectory_log, arena)
         for name, columns in self.tables_extra.items():
             out[name] = with_run_id(run_id, pa.table(columns))

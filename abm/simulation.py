@@ -12,6 +12,7 @@ import simpy
 
 from abm.behaviour import Foraging
 from abm.config import Config
+from abm.contacts import contacts_table
 from abm.games import make_game
 from abm.interactions import NestCommunication, StepClock
 from abm.motion import Arena
@@ -40,7 +41,10 @@ class Simulation:
         self.streams = Streams(seed, config.n_robots)
         self.arena = Arena.from_config(config)
         self.clock = StepClock(config.tau_c)
-        self.records = RunRecords(keep_trajectories=config.record_trajectories)
+        self.records = RunRecords(
+            keep_trajectories=config.record_trajectories or config.record_contacts,
+            write_segments=config.record_trajectories,
+        )
         self.swarm = Swarm(config.n_robots, trajectory_log=self.records.trajectory_log)
         self.game = make_game(self)
         self.behaviour = Foraging(self)
@@ -94,6 +98,7 @@ class Simulation:
         x, y, h = self.place_robots()
         self.initial_poses = (x, y, h)
         self.behaviour.start(x, y, h)
+        self.initial_state = self.swarm.state.copy()  # locked populations start committed
         self.nest.start()
         self.speaking.start()
         self.env.process(self._timer())
@@ -140,4 +145,8 @@ def run(config: Config, seed: int, experiment: str = "adhoc",
         sim.records.add_table(name, columns)
     if sim.game.speaks:
         sim.records.add_table("games", sim.speaking.table())
+    if config.record_contacts:
+        sim.records.add_table("contacts", contacts_table(
+            sim.records.trajectory_log, sim.records.commitments, config.n_robots, t_end,
+            config.d_comm, config.v, config.area_radius, sim.initial_state))
     return RunResult(rid, sim.records.tables(rid, summary, sim.arena), summary)

@@ -10,8 +10,8 @@ from abm import cli
 @pytest.fixture(scope="module")
 def small_db(tmp_path_factory):
     db = tmp_path_factory.mktemp("cli") / "demo.duckdb"
-    code = cli.main(["run", "configs/paper/nss_end.yaml", "--db", str(db), "--quiet", "--seeds", "3",
-                     "--set", "t_max=2000"])
+    code = cli.main(["run", "configs/paper/nss_end.yaml", "--db", str(db), "--quiet",
+                     "--seeds", "3", "--set", "t_max=2000"])
     assert code == 0
     return db
 

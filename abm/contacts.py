@@ -1,0 +1,268 @@
+"""Proximity edges: the exact intervals during which two robots are within ``d_comm``.
+
+Found from the executed segments, never by sampling. Between consecutive breakpoints of
+two robots' trajectories both move linearly, so their squared distance is a quadratic in
+time and the in-range part of each piece is the interval between its two roots.
+
+To avoid solving every pair on every piece, a coarse pass first evaluates all pairwise
+distances on a grid of step ``window``: a robot moves at most ``v`` per second, so within
+a window the distance of a pair is at least ``(d_k + d_k+1) / 2 - v * window`` (``d_k``,
+``d_k+1`` the distances at the window's ends). Only the (pair, window) candidates that
+bound allows are solved exactly, all at once with numpy, in (pair, time) order: a run of
+consecutive candidate windows of a pair is one span, cut only at the robots' own segment
+breakpoints. The in-range pieces are then joined into maximal contacts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyarrow as pa
+
+from abm.motion import T0, T1, VX, VY, X0, Y0
+
+_MERGE_EPS = 1e-9
+
+
+def robot_tracks(log: list[tuple[int, int, np.ndarray]], n_robots: int) -> list[np.ndarray]:
+    """Each robot's executed segments, in time order, zero-length ones dropped."""
+    parts: list[list[np.ndarray]] = [[] for _ in range(n_robots)]
+    for robot, _, seg in log:
+        parts[robot].append(seg)
+    tracks = []
+    for robot_parts in parts:
+        seg = np.concatenate(robot_parts)
+        seg = seg[seg[:, T1] > seg[:, T0]]
+        tracks.append(seg[np.argsort(seg[:, T0], kind="stable")])
+    return tracks
+
+
+class _Tracks:
+    """All robots' segments as contiguous columns, with each robot's block offset in time
+    so that one ``searchsorted`` finds the segment of any (robot, time) query."""
+
+    def __init__(self, tracks: list[np.ndarray], t_end: float) -> None:
+        self.offset = 2.0 * t_end + 10.0
+        seg = np.concatenate(tracks)
+        self.t0, self.t1 = seg[:, T0].copy(), seg[:, T1].copy()
+        self.x0, self.y0 = seg[:, X0].copy(), seg[:, Y0].copy()
+        self.vx, self.vy = seg[:, VX].copy(), seg[:, VY].copy()
+        lengths = [len(s) for s in tracks]
+        self.start = np.concatenate(([0], np.cumsum(lengths)))
+        self.key_t1 = self.t1 + np.repeat(np.arange(len(tracks)), lengths) * self.offset
+        self.n = len(tracks)
+
+    def index(self, robots: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Row of the segment each robot is on at time ``t`` (clamped to its track)."""
+        i = np.searchsorted(self.key_t1, t + robots * self.offset, side="left")
+        return np.minimum(i, self.start[robots + 1] - 1)
+
+    def grid_index(self, grid: np.ndarray) -> np.ndarray:
+        """(robot, k) -> row of the segment the robot is on at ``grid[k]``."""
+        robots = np.repeat(np.arange(self.n), len(grid))
+        return self.index(robots, np.tile(grid, self.n)).reshape(self.n, len(grid))
+
+    def positions(self, robots: np.ndarray, t: np.ndarray,
+                  rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        i = self.index(robots, t) if rows is None else rows
+        dt = np.minimum(t - self.t0[i], self.t1[i] - self.t0[i])
+        return self.x0[i] + self.vx[i] * dt, self.y0[i] + self.vy[i] * dt
+
+
+def _ragged_arange(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(s, s + c)`` for every (s, c)."""
+    total = int(counts.sum())
+    if total == 0:
+        return np.empty(0, dtype=np.int64)
+    offsets = np.repeat(starts - np.concatenate(([0], np.cumsum(counts)[:-1])), counts)
+    return np.arange(total) + offsets
+
+
+def contact_intervals(tracks: list[np.ndarray], t_end: float, d: float, v: float,
+                      window: float = 2.0) -> tuple[np.ndarray, ...]:
+    """Maximal intervals with two robots within ``d``: arrays (i, j, t_start, t_end), i < j.
+
+    Two spans of a pair are apart by a window without contact, so every contact lies
+    within one span."""
+    empty = tuple(np.empty(0) for _ in range(4))
+    n = len(tracks)
+    if n < 2 or t_end <= 0:
+        return empty
+    data = _Tracks(tracks, t_end)
+    grid = np.append(np.arange(0.0, t_end, window), t_end)
+    rows = data.grid_index(grid)
+    pair_i, pair_j = np.triu_indices(n, k=1)
+    n_windows = len(grid) - 1
+    code = _candidates(data, grid, rows, pair_i, pair_j, d + v * window)
+    if len(code) == 0:
+        return empty
+    # consecutive candidate windows of a pair form one span, solved in one go: its pieces
+    # change only at the two robots' own breakpoints
+    new_span = np.ones(len(code), bool)
+    new_span[1:] = (code[1:] != code[:-1] + 1) | (code[1:] % n_windows == 0)
+    span_first = np.flatnonzero(new_span)
+    span_last = np.append(span_first[1:] - 1, len(code) - 1)
+    pair, w0 = np.divmod(code[span_first], n_windows)
+    w1 = code[span_last] - pair * n_windows + 1
+    starts, ends, span = _exact(data, grid, rows, pair_i[pair], pair_j[pair], w0, w1, d)
+    return pair_i[pair[span]], pair_j[pair[span]], starts, ends
+
+
+def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, pair_i: np.ndarray,
+                pair_j: np.ndarray, reach: float, chunk: int = 512) -> np.ndarray:
+    """Sorted codes ``pair * n_windows + window`` of the (pair, window) couples whose
+    distance bound allows a contact within the window."""
+    n = data.n
+    n_windows = len(grid) - 1
+    codes = []
+    for k0 in range(0, n_windows, chunk):
+        k1 = min(k0 + chunk + 1, len(grid))
+        times = np.broadcast_to(grid[k0:k1], (n, k1 - k0))
+        robots = np.broadcast_to(np.arange(n)[:, None], times.shape)
+        x, y = data.positions(robots.ravel(), times.ravel(), rows[:, k0:k1].ravel())
+        # single precision is ample for a bound padded by a micrometre
+        x = x.reshape(n, k1 - k0).astype(np.float32)
+        y = y.reshape(n, k1 - k0).astype(np.float32)
+        dx = x[pair_i] - x[pair_j]
+        dy = y[pair_i] - y[pair_j]
+        sq = dx * dx + dy * dy  # (pairs, times)
+        # d_k + d_k+1 <= 2 reach needs both ends within 2 reach: test squares first
+        limit = np.float32((2.0 * reach + 1e-6) ** 2)
+        near = sq <= limit
+        p, w = np.nonzero(near[:, :-1] & near[:, 1:])
+        ok = np.sqrt(sq[p, w]) + np.sqrt(sq[p, w + 1]) <= 2.0 * reach + 1e-6
+        codes.append(p[ok] * n_windows + (w[ok] + k0))
+    return np.sort(np.concatenate(codes))
+
+
+def _exact(data: _Tracks, grid: np.ndarray, rows: np.ndarray, ci: np.ndarray, cj: np.ndarray,
+           w0: np.ndarray, w1: np.ndarray, d: float) -> tuple[np.ndarray, ...]:
+    """Maximal in-range intervals within every candidate span ``[grid[w0], grid[w1]]`` of a
+    pair: starts, ends, span index."""
+    lo, hi = grid[w0], grid[w1]
+    # the segments of each robot over its candidate's span are first .. last
+    first_i, first_j = rows[ci, w0], rows[cj, w0]
+    inner_i = rows[ci, w1] - first_i
+    inner_j = rows[cj, w1] - first_j
+    # spans on which neither robot changes segment are one piece each
+    simple = (inner_i == 0) & (inner_j == 0)
+    one = np.flatnonzero(simple)
+    s1, e1, k1 = _in_range(data, one, lo[one], hi[one], first_i[one], first_j[one], d)
+    # the others are cut at every breakpoint of either robot
+    many = np.flatnonzero(~simple)
+    owner, p0, p1, si, sj = _pieces(data, lo[many], hi[many], first_i[many], first_j[many],
+                                    inner_i[many], inner_j[many])
+    s2, e2, k2 = _in_range(data, many[owner], p0, p1, si, sj, d)
+    s2, e2, k2 = _join(k2, s2, e2)
+    return np.concatenate((s1, s2)), np.concatenate((e1, e2)), np.concatenate((k1, k2))
+
+
+def _pieces(data: _Tracks, lo, hi, first_i, first_j, inner_i, inner_j):
+    """Cut each span at both robots' segment breakpoints: (span, start, end, segment of i,
+    segment of j) of every piece, in span order then time."""
+    n_cand = len(lo)
+    if n_cand == 0:
+        empty = np.empty(0, dtype=np.int64)
+        return empty, np.empty(0), np.empty(0), empty, empty
+    # breakpoints: the span's start (label 0) and the starts of the robots' later segments
+    # (label 1 for robot i, 2 for robot j)
+    owner = np.concatenate((np.arange(n_cand), np.repeat(np.arange(n_cand), inner_i),
+                            np.repeat(np.arange(n_cand), inner_j)))
+    label = np.concatenate((np.zeros(n_cand, np.int8), np.ones(int(inner_i.sum()), np.int8),
+                            np.full(int(inner_j.sum()), 2, np.int8)))
+    times = np.concatenate((lo, data.t0[_ragged_arange(first_i + 1, inner_i)],
+                            data.t0[_ragged_arange(first_j + 1, inner_j)]))
+    frac = np.clip((times - lo[owner]) / (hi - lo)[owner], 0.0, 1.0)
+    order = np.argsort(owner + frac * 0.999, kind="stable")
+    owner, label = owner[order], label[order]
+    times = np.maximum(times[order], lo[owner])
+    # a piece runs from a breakpoint to the next one of its span (or the span's end)
+    head = np.ones(len(owner), bool)
+    head[1:] = owner[1:] != owner[:-1]
+    nxt = np.empty_like(times)
+    nxt[:-1] = times[1:]
+    tail = np.append(head[1:], True)
+    nxt[tail] = hi[owner[tail]]
+    # each robot's segment on a piece: its first one, plus its breakpoints passed so far
+    seen_i = np.cumsum(label == 1)
+    seen_j = np.cumsum(label == 2)
+    starts = np.flatnonzero(head)
+    at_head = np.repeat(starts, np.diff(np.append(starts, len(owner))))
+    si = first_i[owner] + seen_i - seen_i[at_head]
+    sj = first_j[owner] + seen_j - seen_j[at_head]
+    keep = nxt > times
+    return owner[keep], times[keep], nxt[keep], si[keep], sj[keep]
+
+
+def _in_range(data: _Tracks, owner, p0, p1, si, sj, d: float):
+    """The sub-interval of each piece [p0, p1] with the two robots within ``d``, where there
+    is one: the relative motion dp + dv s is linear, so |dp + dv s| <= d between two roots."""
+    t0, x0, y0, vx, vy = data.t0, data.x0, data.y0, data.vx, data.vy
+    dvx = vx[si] - vx[sj]
+    dvy = vy[si] - vy[sj]
+    px = (x0[si] + vx[si] * (p0 - t0[si])) - (x0[sj] + vx[sj] * (p0 - t0[sj]))
+    py = (y0[si] + vy[si] * (p0 - t0[si])) - (y0[sj] + vy[sj] * (p0 - t0[sj]))
+    a = dvx * dvx + dvy * dvy
+    b = px * dvx + py * dvy
+    c = px * px + py * py - d * d
+    length = p1 - p0
+    moving = a > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        disc = b * b - a * c
+        root = np.sqrt(np.maximum(disc, 0.0))
+        s1 = np.where(moving, (-b - root) / a, np.where(c < 0, 0.0, np.inf))
+        s2 = np.where(moving, (-b + root) / a, np.where(c < 0, length, -np.inf))
+    s1 = np.maximum(s1, 0.0)
+    s2 = np.minimum(s2, length)
+    hit = (s2 > s1) & (~moving | (disc > 0))
+    return p0[hit] + s1[hit], p0[hit] + s2[hit], owner[hit]
+
+
+def _join(group: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Join touching sub-intervals of a group (given in group, then time order)."""
+    if len(group) == 0:
+        return starts, ends, group
+    gap = np.ones(len(group), bool)
+    gap[1:] = (group[1:] != group[:-1]) | (starts[1:] > ends[:-1] + _MERGE_EPS)
+    first = np.flatnonzero(gap)
+    return starts[first], np.maximum.reduceat(ends, first), group[first]
+
+
+def states_at(commitments: list[tuple], robots: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Commitment state code of each (robot, time) query, from the commitment events."""
+    out = np.zeros(len(robots), dtype=np.int64)
+    by_robot: dict[int, list[tuple[float, int]]] = {}
+    for t_ev, robot, _old, new, _cause, _partner in commitments:
+        by_robot.setdefault(robot, []).append((t_ev, new))
+    for robot, events in by_robot.items():
+        mask = robots == robot
+        if mask.any():
+            times = np.array([e[0] for e in events])
+            states = np.array([0] + [e[1] for e in events])
+            out[mask] = states[np.searchsorted(times, t[mask], side="right")]
+    return out
+
+
+def contacts_table(log: list, commitments: list[tuple], n_robots: int, t_end: float,
+                   d: float, v: float, nest_radius: float,
+                   initial_state: np.ndarray) -> dict[str, np.ndarray]:
+    """The columns of the contacts table (sql/schema.sql) of one run."""
+    tracks = robot_tracks(log, n_robots)
+    i, j, start, end = contact_intervals(tracks, t_end, d, v)
+    i, j = i.astype(np.int64), j.astype(np.int64)
+    data = _Tracks(tracks, t_end)
+    xi, yi = data.positions(i, start)
+    xj, yj = data.positions(j, start)
+    state_i = np.where(initial_state[i] > 0, initial_state[i], states_at(commitments, i, start))
+    state_j = np.where(initial_state[j] > 0, initial_state[j], states_at(commitments, j, start))
+    names = pa.array(["U", "A", "B"])
+    r2 = nest_radius * nest_radius
+    return {
+        "robot_i": i.astype(np.int32),
+        "robot_j": j.astype(np.int32),
+        "t_start": start,
+        "t_end": end,
+        "state_i": pa.DictionaryArray.from_arrays(state_i.astype(np.int32), names),
+        "state_j": pa.DictionaryArray.from_arrays(state_j.astype(np.int32), names),
+        "in_nest_i": xi * xi + yi * yi < r2,
+        "in_nest_j": xj * xj + yj * yj < r2,
+    }

@@ -1,0 +1,99 @@
+"""Contacts (proximity edges): exact intervals against brute-force distance sampling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from abm import contacts
+from abm.motion import N_COLUMNS, ROTATE, STRAIGHT
+from analysis.trajectories import positions_of
+from tests.conftest import recorded_run
+
+D = 0.2
+
+
+def sampled_contacts(seg, n_robots: int, times: np.ndarray) -> np.ndarray:
+    """(pairs, times) booleans: robots closer than D at each sampled instant."""
+    xy = np.array([positions_of(seg, r, times) for r in range(n_robots)])  # (n, 2, times)
+    i, j = np.triu_indices(n_robots, 1)
+    dist = np.hypot(xy[i, 0] - xy[j, 0], xy[i, 1] - xy[j, 1])
+    return dist < D, i, j
+
+
+@pytest.mark.parametrize("seed,extra", [(0, {}), (1, {"interaction": "per_step"}),
+                                        (2, {"locked": "committed", "locked_p": 20})])
+def test_contact_intervals_match_dense_distance_sampling(seed, extra):
+    rec = recorded_run(seed, t_max=700.0, record_contacts=True, **extra)
+    seg, con = rec["segments"], rec["contacts"]
+    assert len(con) > 100
+    assert (con.robot_i < con.robot_j).all() and (con.t_end >= con.t_start).all()
+    dt = 0.02
+    times = np.arange(0.0, 700.0, dt) + dt / 3
+    near, pi, pj = sampled_contacts(seg, 50, times)
+    index = {(a, b): k for k, (a, b) in enumerate(zip(pi, pj, strict=True))}
+    inside = np.zeros_like(near)
+    boundary = np.zeros_like(near)
+    for row in con.itertuples():
+        k = index[(row.robot_i, row.robot_j)]
+        a, b = np.searchsorted(times, [row.t_start, row.t_end])
+        inside[k, a:b] = True
+        # samples within one step of an end point may fall either side
+        for t_edge in (row.t_start, row.t_end):
+            c = np.searchsorted(times, t_edge)
+            boundary[k, max(c - 1, 0):c + 1] = True
+    mismatch = (near != inside) & ~boundary
+    assert not mismatch.any(), f"{mismatch.sum()} sampled instants disagree"
+    # total time in contact agrees with the sampled estimate
+    assert (con.t_end - con.t_start).sum() == pytest.approx(near.sum() * dt, rel=0.01)
+
+
+def test_contacts_of_a_pair_are_maximal_and_disjoint():
+    con = recorded_run(0, t_max=700.0, record_contacts=True)["contacts"]
+    for _, g in con.groupby(["robot_i", "robot_j"]):
+        g = g.sort_values("t_start")
+        assert (g.t_start.to_numpy()[1:] > g.t_end.to_numpy()[:-1] + 1e-9).all()
+
+
+def test_contact_states_and_nest_flags_at_the_start():
+    rec = recorded_run(1, t_max=700.0, record_contacts=True)
+    seg, con = rec["segments"], rec["contacts"]
+    sample = con.sample(200, random_state=0)
+    for row in sample.itertuples():
+        for robot, state, in_nest in ((row.robot_i, row.state_i, row.in_nest_i),
+                                      (row.robot_j, row.state_j, row.in_nest_j)):
+            mine = seg[(seg.robot == robot) & (seg.t0 <= row.t_start) & (seg.t1 >= row.t_start)]
+            assert state in set(mine.state)
+            x, y = positions_of(seg, robot, [row.t_start])
+            assert (np.hypot(x[0], y[0]) < 0.3) == in_nest
+
+
+def straight(t0, t1, x0, y0, vx, vy):
+    row = np.zeros(N_COLUMNS)
+    row[:] = (t0, t1, x0, y0, 0.0, vx, vy, 0.0, STRAIGHT if vx or vy else ROTATE)
+    return row
+
+
+def test_two_robots_crossing_head_on_touch_for_the_analytic_time():
+    # robot 0 from (-1, 0) to the right, robot 1 from (1, 0.1) to the left, both at 0.1 m/s:
+    # relative speed 0.2, lateral offset 0.1 -> within 0.2 for 2 sqrt(0.2^2 - 0.1^2) / 0.2 s
+    a = np.array([straight(0.0, 20.0, -1.0, 0.0, 0.1, 0.0)])
+    b = np.array([straight(0.0, 20.0, 1.0, 0.1, -0.1, 0.0)])
+    i, j, start, end = contacts.contact_intervals([a, b], 20.0, D, 0.1)
+    half = np.sqrt(D**2 - 0.1**2) / 0.2
+    assert len(i) == 1
+    assert start[0] == pytest.approx(10.0 - half, abs=1e-12)
+    assert end[0] == pytest.approx(10.0 + half, abs=1e-12)
+
+
+def test_a_contact_across_many_segments_and_windows_is_one_interval():
+    # robot 0 rotates in place for ever; robot 1 circles it at 0.15 m in many short legs
+    a = np.array([straight(0.0, 60.0, 0.0, 0.0, 0.0, 0.0)])
+    legs = []
+    angles = np.linspace(0, 6 * np.pi, 61)
+    for k in range(60):
+        p = 0.15 * np.array([np.cos(angles[k]), np.sin(angles[k])])
+        q = 0.15 * np.array([np.cos(angles[k + 1]), np.sin(angles[k + 1])])
+        legs.append(straight(k, k + 1.0, p[0], p[1], q[0] - p[0], q[1] - p[1]))
+    i, j, start, end = contacts.contact_intervals([a, np.array(legs)], 60.0, D, 0.1)
+    assert len(i) == 1 and start[0] == 0.0 and end[0] == pytest.approx(60.0)
