@@ -71,6 +71,11 @@ class Foraging:
 
     # ------------------------------------------------------------------ processes
     def start(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> None:
+        cfg = self.cfg
+        if cfg.locked == "committed":  # MODEL.md 8: populations fixed from the start
+            self.swarm.state[:] = np.where(np.arange(cfg.n_robots) < cfg.locked_p,
+                                           SOURCE_A, SOURCE_B)
+            self.swarm.plan_state[:] = self.swarm.state
         for r in range(self.cfg.n_robots):
             self.processes.append(self.env.process(self.life(r, x[r], y[r], h[r])))
 
@@ -106,10 +111,6 @@ class Foraging:
 
     def initial_plan(self, r: int, x: float, y: float, h: float) -> Plan:
         cfg = self.cfg
-        if cfg.locked == "committed":
-            state = motion.SOURCE_A if r < cfg.locked_p else motion.SOURCE_B
-            self.swarm.state[r] = state
-            self.swarm.plan_state[r] = state
         if self.swarm.state[r] == UNCOMMITTED:
             # the homing clock of the first exploration starts when warm-up ends
             self.t_home[r] = self._step_event_time(

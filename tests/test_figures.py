@@ -17,11 +17,19 @@ def db(tmp_path_factory):
     exp = build_experiment({"experiment": "fig", "t_max": 4000.0, "grid": {
         "game": ["none", "classic", "spatial"], "p_sigma": [0.7, 0.1], "p_s": [0.001, 0.002]}},
         "fig", seeds=3)
-    sweep(exp.run_specs(), path, workers=2, progress=False)
+    locked = build_experiment({"experiment": "fig_locked", "t_max": 1500.0, "locked": "committed",
+                               "record_contacts": True, "grid": {"locked_p": [3, 10, 22, 40]}},
+                              "fig_locked", seeds=1)
+    exploring = build_experiment({"experiment": "fig_exploring", "t_max": 1500.0,
+                                  "locked": "exploring", "record_contacts": True},
+                                 "fig_exploring", seeds=1)
+    sweep(exp.run_specs() + locked.run_specs() + exploring.run_specs(), path, workers=2,
+          progress=False)
     return path
 
 
-@pytest.mark.parametrize("name", ["nss_end", "cv", "cvSpread", "disco", "S1", "S2", "S3"])
+@pytest.mark.parametrize("name", ["nss_end", "cv", "cvSpread", "disco", "S1", "S2", "S3",
+                                  "neigh", "xChange", "S4"])
 def test_figure_draws_png_and_pdf(db, tmp_path, name):
     with Store(db, read_only=True) as store:
         paths = draw(name, store, tmp_path)
@@ -30,8 +38,9 @@ def test_figure_draws_png_and_pdf(db, tmp_path, name):
     assert all(p.with_suffix(".pdf").exists() for p in pngs)
 
 
-def test_the_registry_names_every_figure_of_the_paper_section_3():
-    assert {"nss_end", "cv", "cvSpread", "disco", "S1", "S2", "S3"} <= set(FIGURES)
+def test_the_registry_names_every_figure_of_the_paper_sections_2_to_4():
+    assert {"nss_end", "cv", "cvSpread", "disco", "S1", "S2", "S3", "neigh", "xChange",
+            "S4"} <= set(FIGURES)
 
 
 def test_figure_data_add_up(db):

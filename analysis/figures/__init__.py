@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from abm.store import Store  # noqa: E402
-from analysis.figures import naming, nss  # noqa: E402
+from analysis.figures import naming, nss, topology  # noqa: E402
 
 FIGURES: dict[str, Callable[[Store, Path], list[Path]]] = {
     "nss_end": nss.draw_nss_end,
@@ -20,6 +20,9 @@ FIGURES: dict[str, Callable[[Store, Path], list[Path]]] = {
     "S1": naming.draw_s1,
     "S2": naming.draw_s2,
     "S3": naming.draw_s3,
+    "neigh": topology.draw_neigh,
+    "xChange": topology.draw_xchange,
+    "S4": topology.draw_s4,
 }
 
 

@@ -1,0 +1,51 @@
+"""P_Sigma(|N| = n) (MODEL.md 8): exact SQL over contact intervals against per-step sampling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from abm.config import default_config
+from abm.simulation import run
+from abm.store import Store, read_sql_file
+from analysis.trajectories import positions_of
+
+T_FROM, T_TO = 400.0, 1200.0
+
+
+def sampled_distribution(seg: pd.DataFrame, states: np.ndarray) -> pd.DataFrame:
+    """Neighbour counts of every robot at every control step of the window."""
+    times = np.arange(T_FROM, T_TO, 0.1) + 0.05
+    xy = np.array([positions_of(seg, r, times) for r in range(len(states))])  # (n, 2, t)
+    d2 = (xy[:, None, 0] - xy[None, :, 0]) ** 2 + (xy[:, None, 1] - xy[None, :, 1]) ** 2
+    near = d2 < 0.2**2
+    near[np.arange(len(states)), np.arange(len(states))] = False
+    same = states[:, None] == states[None, :]
+    counts = {"all": near.sum(axis=1), "same": (near & same[..., None]).sum(axis=1),
+              "other": (near & ~same[..., None]).sum(axis=1)}
+    rows = []
+    for kind, c in counts.items():
+        values, freq = np.unique(c, return_counts=True)
+        rows += [(kind, int(v), f / c.size) for v, f in zip(values, freq, strict=True)]
+    return pd.DataFrame(rows, columns=["kind", "n", "sampled"])
+
+
+@pytest.mark.parametrize("overrides,states", [
+    ({"locked": "committed", "locked_p": 18}, np.where(np.arange(50) < 18, 1, 2)),
+    ({"locked": "exploring"}, np.zeros(50, dtype=int)),
+])
+def test_neighbourhood_distribution_matches_per_step_sampling(tmp_path, overrides, states):
+    cfg = default_config().replace(t_max=T_TO, record_contacts=True, record_trajectories=True,
+                                   **overrides)
+    result = run(cfg, 2)
+    with Store(tmp_path / "n.duckdb") as store:
+        store.write_run(result.tables)
+        exact = store.query(read_sql_file("neighbourhood.sql"),
+                            {"t_from": T_FROM, "t_to": T_TO})
+    assert exact.groupby("kind").probability.sum().to_numpy() == pytest.approx(1.0)
+    sampled = sampled_distribution(result.tables["segments"].to_pandas(), states)
+    both = exact.merge(sampled, on=["kind", "n"], how="outer").fillna(0.0)
+    assert (both.probability - both.sampled).abs().max() < 0.01
+    # the distribution is not trivial: robots do meet
+    assert exact[(exact.kind == "all") & (exact.n == 0)].probability.iloc[0] < 0.9
