@@ -6,9 +6,9 @@ the source-edge crossing), a source entry the language game wants to hear of, a 
 arrival, the end of a walk batch, abandonment. A committed robot's plan is one round of
 the exploitation loop (source visit, then nest visit): nothing is decided at the source.
 Nothing happens between decisions, so a robot costs one event per decision, not one
-per control step. An external change of commitment (per-step nest interactions) re-plans
-the robot through a SimPy interrupt: the interrupted wait is dropped, so no stale
-decision can ever act.
+per control step. An external change (a commitment changed by per-step nest
+interactions, or a collision-avoidance manoeuvre) re-plans the robot through a SimPy
+interrupt: the interrupted wait is dropped, so no stale decision can ever act.
 """
 
 from __future__ import annotations
@@ -28,9 +28,12 @@ if TYPE_CHECKING:
     from abm.simulation import Simulation
 
 # decision kinds
-CONTINUE, HOMING, DISCOVERY, SOURCE_ENTRY, NEST_ARRIVAL, ABANDON, START_LOOP = range(7)
+(CONTINUE, HOMING, DISCOVERY, SOURCE_ENTRY, NEST_ARRIVAL, ABANDON, START_LOOP,
+ RESUME) = range(8)
 DECISION_NAMES = ("continue", "homing", "discovery", "source_entry", "nest_arrival",
-                  "abandonment", "start_loop")
+                  "abandonment", "start_loop", "resume")
+# what a robot is doing, so that it can resume after a collision-avoidance manoeuvre
+WALKING, HOMING_TRIP, LOOP, TO_NEST = range(4)
 WALK_BATCH = 48  # random-walk steps drawn at once (96 segments; a plan holds 127)
 
 
@@ -63,6 +66,8 @@ class Foraging:
         n = cfg.n_robots
         self.t_home = np.full(n, np.inf)      # when an explorer starts homing
         self.t_abandon = np.full(n, np.inf)   # when a committed robot abandons
+        self.activity = np.full(n, WALKING)
+        self.t_source_visit = np.full(n, np.inf)  # end of the outward leg of the loop
         self.n_decisions = 0
         self.processes: list[simpy.Process] = []
         self.discovery_allowed = cfg.locked == "none"
@@ -88,10 +93,17 @@ class Foraging:
             if i >= len(plan.decisions):
                 raise RuntimeError(f"robot {r}: plan without a final decision")
             t, kind, data = plan.decisions[i]
+            if t < env.now - 1e-9:
+                raise RuntimeError(f"robot {r}: decision {DECISION_NAMES[kind]} at {t} is in "
+                                   f"the past ({env.now})")
             try:
                 yield env.timeout(max(0.0, t - env.now))
-            except simpy.Interrupt:
-                plan, i = self.replan_after_change(r), 0
+            except simpy.Interrupt as interrupt:
+                cause = interrupt.cause
+                if isinstance(cause, tuple) and cause[0] == "avoid":
+                    plan, i = self.avoid(r, cause[1]), 0
+                else:
+                    plan, i = self.replan_after_change(r), 0
                 continue
             self.n_decisions += 1
             new_plan = self.decide(r, kind, t, data)
@@ -100,13 +112,15 @@ class Foraging:
             else:
                 plan, i = new_plan, 0
 
-    def interrupt(self, r: int, cause: str) -> None:
-        """External change of robot ``r``'s commitment: re-plan it now."""
+    def interrupt(self, r: int, cause) -> None:
+        """External change for robot ``r`` (its commitment, or ('avoid', other)): re-plan
+        it now."""
         self.processes[r].interrupt(cause)
 
     # ------------------------------------------------------------------ plans
     def _install(self, r: int, plan: Plan, now: float) -> Plan:
         self.swarm.set_plan(r, plan.segments, now)
+        self.sim.avoidance.on_new_plan(r, now)
         return plan
 
     def initial_plan(self, r: int, x: float, y: float, h: float) -> Plan:
@@ -144,7 +158,9 @@ class Foraging:
         decision = (t_end, CONTINUE, None)
         if self.t_home[r] < t_end:
             uncommitted = self.swarm.state[r] == UNCOMMITTED
-            decision = (float(self.t_home[r]), HOMING if uncommitted else START_LOOP, None)
+            # a homing time that passed during an avoidance manoeuvre acts at once
+            decision = (max(float(self.t_home[r]), t), HOMING if uncommitted else START_LOOP,
+                        None)
         if (self.discovery_allowed and self.swarm.state[r] == UNCOMMITTED
                 and decision[0] > cfg.t_warmup):
             entry = motion.first_entry(seg, self.arena, (SOURCE_A, SOURCE_B),
@@ -154,6 +170,7 @@ class Foraging:
         decision = self._cap_abandonment(r, decision)
         if decision[0] < t_end:
             seg = motion.cut(seg, decision[0])
+        self.activity[r] = WALKING
         return Plan(seg, [decision])
 
     def homing_plan(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
@@ -174,6 +191,7 @@ class Foraging:
                                                 float(run[Y0] + run[VY] * s)))
         if decision[0] < run[T1]:
             seg = motion.cut(seg, decision[0])
+        self.activity[r] = HOMING_TRIP
         return Plan(seg, [decision])
 
     def loop_plan(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
@@ -197,11 +215,66 @@ class Foraging:
         decisions.append(arrival)
         if arrival[0] < seg[-1, T1]:
             seg = motion.cut(seg, arrival[0])
+        self.activity[r] = LOOP
+        self.t_source_visit[r] = float(seg[1, T1]) if len(seg) > 1 else t
         return Plan(seg, decisions)
+
+    def nest_plan(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
+        """A committed robot's return leg alone: to a target point in the nest."""
+        tx, ty = self.target_point(r, NEST, x, y)
+        seg = motion.go_to(t, x, y, h, tx, ty, self.v, self.omega)
+        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), NEST_ARRIVAL, None))
+        if arrival[0] < seg[-1, T1]:
+            seg = motion.cut(seg, arrival[0])
+        self.activity[r] = TO_NEST
+        return Plan(seg, [arrival])
+
+    # ------------------------------------------------------------------ avoidance
+    def avoid(self, r: int, other: int) -> Plan:
+        """Turn away from ``other`` (a heading at a random angle in [pi/2, pi] from the
+        direction to it, on a random side), then go straight for ``avoid_straight_s``;
+        a source crossed on the way counts as usual (MODEL.md 2)."""
+        t = self.env.now
+        x, y, h = self.swarm.pose(r, t)
+        ox, oy, _ = self.swarm.pose(other, t)
+        u = self.target_u[r]
+        bearing = math.atan2(oy - y, ox - x)
+        side = 1.0 if u.next() < 0.5 else -1.0
+        heading = bearing + side * (0.5 * math.pi + 0.5 * math.pi * u.next())
+        turn = float(motion.wrap_angle(heading - h))
+        seg = motion.turn_run(t, x, y, h, turn, self.cfg.avoid_straight_s, self.v, self.omega)
+        decision = (float(seg[-1, T1]), RESUME, None)
+        run = seg[1]
+        if self.swarm.state[r] == UNCOMMITTED and self.discovery_allowed:
+            for source in (SOURCE_A, SOURCE_B):
+                cx, cy = self.centre_xy[source]
+                te = motion.segment_entry(run, cx, cy, self.arena.radius,
+                                          after=self.cfg.t_warmup)
+                if te < decision[0]:
+                    s = te - run[T0]
+                    decision = (te, DISCOVERY, (source, float(run[X0] + run[VX] * s),
+                                                float(run[Y0] + run[VY] * s)))
+        if decision[0] < seg[-1, T1]:
+            seg = motion.cut(seg, decision[0])
+        self.swarm.set_plan(r, seg, t)
+        self.sim.avoidance.on_new_plan(r, t)
+        return Plan(seg, [decision])
+
+    def resume(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
+        """Go on with what the robot was doing before an avoidance manoeuvre."""
+        activity = self.activity[r]
+        if activity == WALKING:
+            return self.walk_plan(r, t, x, y, h, new_trip=False)
+        if activity == HOMING_TRIP:
+            return self.homing_plan(r, t, x, y, h)
+        if activity == LOOP and t < self.t_source_visit[r]:
+            return self.loop_plan(r, t, x, y, h)
+        return self.nest_plan(r, t, x, y, h)
 
     def _cap_abandonment(self, r: int, decision: tuple) -> tuple:
         if self.swarm.state[r] != UNCOMMITTED and self.t_abandon[r] < decision[0]:
-            return (float(self.t_abandon[r]), ABANDON, None)
+            # (an abandonment time that passed during an avoidance manoeuvre acts at once)
+            return (max(float(self.t_abandon[r]), self.env.now), ABANDON, None)
         return decision
 
     def target_point(self, r: int, area: int, x: float, y: float) -> tuple[float, float]:
@@ -244,6 +317,8 @@ class Foraging:
         if kind == ABANDON:
             self.commit(r, UNCOMMITTED, t, "abandonment", -1)
             return self._install(r, self.start_exploring(r, t, x, y, h), t)
+        if kind == RESUME:
+            return self._install(r, self.resume(r, t, x, y, h), t)
         raise ValueError(f"unknown decision {kind}")
 
     def after_nest_visit(self, r: int, t: float, x: float, y: float, h: float) -> Plan:

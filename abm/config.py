@@ -203,7 +203,6 @@ def check_value(key: str, value: Any) -> Any:
 # options of configs/defaults.yaml whose implementation has not landed yet
 _NOT_YET = {
     "game": ("category",),
-    "avoidance": (True,),
 }
 
 

@@ -10,6 +10,7 @@ from typing import Any
 import pyarrow as pa
 import simpy
 
+from abm.avoidance import Avoidance
 from abm.behaviour import Foraging
 from abm.config import Config
 from abm.contacts import contacts_table
@@ -50,6 +51,7 @@ class Simulation:
         self.behaviour = Foraging(self)
         self.nest = NestCommunication(self)
         self.speaking = Speaking(self)
+        self.avoidance = Avoidance(self)
         self.stopped = self.env.event()
         self.t_converged: float | None = None
 
@@ -63,6 +65,20 @@ class Simulation:
         x = self.arena.centres[0, 0] + rng.uniform(-half, half, n)
         y = self.arena.centres[0, 1] + rng.uniform(-half, half, n)
         h = rng.uniform(-math.pi, math.pi, n)
+        if cfg.avoidance:
+            # with bodies, no two robots overlap: redraw a robot too close to an earlier
+            # one (the avoidance distance itself cannot be kept: 50 discs of 0.1 m do not
+            # fit at random in the 0.8 m square)
+            min_d2 = (2.0 * cfg.body_radius) ** 2
+            for r in range(n):
+                for _ in range(10_000):
+                    d2 = (x[:r] - x[r]) ** 2 + (y[:r] - y[r]) ** 2
+                    if not (d2 < min_d2).any():
+                        break
+                    x[r] = self.arena.centres[0, 0] + rng.uniform(-half, half)
+                    y[r] = self.arena.centres[0, 1] + rng.uniform(-half, half)
+                else:
+                    raise ValueError("start_square: too small to place the robots apart")
         return x, y, h
 
     def stop(self) -> None:
@@ -101,6 +117,7 @@ class Simulation:
         self.initial_state = self.swarm.state.copy()  # locked populations start committed
         self.nest.start()
         self.speaking.start()
+        self.avoidance.start()
         self.env.process(self._timer())
         self.env.process(self._snapshots())
         self.env.run(until=self.stopped)

@@ -31,6 +31,7 @@ class Swarm:
         self.plans: list[np.ndarray | None] = [None] * n
         self.plan_state = np.zeros(n, dtype=np.int8)
         self.state = np.zeros(n, dtype=np.int8)
+        self.generation = np.zeros(n, dtype=np.int64)  # plans installed so far, per robot
         self.trajectory_log = trajectory_log  # None: do not keep executed segments
 
     # ----------------------------------------------------------------- plans
@@ -45,6 +46,7 @@ class Swarm:
             self.trajectory_log.append((r, int(self.plan_state[r]), done))
         self.plans[r] = seg
         self.plan_state[r] = self.state[r]
+        self.generation[r] += 1
         C = self.C
         C[:, r, :n] = seg.T
         last = seg[-1]
