@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test bench lint fig-nss fig-cv clean
+.PHONY: help demo test bench lint fig-nss fig-cv fig-topology clean
 
 help:  ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_.-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml
 .venv: $(STAMP)  ## create the virtual environment, install the project with its dev extra
 
 demo: $(STAMP)  ## run the demo experiment (~1 min), print a summary, draw its figures
-	$(BIN)/abm run configs/demo.yaml --workers $(WORKERS) --db results/demo.duckdb
+	$(BIN)/abm run configs/demo.yaml --workers $(WORKERS) --db results/demo.duckdb --replace
 	$(BIN)/abm summary results/demo.duckdb
 	$(BIN)/abm figures results/demo.duckdb --only nss_end,cv,cvSpread,disco --out results/figures/demo
 	@echo "wrote results/demo.duckdb and results/figures/demo/ (query it: $(BIN)/abm query results/demo.duckdb -e 'SELECT * FROM runs LIMIT 5')"
@@ -43,6 +43,12 @@ fig-cv: $(STAMP)  ## paper section 3: 2 games x 2 conditions x 4 P_s x 100 runs,
 	$(BIN)/abm run configs/paper/naming/*.yaml --workers $(WORKERS) --db results/paper/naming.duckdb
 	$(BIN)/abm query results/paper/naming.duckdb cv.sql
 	$(BIN)/abm figures results/paper/naming.duckdb --only cv,cvSpread,disco,S1,S2,S3 --out results/figures
+
+fig-topology: $(STAMP)  ## paper section 4: locked populations (Fig. neigh, ~1 min); Figs. xChange, S4 from the fig-cv runs
+	$(BIN)/abm run configs/paper/neigh.yaml configs/paper/neigh_exploring.yaml --workers $(WORKERS) --db results/paper/neigh.duckdb
+	$(BIN)/abm run configs/paper/naming/*.yaml --workers $(WORKERS) --db results/paper/naming.duckdb
+	$(BIN)/abm figures results/paper/neigh.duckdb --only neigh --out results/figures
+	$(BIN)/abm figures results/paper/naming.duckdb --only xChange,S4 --out results/figures
 
 clean:  ## remove results/ (databases and figures); keeps .venv
 	rm -rf results

@@ -122,11 +122,20 @@ def main(argv: list[str] | None = None) -> int:
                           range(max(2, args.runs // 3))))
     rows.append(bench_run("foraging, trajectories recorded",
                           cfg.replace(record_trajectories=True), range(max(2, args.runs // 3))))
+    rows.append(bench_run("foraging, contacts recorded", cfg.replace(record_contacts=True),
+                          range(args.runs)))
+    rows.append(bench_run("foraging, collision avoidance, 2000 s",
+                          cfg.replace(avoidance=True, t_max=2000.0), range(2)))
     for row in rows:
         print(f"{row['benchmark']:<48} wall {row['wall_s_median']:.3f} s median "
               f"(min {row['wall_s_min']:.3f}, max {row['wall_s_max']:.3f}) | "
               f"{row['events_per_run']:.0f} events, {row['events_per_s'] / 1e3:.0f} k events/s | "
               f"SimPy floor {row['simpy_floor_s']:.3f} s, overhead x{row['overhead_vs_simpy']:.1f}")
+    base = rows[0]["wall_s_median"]
+    contacts = next(r for r in rows if r["benchmark"].startswith("foraging, contacts"))
+    ratio = contacts["wall_s_median"] / base
+    rows.append({"benchmark": "contact recording overhead (same seeds)", "ratio": ratio})
+    print(f"{'contact recording overhead (same seeds)':<48} x{ratio:.2f} the run without contacts")
     if not args.no_scaling:
         condition = bench_condition()
         rows.append(condition)

@@ -46,7 +46,14 @@ def cmd_run(args) -> int:
     specs = [spec for e in experiments for spec in e.run_specs()]
     label = names[0] if len(names) == 1 else f"{len(names)} experiments"
     report = sweep(specs, db, workers=args.workers, dask=args.dask, progress=not args.quiet,
-                   desc=label)
+                   desc=label, replace=args.replace)
+    if report.stale and report.replaced:
+        print(f"deleted {report.stale} runs of these experiments made with other "
+              "configurations", file=sys.stderr)
+    elif report.stale:
+        print(f"warning: {db} also holds {report.stale} runs of these experiments made with "
+              "other configurations (the config changed); they are kept: rerun with --replace "
+              "to delete them", file=sys.stderr)
     state = "interrupted" if report.interrupted else "done"
     print(
         f"{label}: {state}; {report.done} runs written, {report.skipped} already in the "
@@ -152,6 +159,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run on Dask: 'local' starts a LocalCluster, else a scheduler address")
     q.add_argument("--dask-scheduler", dest="dask", help="alias of --dask ADDRESS")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
+    q.add_argument("--replace", action="store_true",
+                   help="delete runs of the same experiments made with other configurations")
     q.set_defaults(fn=cmd_run)
 
     q = sub.add_parser("config", help="print an experiment's resolved configuration")

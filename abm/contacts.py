@@ -77,17 +77,17 @@ def _ragged_arange(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return np.arange(total) + offsets
 
 
-def contact_intervals(tracks: list[np.ndarray], t_end: float, d: float, v: float,
+def contact_intervals(tracks: list[np.ndarray] | _Tracks, t_end: float, d: float, v: float,
                       window: float = 2.0) -> tuple[np.ndarray, ...]:
     """Maximal intervals with two robots within ``d``: arrays (i, j, t_start, t_end), i < j.
 
     Two spans of a pair are apart by a window without contact, so every contact lies
     within one span."""
     empty = tuple(np.empty(0) for _ in range(4))
-    n = len(tracks)
+    data = tracks if isinstance(tracks, _Tracks) else _Tracks(tracks, t_end)
+    n = data.n
     if n < 2 or t_end <= 0:
         return empty
-    data = _Tracks(tracks, t_end)
     grid = np.append(np.arange(0.0, t_end, window), t_end)
     rows = data.grid_index(grid)
     pair_i, pair_j = np.triu_indices(n, k=1)
@@ -113,6 +113,8 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, pair_i: np.nd
     distance bound allows a contact within the window."""
     n = data.n
     n_windows = len(grid) - 1
+    # index of pair (i, i + 1) in the triu_indices order of (pair_i, pair_j)
+    first_pair = np.concatenate(([0], np.cumsum(np.arange(n - 1, 0, -1))))
     codes = []
     for k0 in range(0, n_windows, chunk):
         k1 = min(k0 + chunk + 1, len(grid))
@@ -122,15 +124,21 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, pair_i: np.nd
         # single precision is ample for a bound padded by a micrometre
         x = x.reshape(n, k1 - k0).astype(np.float32)
         y = y.reshape(n, k1 - k0).astype(np.float32)
-        dx = x[pair_i] - x[pair_j]
-        dy = y[pair_i] - y[pair_j]
-        sq = dx * dx + dy * dy  # (pairs, times)
-        # d_k + d_k+1 <= 2 reach needs both ends within 2 reach: test squares first
         limit = np.float32((2.0 * reach + 1e-6) ** 2)
-        near = sq <= limit
-        p, w = np.nonzero(near[:, :-1] & near[:, 1:])
-        ok = np.sqrt(sq[p, w]) + np.sqrt(sq[p, w + 1]) <= 2.0 * reach + 1e-6
-        codes.append(p[ok] * n_windows + (w[ok] + k0))
+        for i in range(n - 1):  # pairs (i, j > i): contiguous slices, no gathers
+            dx = x[i + 1:] - x[i]
+            dy = y[i + 1:] - y[i]
+            sq = dx * dx + dy * dy  # (n - i - 1, times)
+            # d_k + d_k+1 <= 2 reach needs both ends within 2 reach: test squares first
+            near = sq <= limit
+            p, w = np.nonzero(near[:, :-1] & near[:, 1:])
+            if len(p) == 0:
+                continue
+            ok = np.sqrt(sq[p, w]) + np.sqrt(sq[p, w + 1]) <= 2.0 * reach + 1e-6
+            pair = first_pair[i] + p[ok]
+            codes.append(pair * n_windows + (w[ok] + k0))
+    if not codes:
+        return np.empty(0, dtype=np.int64)
     return np.sort(np.concatenate(codes))
 
 
@@ -196,11 +204,12 @@ def _pieces(data: _Tracks, lo, hi, first_i, first_j, inner_i, inner_j):
 def _in_range(data: _Tracks, owner, p0, p1, si, sj, d: float):
     """The sub-interval of each piece [p0, p1] with the two robots within ``d``, where there
     is one: the relative motion dp + dv s is linear, so |dp + dv s| <= d between two roots."""
-    t0, x0, y0, vx, vy = data.t0, data.x0, data.y0, data.vx, data.vy
-    dvx = vx[si] - vx[sj]
-    dvy = vy[si] - vy[sj]
-    px = (x0[si] + vx[si] * (p0 - t0[si])) - (x0[sj] + vx[sj] * (p0 - t0[sj]))
-    py = (y0[si] + vy[si] * (p0 - t0[si])) - (y0[sj] + vy[sj] * (p0 - t0[sj]))
+    vxi, vyi, vxj, vyj = data.vx[si], data.vy[si], data.vx[sj], data.vy[sj]
+    dti, dtj = p0 - data.t0[si], p0 - data.t0[sj]
+    px = (data.x0[si] - data.x0[sj]) + (vxi * dti - vxj * dtj)
+    py = (data.y0[si] - data.y0[sj]) + (vyi * dti - vyj * dtj)
+    dvx = vxi - vxj
+    dvy = vyi - vyj
     a = dvx * dvx + dvy * dvy
     b = px * dvx + py * dvy
     c = px * px + py * py - d * d
@@ -228,28 +237,30 @@ def _join(group: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> tuple[np.n
 
 
 def states_at(commitments: list[tuple], robots: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Commitment state code of each (robot, time) query, from the commitment events."""
-    out = np.zeros(len(robots), dtype=np.int64)
-    by_robot: dict[int, list[tuple[float, int]]] = {}
-    for t_ev, robot, _old, new, _cause, _partner in commitments:
-        by_robot.setdefault(robot, []).append((t_ev, new))
-    for robot, events in by_robot.items():
-        mask = robots == robot
-        if mask.any():
-            times = np.array([e[0] for e in events])
-            states = np.array([0] + [e[1] for e in events])
-            out[mask] = states[np.searchsorted(times, t[mask], side="right")]
-    return out
+    """Commitment state code of each (robot, time) query, from the commitment events
+    (robots start uncommitted)."""
+    if not commitments:
+        return np.zeros(len(robots), dtype=np.int64)
+    ev_t = np.array([c[0] for c in commitments])
+    ev_robot = np.array([c[1] for c in commitments])
+    ev_new = np.array([c[3] for c in commitments])
+    offset = 2.0 * max(float(ev_t.max()), float(t.max()) if len(t) else 0.0) + 10.0
+    keys = ev_robot * offset + ev_t
+    order = np.argsort(keys, kind="stable")
+    keys, ev_robot, ev_new = keys[order], ev_robot[order], ev_new[order]
+    # the last event of the same robot at or before t, if any
+    k = np.searchsorted(keys, robots * offset + t, side="right") - 1
+    valid = (k >= 0) & (ev_robot[np.maximum(k, 0)] == robots)
+    return np.where(valid, ev_new[np.maximum(k, 0)], 0)
 
 
 def contacts_table(log: list, commitments: list[tuple], n_robots: int, t_end: float,
                    d: float, v: float, nest_radius: float,
                    initial_state: np.ndarray) -> dict[str, np.ndarray]:
     """The columns of the contacts table (sql/schema.sql) of one run."""
-    tracks = robot_tracks(log, n_robots)
-    i, j, start, end = contact_intervals(tracks, t_end, d, v)
+    data = _Tracks(robot_tracks(log, n_robots), t_end)
+    i, j, start, end = contact_intervals(data, t_end, d, v)
     i, j = i.astype(np.int64), j.astype(np.int64)
-    data = _Tracks(tracks, t_end)
     xi, yi = data.positions(i, start)
     xj, yj = data.positions(j, start)
     state_i = np.where(initial_state[i] > 0, initial_state[i], states_at(commitments, i, start))

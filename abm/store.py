@@ -137,6 +137,26 @@ class Store:
             con.rollback()
             raise
 
+    def stale_run_ids(self, experiments: set[str], current: set[str]) -> list[str]:
+        """Runs of these experiments that the current configurations no longer produce."""
+        rows = self.con.execute(
+            "SELECT run_id FROM runs WHERE experiment IN (SELECT unnest(?))", [sorted(experiments)]
+        ).fetchall()
+        return sorted(r[0] for r in rows if r[0] not in current)
+
+    def delete_runs(self, run_ids: list[str]) -> None:
+        """Remove runs from every table, in one transaction."""
+        con = self.con
+        con.begin()
+        try:
+            for table in self._run_tables():
+                con.execute(f"DELETE FROM {table} WHERE run_id IN (SELECT unnest(?))",
+                            [run_ids])
+            con.commit()
+        except BaseException:
+            con.rollback()
+            raise
+
     def _run_tables(self) -> list[str]:
         return [r[0] for r in self.con.execute(
             "SELECT table_name FROM duckdb_columns() WHERE column_name = 'run_id'"

@@ -124,11 +124,17 @@ class SweepReport:
     failed: int = 0
     wall_s: float = 0.0
     interrupted: bool = False
+    stale: int = 0
+    replaced: bool = False
 
 
 def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str | None = None,
-          progress: bool = True, desc: str = "runs") -> SweepReport:
-    """Run every spec not yet finished in ``db``; write each result as it arrives."""
+          progress: bool = True, desc: str = "runs", replace: bool = False) -> SweepReport:
+    """Run every spec not yet finished in ``db``; write each result as it arrives.
+
+    Runs of the same experiments that the current configurations no longer produce (the
+    config file changed) are kept and counted as ``stale``, or deleted with ``replace``.
+    """
     from tqdm import tqdm  # the driver's imports: workers never load DuckDB or pandas
 
     from abm.store import Store
@@ -136,9 +142,13 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
     specs = list(specs)
     started = time.perf_counter()
     with Store(db) as store:
+        stale = store.stale_run_ids({s.experiment for s in specs}, {s.run_id for s in specs})
+        if stale and replace:
+            store.delete_runs(stale)
         finished = store.finished_run_ids()
         todo = [s for s in specs if s.run_id not in finished]
-        report = SweepReport(Path(db), len(specs), len(specs) - len(todo))
+        report = SweepReport(Path(db), len(specs), len(specs) - len(todo), stale=len(stale),
+                             replaced=replace and bool(stale))
         if not todo:
             return report
         executor = make_executor(workers, dask)

@@ -49,3 +49,23 @@ def positions_of(segments: pd.DataFrame, robot: int, times) -> tuple[np.ndarray,
     x0, x1 = g.x0.to_numpy()[i], g.x1.to_numpy()[i]
     y0, y1 = g.y0.to_numpy()[i], g.y1.to_numpy()[i]
     return x0 + (x1 - x0) * frac, y0 + (y1 - y0) * frac
+
+
+def nest_segregation(segments: pd.DataFrame, states: np.ndarray, t_from: float, t_to: float,
+                     d_comm: float = 0.2, nest_radius: float = 0.3, step: float = 0.1) -> float:
+    """Share of the control steps that committed robots spend in the nest with no robot of
+    the other population within ``d_comm`` (MODEL.md 4, visit geometry): the paper's
+    count of time steps, sampled on the control-step grid. ``states`` gives each robot's
+    fixed population (1 = A, 2 = B; locked populations)."""
+    times = np.arange(t_from, t_to, step)
+    n = len(states)
+    xy = np.array([positions_of(segments, r, times) for r in range(n)])  # (n, 2, t)
+    inside = xy[:, 0] ** 2 + xy[:, 1] ** 2 < nest_radius**2  # (n, t)
+    committed = states > 0
+    other = (states[:, None] != states[None, :]) & committed[:, None] & committed[None, :]
+    alone = inside.copy()
+    for r in np.flatnonzero(committed):
+        d2 = (xy[:, 0] - xy[r, 0]) ** 2 + (xy[:, 1] - xy[r, 1]) ** 2  # (n, t)
+        alone[r] &= ~((d2 < d_comm**2) & other[r][:, None]).any(axis=0)
+    in_nest = inside[committed].sum()
+    return float(alone[committed].sum() / in_nest) if in_nest else float("nan")

@@ -97,3 +97,20 @@ def test_a_contact_across_many_segments_and_windows_is_one_interval():
         legs.append(straight(k, k + 1.0, p[0], p[1], q[0] - p[0], q[1] - p[1]))
     i, j, start, end = contacts.contact_intervals([a, np.array(legs)], 60.0, D, 0.1)
     assert len(i) == 1 and start[0] == 0.0 and end[0] == pytest.approx(60.0)
+
+
+def test_nest_segregation_counts_other_population_neighbours_in_the_nest():
+    import pandas as pd
+
+    from analysis.trajectories import nest_segregation
+
+    def hold(robot, x, y):
+        return {"robot": robot, "t0": 0.0, "t1": 100.0, "x0": x, "y0": y, "x1": x, "y1": y}
+
+    # robots 0 (A) and 1 (B) together in the nest, robot 2 (A) alone in the nest, robot 3
+    # (B) outside: of the three committed robots in the nest, one is never near the other
+    # population
+    seg = pd.DataFrame([hold(0, 0.0, 0.0), hold(1, 0.1, 0.0), hold(2, -0.25, 0.1),
+                        hold(3, 1.0, 1.0)])
+    share = nest_segregation(seg, np.array([1, 2, 1, 2]), 0.0, 10.0)
+    assert share == pytest.approx(1 / 3)

@@ -99,3 +99,19 @@ def test_seeds_must_be_non_negative(bad_seed_list):
 
     with pytest.raises(ConfigError):
         build_experiment({}, "x", seeds=bad_seed_list)
+
+
+def test_runs_of_a_changed_config_are_reported_and_replaced_on_request(tmp_path):
+    db = tmp_path / "c.duckdb"
+    old = build_experiment({"experiment": "e", "t_max": 300.0}, "e", seeds=2).run_specs()
+    new = build_experiment({"experiment": "e", "t_max": 400.0}, "e", seeds=2).run_specs()
+    sweep_mod.sweep(old, db, progress=False)
+    kept = sweep_mod.sweep(new, db, progress=False)
+    assert kept.stale == 2 and not kept.replaced
+    with Store(db, read_only=True) as store:
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 4
+    replaced = sweep_mod.sweep(new, db, progress=False, replace=True)
+    assert replaced.stale == 2 and replaced.replaced and replaced.skipped == 2
+    with Store(db, read_only=True) as store:
+        assert set(store.query("SELECT t_max FROM runs").t_max) == {400.0}
+        assert store.query("SELECT count(*) AS n FROM snapshots WHERE t > 300").n[0] > 0
