@@ -6,10 +6,10 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test bench lint fig-nss fig-cv fig-topology clean
+.PHONY: help demo test bench lint paper fig-nss fig-cv fig-topology fig-cat clean
 
 help:  ## list the targets
-	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_.-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
+	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_.-]+:.*## / {printf "  make %-13s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "Python >= 3.11 is needed (set PYTHON=...)")'
@@ -20,11 +20,13 @@ $(STAMP): pyproject.toml
 
 .venv: $(STAMP)  ## create the virtual environment, install the project with its dev extra
 
-demo: $(STAMP)  ## run the demo experiment (~1 min), print a summary, draw its figures
-	$(BIN)/abm run configs/demo.yaml --workers $(WORKERS) --db results/demo.duckdb --replace
+demo: $(STAMP)  ## run the demo experiment (~1 min), print a summary, draw its figures, animate a run
+	$(BIN)/abm run configs/demo.yaml configs/demo_replay.yaml --workers $(WORKERS) --db results/demo.duckdb --replace
 	$(BIN)/abm summary results/demo.duckdb
 	$(BIN)/abm figures results/demo.duckdb --only nss_end,cv,cvSpread,disco --out results/figures/demo
-	@echo "wrote results/demo.duckdb and results/figures/demo/ (query it: $(BIN)/abm query results/demo.duckdb -e 'SELECT * FROM runs LIMIT 5')"
+	$(BIN)/abm render results/demo.duckdb --out results/figures/demo/run.gif --every 10
+	@echo "wrote results/demo.duckdb, results/figures/demo/*.png|pdf and results/figures/demo/run.gif"
+	@echo "query it: $(BIN)/abm query results/demo.duckdb -e 'SELECT * FROM runs LIMIT 5'"
 
 test: $(STAMP)  ## run the test suite
 	$(BIN)/pytest
@@ -34,6 +36,9 @@ bench: $(STAMP)  ## benchmark the engine (numbers in the README)
 
 lint: $(STAMP)  ## ruff
 	$(BIN)/ruff check abm analysis tests
+
+paper: $(STAMP)  ## the whole paper: every experiment, figure and results/paper/REPORT.md (QUICK=1: 10 seeds each)
+	$(BIN)/abm paper --workers $(WORKERS) $(if $(QUICK),--quick,)
 
 fig-nss: $(STAMP)  ## paper Fig. nss_end: 100 runs each of strong and weak cross-inhibition
 	$(BIN)/abm run configs/paper/nss_end.yaml --workers $(WORKERS) --db results/paper/nss_end.duckdb
@@ -49,6 +54,10 @@ fig-topology: $(STAMP)  ## paper section 4: locked populations (Fig. neigh, ~1 m
 	$(BIN)/abm run configs/paper/naming/*.yaml --workers $(WORKERS) --db results/paper/naming.duckdb
 	$(BIN)/abm figures results/paper/neigh.duckdb --only neigh --out results/figures
 	$(BIN)/abm figures results/paper/naming.duckdb --only xChange,S4 --out results/figures
+
+fig-cat: $(STAMP)  ## paper section 5: category game, 3 r0 x 4 P_s x 100 runs, Figs. catEvo, catBox, S6
+	$(BIN)/abm run configs/paper/category/*.yaml --workers $(WORKERS) --db results/paper/category.duckdb
+	$(BIN)/abm figures results/paper/category.duckdb --only catEvo,catBox,S6 --out results/figures
 
 clean:  ## remove results/ (databases and figures); keeps .venv
 	rm -rf results

@@ -202,14 +202,15 @@ class Foraging:
         nx, ny = self.target_point(r, NEST, sx, sy)
         seg = motion.go_via(t, x, y, h, [(sx, sy), (nx, ny)], self.v, self.omega)
         decisions = []
-        if self.source_entry_hook is not None and self.game.watches_entries_of(r):
+        if self.source_entry_hook is not None:
             run = seg[1]
             cx, cy = self.arena.centres[source]
             te = motion.segment_entry(run, cx, cy, self.arena.radius)
             if te < run[T1]:
                 s = te - run[T0]
-                decisions.append((te, SOURCE_ENTRY, (source, float(run[X0] + run[VX] * s),
-                                                     float(run[Y0] + run[VY] * s))))
+                ex, ey = float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
+                if self.game.watches_entry(r, source, ex, ey):
+                    decisions.append((te, SOURCE_ENTRY, (source, ex, ey)))
         arrival = self._cap_abandonment(r, (float(seg[-1, T1]), NEST_ARRIVAL, None))
         decisions = [d for d in decisions if d[0] < arrival[0]]
         decisions.append(arrival)
@@ -245,7 +246,17 @@ class Foraging:
         seg = motion.turn_run(t, x, y, h, turn, self.cfg.avoid_straight_s, self.v, self.omega)
         decision = (float(seg[-1, T1]), RESUME, None)
         run = seg[1]
-        if self.swarm.state[r] == UNCOMMITTED and self.discovery_allowed:
+        decisions = []
+        state = int(self.swarm.state[r])
+        if state != UNCOMMITTED and self.source_entry_hook is not None:
+            cx, cy = self.centre_xy[state]
+            te = motion.segment_entry(run, cx, cy, self.arena.radius)
+            if te < decision[0]:
+                s = te - run[T0]
+                ex, ey = float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
+                if self.game.watches_entry(r, state, ex, ey):
+                    decisions.append((te, SOURCE_ENTRY, (state, ex, ey)))
+        if state == UNCOMMITTED and self.discovery_allowed:
             for source in (SOURCE_A, SOURCE_B):
                 cx, cy = self.centre_xy[source]
                 te = motion.segment_entry(run, cx, cy, self.arena.radius,
@@ -258,7 +269,7 @@ class Foraging:
             seg = motion.cut(seg, decision[0])
         self.swarm.set_plan(r, seg, t)
         self.sim.avoidance.on_new_plan(r, t)
-        return Plan(seg, [decision])
+        return Plan(seg, [*decisions, decision])
 
     def resume(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
         """Go on with what the robot was doing before an avoidance manoeuvre."""

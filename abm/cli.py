@@ -139,6 +139,41 @@ def cmd_figures(args) -> int:
     return 0
 
 
+def cmd_paper(args) -> int:
+    from analysis.paper import run_paper
+
+    out = Path(args.out) if args.out else RESULTS / ("paper-quick" if args.quick else "paper")
+    report, path = run_paper(out, quick=args.quick, workers=args.workers, dask=args.dask,
+                             progress=not args.quiet)
+    if report.interrupted:
+        print("interrupted: rerun the same command to resume", file=sys.stderr)
+        return 130
+    print(f"paper: {report.done} runs simulated, {report.skipped} already done, "
+          f"{report.failed} failed -> {path}")
+    return 0
+
+
+def cmd_render(args) -> int:
+    from abm.store import Store
+    from analysis.render import RenderError, render
+
+    with Store(args.db, read_only=True) as store:
+        run_id = args.run
+        if run_id is None:
+            found = store.query("SELECT DISTINCT run_id FROM segments ORDER BY run_id LIMIT 1")
+            if found.empty:
+                raise UsageError(f"{args.db}: no run with recorded trajectories "
+                                 "(record_trajectories: true)")
+            run_id = found.run_id[0]
+        try:
+            path = render(store, run_id, Path(args.out), args.start, args.end, args.every,
+                          args.fps, args.range)
+        except RenderError as exc:
+            raise UsageError(str(exc)) from None
+    print(path)
+    return 0
+
+
 # ---------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="abm", description=__doc__.splitlines()[0])
@@ -187,6 +222,25 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--only", help="comma-separated figure names (default: all)")
     q.add_argument("--out", help="output folder (default results/figures)")
     q.set_defaults(fn=cmd_figures)
+
+    q = sub.add_parser("paper", help="every experiment of the paper, every figure, REPORT.md")
+    q.add_argument("--quick", action="store_true", help="10 seeds per condition")
+    q.add_argument("--workers", type=int, default=2)
+    q.add_argument("--out", help="output folder (default results/paper or results/paper-quick)")
+    q.add_argument("--dask", metavar="local|tcp://HOST:PORT", help="run on Dask")
+    q.add_argument("--quiet", action="store_true", help="no progress bar")
+    q.set_defaults(fn=cmd_paper)
+
+    q = sub.add_parser("render", help="animate one recorded run (GIF, or MP4 with ffmpeg)")
+    q.add_argument("db")
+    q.add_argument("--run", help="run id (default: the first run with trajectories)")
+    q.add_argument("--out", default="results/run.gif", help="output .gif or .mp4")
+    q.add_argument("--start", type=float, help="first frame time (default: end of warm-up)")
+    q.add_argument("--end", type=float, help="last frame time (default: start + 1500 s)")
+    q.add_argument("--every", type=float, default=5.0, help="simulated seconds per frame")
+    q.add_argument("--fps", type=int, default=20, help="frames per second of the animation")
+    q.add_argument("--range", action="store_true", help="draw each robot's communication range")
+    q.set_defaults(fn=cmd_render)
     return p
 
 

@@ -157,6 +157,8 @@ class Config:
     hear_while_speaking: bool = _key(_boolean, "may a speaker hear in the same step")
     stop_at_convergence: bool = _key(_boolean, "stop the run at convergence t*")
     r0: float = _key(_positive, "category game: initial category radius (m)")
+    category_match: str = _key(_choice("centre", "overlap"),
+                               "category game: which hearer categories match a message")
     # locked populations
     locked: str = _key(_choice("none", "committed", "exploring"), "locked populations")
     locked_p: int = _key(_int_at_least(0), "locked committed: |P_A| = locked_p")
@@ -200,16 +202,7 @@ def check_value(key: str, value: Any) -> Any:
     return _CHECKS[key](key, value)
 
 
-# options of configs/defaults.yaml whose implementation has not landed yet
-_NOT_YET = {
-    "game": ("category",),
-}
-
-
 def _check_consistency(values: Mapping[str, Any]) -> None:
-    for key, pending in _NOT_YET.items():
-        if values[key] in pending:
-            raise ConfigError(f"{key}: {values[key]!r} is not implemented yet in this version")
     if values["locked"] == "committed" and values["locked_p"] > values["n_robots"]:
         raise ConfigError(
             f"locked_p: expected an integer in [0, n_robots={values['n_robots']}], "

@@ -42,6 +42,9 @@ p_s: 0.001              # per-step speaking probability
 hear_while_speaking: false   # [choice] a robot does not hear in a step in which it speaks
 stop_at_convergence: true    # stop the run at the convergence instant t*
 r0: 0.3                 # category game: initial category radius
+category_match: centre  # [choice] centre: a hearer's categories containing the received
+                        # prototype centre match (MODEL.md 9); overlap: those overlapping
+                        # the speaker's category disc (a variant, radius sent too)
 
 # --- locked populations (MODEL.md 8) ---
 locked: none            # none | committed | exploring

@@ -14,6 +14,6 @@ SELECT
 FROM snapshots AS s
 JOIN runs AS r USING (run_id)
 WHERE r.status = 'ok'
-  AND r.game = 'none'
+  AND r.game = 'none' AND r.locked = 'none'
   AND list_contains($times, s.t)
 ORDER BY r.p_sigma DESC, r.p_rho, s.t, r.seed;

@@ -36,6 +36,11 @@ CREATE TABLE IF NOT EXISTS runs (
     w_xo DOUBLE,
     w_xx DOUBLE,
     split_at_conv DOUBLE,           -- P_X / (P_O + P_X) at t_conv
+    -- category game (MODEL.md 9); converged and t_conv are the word convergence
+    t_cat_conv DOUBLE,              -- first instant every robot holds one category per source
+    t_word_conv DOUBLE,             -- ... and every category one word, one word per source
+    final_position_error DOUBLE,    -- mean |prototype - associated source centre| at t_end
+    final_radius DOUBLE,            -- mean category radius at t_end
     config_json VARCHAR,            -- the resolved configuration as JSON
     -- configuration keys (configs/defaults.yaml)
     n_robots INTEGER,
@@ -67,6 +72,7 @@ CREATE TABLE IF NOT EXISTS runs (
     hear_while_speaking BOOLEAN,
     stop_at_convergence BOOLEAN,
     r0 DOUBLE,
+    category_match VARCHAR,
     locked VARCHAR,
     locked_p INTEGER,
     snapshot_every_s DOUBLE,
@@ -103,7 +109,12 @@ CREATE TABLE IF NOT EXISTS snapshots (
     n_ps INTEGER,                   -- |P_S| = |(P_A & P_WB) | (P_B & P_WA)|
     polarised BOOLEAN,              -- P_S empty
     matching BOOLEAN,               -- W_X empty and W_O not (NULL when P_A = P_B)
-    complete BOOLEAN                -- |W_O| = 1 and |W_X| = 1 (NULL when P_A = P_B)
+    complete BOOLEAN,               -- |W_O| = 1 and |W_X| = 1 (NULL when P_A = P_B)
+    -- category game
+    n_categories_mean DOUBLE,       -- mean number of categories per robot
+    n_categories_max INTEGER,       -- largest number of categories of one robot
+    position_error DOUBLE,          -- mean |prototype - associated source centre|
+    radius_mean DOUBLE              -- mean category radius
 );
 
 -- Every motion segment (record_trajectories on). Position at t in [t0, t1]:
@@ -134,7 +145,9 @@ CREATE TABLE IF NOT EXISTS games (
     speaker INTEGER NOT NULL,
     hearer INTEGER NOT NULL,
     word BIGINT NOT NULL,
-    outcome VARCHAR NOT NULL,       -- success (known word: collapse) | failure (word added)
+    outcome VARCHAR NOT NULL,       -- success (known word: collapse) | failure (word added);
+                                    -- category game also: created, merge_success,
+                                    -- merge_failure
     speaker_state VARCHAR NOT NULL,
     hearer_state VARCHAR NOT NULL,
     speaker_in_nest BOOLEAN NOT NULL,
@@ -191,4 +204,21 @@ CREATE TABLE IF NOT EXISTS contacts (
     state_j VARCHAR NOT NULL,
     in_nest_i BOOLEAN NOT NULL,     -- whether each robot was inside the nest at t_start
     in_nest_j BOOLEAN NOT NULL
+);
+
+-- Every event of the category game (MODEL.md 9): a category created on source entry
+-- ('created') or by a hearer for a message no category covers ('created_heard'), merged
+-- (the surviving category, with its new disc) and 'absorbed' (a category merged into
+-- another), 'word_added' or 'collapsed' (the naming game on its inventory).
+CREATE TABLE IF NOT EXISTS categories (
+    run_id VARCHAR NOT NULL,
+    t DOUBLE NOT NULL,
+    robot INTEGER NOT NULL,
+    category BIGINT NOT NULL,       -- unique within the run
+    event VARCHAR NOT NULL,
+    x DOUBLE NOT NULL,              -- prototype centre and radius after the event
+    y DOUBLE NOT NULL,
+    radius DOUBLE NOT NULL,
+    source VARCHAR NOT NULL,        -- A | B: the source nearest the centre
+    n_words INTEGER NOT NULL        -- inventory size after the event
 );

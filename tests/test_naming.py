@@ -112,7 +112,7 @@ def test_spatial_creates_only_on_source_entry_with_an_empty_inventory_and_never_
     assert len(g.words) == 1 and g.words[0][3] == 2 and g.words[0][5] == "source_entry"
     g.on_source_entry(0, T + 1, 1, -2.2, 0.0)  # not empty any more: no new word
     assert len(g.words) == 1
-    assert g.watches_entries_of(1) and not g.watches_entries_of(0)
+    assert g.watches_entry(1, 2, 2.2, 0.0) and not g.watches_entry(0, 2, 2.2, 0.0)
     sim.speaking.step(T + 2, [0])
     assert words_of(sim) == [[0], [0]]
 

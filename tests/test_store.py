@@ -17,22 +17,27 @@ from abm.store import Store, StoreBusyError, schema_columns
 
 
 def test_records_write_exactly_the_columns_of_the_schema(tmp_path):
+    """Every table a run writes is in the schema with a subset of its columns, and
+    together the games and options write every column of every table."""
     schema = schema_columns()
-    foraging = run(default_config().replace(t_max=600.0, record_trajectories=True), 0)
-    for name, table in foraging.tables.items():
-        assert name in schema, f"{name} is not in sql/schema.sql"
-        assert set(table.column_names) <= {c for c, _ in schema[name]}, name
-    result = run(default_config().replace(t_max=600.0, record_trajectories=True,
-                                          game="spatial", p_s=0.002), 0)
-    for name, table in result.tables.items():
-        if name != "runs":
-            assert set(table.column_names) == {c for c, _ in schema[name]}, name
-    assert set(result.tables["runs"].column_names) == {c for c, _ in schema["runs"]}
+    base = default_config().replace(t_max=600.0, record_trajectories=True, record_contacts=True)
+    results = [run(base, 0), run(base.replace(game="spatial", p_s=0.002), 0),
+               run(base.replace(game="category", p_s=0.002, p_sigma=0.0), 0)]
+    written: dict[str, set[str]] = {}
+    for result in results:
+        for name, table in result.tables.items():
+            assert name in schema, f"{name} is not in sql/schema.sql"
+            assert set(table.column_names) <= {c for c, _ in schema[name]}, name
+            written.setdefault(name, set()).update(table.column_names)
+    assert set(written) == set(schema)
+    for name, columns in schema.items():
+        assert written[name] == {c for c, _ in columns}, name
     with Store(tmp_path / "s.duckdb") as store:
-        store.write_run(result.tables)
-        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 1
+        for result in results:
+            store.write_run(result.tables)
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 3
         n_seg = store.query("SELECT count(*) AS n FROM segments").n[0]
-        assert n_seg == result.tables["segments"].num_rows
+        assert n_seg == sum(r.tables["segments"].num_rows for r in results)
 
 
 def test_a_run_is_written_whole_or_not_at_all(tmp_path):

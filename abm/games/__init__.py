@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from abm.games.base import LanguageGame
+from abm.games.category import CategoryGame
 from abm.games.naming import ClassicGame, SpatialGame
 
 if TYPE_CHECKING:
@@ -17,6 +18,7 @@ GAMES: dict[str, type[LanguageGame]] = {
     "none": LanguageGame,
     "classic": ClassicGame,
     "spatial": SpatialGame,
+    "category": CategoryGame,
 }
 
 

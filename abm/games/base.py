@@ -24,9 +24,11 @@ class LanguageGame:
     def __init__(self, sim: Simulation) -> None:
         self.sim = sim
 
-    def watches_entries_of(self, robot: int) -> bool:
-        """Whether ``robot``'s next source entry may matter (asked when its trip is
-        planned, so an entry that cannot change anything costs no event)."""
+    def watches_entry(self, robot: int, source: int, x: float, y: float) -> bool:
+        """Whether ``robot`` entering ``source`` at the predicted point ``(x, y)`` may
+        matter. Asked when the trip is planned, so an entry that cannot change anything
+        costs no event: a game answers False only if nothing until the entry can make it
+        matter."""
         return self.wants_source_entries
 
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:

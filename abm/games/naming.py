@@ -236,7 +236,7 @@ class SpatialGame(NamingGame):
     name = "spatial"
     wants_source_entries = True
 
-    def watches_entries_of(self, robot: int) -> bool:
+    def watches_entry(self, robot: int, source: int, x: float, y: float) -> bool:
         return not self.inventory[robot]  # an inventory never empties again
 
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:

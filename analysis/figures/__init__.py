@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from abm.store import Store  # noqa: E402
-from analysis.figures import naming, nss, topology  # noqa: E402
+from analysis.figures import category, naming, nss, topology  # noqa: E402
 
 FIGURES: dict[str, Callable[[Store, Path], list[Path]]] = {
     "nss_end": nss.draw_nss_end,
@@ -23,6 +23,9 @@ FIGURES: dict[str, Callable[[Store, Path], list[Path]]] = {
     "neigh": topology.draw_neigh,
     "xChange": topology.draw_xchange,
     "S4": topology.draw_s4,
+    "catEvo": category.draw_cat_evo,
+    "catBox": category.draw_cat_box,
+    "S6": category.draw_s6,
 }
 
 

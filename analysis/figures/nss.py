@@ -17,7 +17,7 @@ PAPER_TIMES = (1000.0, 2000.0, 6000.0, 12000.0)
 def nss_times(store: Store) -> list[float]:
     """The paper's snapshot times that every foraging-only run reached."""
     t_max = store.query(
-        "SELECT min(t_end) FROM runs WHERE status = 'ok' AND game = 'none'"
+        "SELECT min(t_end) FROM runs WHERE status = 'ok' AND game = 'none' AND locked = 'none'"
     ).iloc[0, 0]
     if t_max is None or pd.isna(t_max):
         return []

@@ -1,0 +1,305 @@
+"""The spatial category game (MODEL.md 9), a second language-game plug-in.
+
+A category is a disc (prototype centre, radius) with an inventory of words, associated
+with the source nearest its centre. A robot entering a source at a point none of its
+categories covers creates one there (radius ``r0``, one new word). A speaker picks one of
+its categories (a committed robot: one of those of its own source, else it is silent; an
+uncommitted robot: any) and broadcasts a word of it with the prototype centre. The
+hearer's categories containing that centre decide: none, it creates one there holding the
+word; one, it plays the naming game on that category's inventory; several, it merges them
+two by two (smallest disc enclosing both, union of the inventories), then plays. (Option
+``category_match: overlap``, a variant: the speaker also sends its category's radius and
+the hearer's categories overlapping that disc match.)
+
+Counts are kept incrementally so that both convergences are known at every instant:
+categories per robot and source, categories holding more than one word, and for each
+source how many of its categories hold each word.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from abm.games.base import LanguageGame
+from abm.geometry import Disc, enclosing_disc
+from abm.motion import SOURCE_A, SOURCE_B
+from abm.streams import Uniforms
+from abm.swarm import STATE_NAMES, UNCOMMITTED
+
+if TYPE_CHECKING:
+    from abm.simulation import Simulation
+
+SOURCES = ("", "A", "B")
+
+
+class Category:
+    """One robot's category: a disc, its words, its associated source."""
+
+    __slots__ = ("id", "robot", "x", "y", "r", "source", "words")
+
+    def __init__(self, cid: int, robot: int, disc: Disc, source: int, words: set[int]) -> None:
+        self.id, self.robot = cid, robot
+        self.x, self.y, self.r = disc
+        self.source = source
+        self.words = words
+
+    def covers(self, x: float, y: float) -> bool:
+        return (x - self.x) ** 2 + (y - self.y) ** 2 <= self.r * self.r + 1e-12
+
+    @property
+    def disc(self) -> Disc:
+        return Disc(self.x, self.y, self.r)
+
+
+class CategoryGame(LanguageGame):
+    """MODEL.md 9, with the counts and convergence times of Figs. catEvo and catBox."""
+
+    name = "category"
+    speaks = True
+    wants_source_entries = True
+
+    def __init__(self, sim: Simulation) -> None:
+        super().__init__(sim)
+        n = sim.config.n_robots
+        self.n = n
+        self.r0 = sim.config.r0
+        self.match_overlap = sim.config.category_match == "overlap"
+        self.u = Uniforms(sim.streams.game)
+        self.cats: list[list[Category]] = [[] for _ in range(n)]
+        self.next_category = 0
+        self.word_rows: list[tuple] = []     # (word, t, creator, source, state, how, key)
+        self.events: list[tuple] = []        # (t, robot, category, event, x, y, r, source, n)
+        self.holders: Counter[int] = Counter()  # word -> categories holding it
+        self.per_source = np.zeros((n, 3), dtype=np.int64)  # categories per robot, source
+        self.ok_robots = 0                   # robots with exactly one category per source
+        self.multi = 0                       # categories with more than one word
+        self.source_words = [Counter(), Counter(), Counter()]  # source -> word -> categories
+        self.t_cat_conv: float | None = None
+        self.t_word_conv: float | None = None
+        # running sums over all categories, for the snapshots (MODEL.md 9)
+        self.n_categories = 0
+        self.sum_radius = 0.0
+        self.sum_error = 0.0
+        self.centres = [tuple(c) for c in sim.arena.centres.tolist()]
+
+    # ------------------------------------------------------------------ bookkeeping
+    def _nearest_source(self, x: float, y: float) -> int:
+        source = self.sim.arena.nearest_source(x, y)
+        if source < 0:  # equidistant: a fair coin
+            source = SOURCE_A if self.u.next() < 0.5 else SOURCE_B
+        return source
+
+    def _ok(self, robot: int) -> int:
+        row = self.per_source[robot]
+        return int(row[SOURCE_A] == 1 and row[SOURCE_B] == 1)
+
+    def _count(self, cat: Category, sign: int) -> None:
+        """Add (+1) or remove (-1) a category from every count."""
+        sx, sy = self.centres[cat.source]
+        self.n_categories += sign
+        self.sum_radius += sign * cat.r
+        self.sum_error += sign * math.hypot(cat.x - sx, cat.y - sy)
+        was_ok = self._ok(cat.robot)
+        self.per_source[cat.robot, cat.source] += sign
+        self.ok_robots += self._ok(cat.robot) - was_ok
+        if len(cat.words) > 1:
+            self.multi += sign
+        words = self.source_words[cat.source]
+        for w in cat.words:
+            self.holders[w] += sign
+            words[w] += sign
+            if self.holders[w] == 0:
+                del self.holders[w]
+            if words[w] == 0:
+                del words[w]
+
+    def _log(self, t: float, cat: Category, event: str) -> None:
+        self.events.append((t, cat.robot, cat.id, event, cat.x, cat.y, cat.r, cat.source,
+                            len(cat.words)))
+
+    def _create(self, robot: int, t: float, x: float, y: float, words: set[int],
+                event: str, source: int | None = None) -> Category:
+        if source is None:
+            source = self._nearest_source(x, y)
+        cat = Category(self.next_category, robot, Disc(x, y, self.r0), source, words)
+        self.next_category += 1
+        self.cats[robot].append(cat)
+        self._count(cat, +1)
+        self._log(t, cat, event)
+        return cat
+
+    def _new_word(self, robot: int, t: float, source: int) -> int:
+        word = len(self.word_rows)
+        self.word_rows.append((word, t, robot, source, int(self.sim.swarm.state[robot]),
+                               "source_entry", self.u.next()))
+        return word
+
+    def _merge(self, matches: list[Category], t: float) -> Category:
+        """Merge categories two by two into the first (by creation order)."""
+        matches.sort(key=lambda c: c.id)
+        into = matches[0]
+        self._count(into, -1)
+        for other in matches[1:]:
+            self._count(other, -1)
+            into.x, into.y, into.r = enclosing_disc(into.disc, other.disc)
+            into.words = into.words | other.words
+            self.cats[other.robot].remove(other)
+            self._log(t, other, "absorbed")
+        into.source = self._nearest_source(into.x, into.y)
+        self._count(into, +1)
+        self._log(t, into, "merged")
+        return into
+
+    def _set_words(self, cat: Category, words: set[int]) -> None:
+        """Replace a category's inventory (its disc and source unchanged)."""
+        source_words = self.source_words[cat.source]
+        holders = self.holders
+        self.multi += (len(words) > 1) - (len(cat.words) > 1)
+        for w in cat.words - words:
+            holders[w] -= 1
+            source_words[w] -= 1
+            if holders[w] == 0:
+                del holders[w]
+            if source_words[w] == 0:
+                del source_words[w]
+        for w in words - cat.words:
+            holders[w] += 1
+            source_words[w] += 1
+        cat.words = words
+
+    def _play(self, cat: Category, word: int, t: float) -> bool:
+        """The naming game on one category's inventory; True on success."""
+        if word in cat.words:
+            if len(cat.words) > 1:
+                self._set_words(cat, {word})
+                self._log(t, cat, "collapsed")
+            return True
+        self._set_words(cat, cat.words | {word})
+        self._log(t, cat, "word_added")
+        return False
+
+    def _check_convergence(self, t: float) -> None:
+        if self.ok_robots != self.n:
+            return
+        if self.t_cat_conv is None:
+            self.t_cat_conv = t
+        if (self.t_word_conv is None and self.multi == 0
+                and len(self.source_words[SOURCE_A]) == 1
+                and len(self.source_words[SOURCE_B]) == 1):
+            self.t_word_conv = t
+            self.sim.on_converged(t)
+
+    # ------------------------------------------------------------------ the game
+    def watches_entry(self, robot: int, source: int, x: float, y: float) -> bool:
+        """An entry point already covered stays covered: a robot's categories only grow
+        (a merge encloses both discs, nothing is ever removed otherwise)."""
+        return not any((x - c.x) ** 2 + (y - c.y) ** 2 <= c.r * c.r + 1e-12
+                       for c in self.cats[robot])
+
+    def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
+        if t <= self.sim.config.t_warmup or any(c.covers(x, y) for c in self.cats[robot]):
+            return
+        category_source = self._nearest_source(x, y)
+        word = self._new_word(robot, t, category_source)
+        self._create(robot, t, x, y, {word}, "created", category_source)
+        self._check_convergence(t)
+
+    def message(self, speaker: int, t: float) -> tuple[int, float, float, float] | None:
+        cats = self.cats[speaker]
+        if not cats:
+            return None
+        state = int(self.sim.swarm.state[speaker])
+        options = cats if state == UNCOMMITTED else [c for c in cats if c.source == state]
+        if not options:
+            return None
+        cat = options[0] if len(options) == 1 else options[self.u.index(len(options))]
+        words = sorted(cat.words)
+        word = words[0] if len(words) == 1 else words[self.u.index(len(words))]
+        return word, cat.x, cat.y, cat.r
+
+    def hear(self, hearer: int, message: tuple[int, float, float, float], speaker: int,
+             t: float) -> tuple[int, str]:
+        word, x, y, r = message
+        if self.match_overlap:  # variant: categories overlapping the speaker's disc
+            matches = [c for c in self.cats[hearer]
+                       if (x - c.x) ** 2 + (y - c.y) ** 2 < (r + c.r) ** 2]
+        else:  # MODEL.md 9: categories containing the received prototype centre
+            matches = [c for c in self.cats[hearer]
+                       if (x - c.x) ** 2 + (y - c.y) ** 2 <= c.r * c.r + 1e-12]
+        if not matches:
+            self._create(hearer, t, x, y, {word}, "created_heard")
+            return word, "created"
+        prefix = ""
+        if len(matches) > 1:
+            cat = self._merge(matches, t)
+            prefix = "merge_"
+        else:
+            cat = matches[0]
+        return word, prefix + ("success" if self._play(cat, word, t) else "failure")
+
+    def end_step(self, t: float) -> None:
+        self._check_convergence(t)
+
+    @property
+    def converged(self) -> bool:
+        return self.t_word_conv is not None
+
+    # ------------------------------------------------------------------ observables
+    def _errors_and_radii(self) -> tuple[float | None, float | None]:
+        """Mean position error |prototype - source centre| and mean radius."""
+        if self.n_categories == 0:
+            return None, None
+        return self.sum_error / self.n_categories, self.sum_radius / self.n_categories
+
+    def snapshot(self, t: float) -> dict[str, Any]:
+        counts = [len(c) for c in self.cats]
+        error, radius = self._errors_and_radii()
+        return {
+            "n_words": len(self.holders),
+            "n_categories_mean": float(np.mean(counts)),
+            "n_categories_max": int(max(counts)),
+            "position_error": error,
+            "radius_mean": radius,
+        }
+
+    def summary(self) -> dict[str, Any]:
+        error, radius = self._errors_and_radii()
+        return {
+            "n_words_created": len(self.word_rows),
+            "converged": self.t_word_conv is not None,
+            "t_conv": self.t_word_conv,
+            "t_cat_conv": self.t_cat_conv,
+            "t_word_conv": self.t_word_conv,
+            "final_position_error": error,
+            "final_radius": radius,
+        }
+
+    def tables(self) -> dict[str, dict[str, Any]]:
+        words = list(zip(*self.word_rows, strict=True)) if self.word_rows else [()] * 7
+        events = list(zip(*self.events, strict=True)) if self.events else [()] * 9
+        return {
+            "words": {
+                "word": np.asarray(words[0], dtype=np.int64),
+                "t_created": np.asarray(words[1], dtype=float),
+                "creator": np.asarray(words[2], dtype=np.int32),
+                "source": [SOURCES[s] for s in words[3]],
+                "creator_state": [STATE_NAMES[s] for s in words[4]],
+                "how": list(words[5]),
+                "tiebreak": np.asarray(words[6], dtype=float),
+            },
+            "categories": {
+                "t": np.asarray(events[0], dtype=float),
+                "robot": np.asarray(events[1], dtype=np.int32),
+                "category": np.asarray(events[2], dtype=np.int64),
+                "event": list(events[3]),
+                "x": np.asarray(events[4], dtype=float),
+                "y": np.asarray(events[5], dtype=float),
+                "radius": np.asarray(events[6], dtype=float),
+                "source": [SOURCES[s] for s in events[7]],
+                "n_words": np.asarray(events[8], dtype=np.int32),
+            },
+        }

@@ -1,0 +1,77 @@
+"""``abm paper`` / ``make paper``: every experiment of MODEL.md 10, every figure, the report.
+
+One resumable sweep over all the paper's experiments into one database, then every
+figure of the registry, then REPORT.md. ``quick`` keeps the first 10 seeds of each
+experiment (a subset of the full sweep's runs: the same run ids).
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+from abm.config import REPO_ROOT, Experiment, load_experiment
+from abm.store import Store
+from abm.sweep import SweepReport, sweep
+from analysis.figures import FIGURES, draw
+from analysis.report import write_report
+
+PAPER_CONFIGS = (
+    "configs/paper/category/*.yaml",  # the longest runs first: fewer idle workers at the end
+    "configs/paper/naming/*.yaml",
+    "configs/paper/nss_end.yaml",
+    "configs/paper/neigh.yaml",
+    "configs/paper/neigh_exploring.yaml",
+)
+QUICK_SEEDS = 10
+
+
+def paper_experiments(quick: bool = False) -> list[Experiment]:
+    """The experiments of MODEL.md 10 (with at most 10 seeds each when ``quick``)."""
+    experiments = []
+    for pattern in PAPER_CONFIGS:
+        for path in sorted(REPO_ROOT.glob(pattern)):
+            exp = load_experiment(path)
+            if quick and len(exp.seeds) > QUICK_SEEDS:
+                exp = Experiment(exp.name, exp.base, exp.grid, exp.seeds[:QUICK_SEEDS],
+                                 exp.description)
+            experiments.append(exp)
+    return experiments
+
+
+def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None = None,
+              progress: bool = True) -> tuple[SweepReport, Path]:
+    """Run the paper's experiments into ``out/paper.duckdb``, draw every figure into
+    ``out/figures`` and write ``out/REPORT.md``."""
+    out.mkdir(parents=True, exist_ok=True)
+    experiments = paper_experiments(quick)
+    specs = [spec for exp in experiments for spec in exp.run_specs()]
+    db = out / "paper.duckdb"
+    started = time.perf_counter()
+    report = sweep(specs, db, workers=workers, dask=dask, progress=progress,
+                   desc="paper (quick)" if quick else "paper")
+    if report.interrupted:
+        return report, db
+    figures = out / "figures"
+    with Store(db, read_only=True) as store:
+        drawn = []
+        for name in FIGURES:
+            try:
+                drawn += draw(name, store, figures)
+            except ValueError as exc:
+                print(f"{name}: not drawn: {exc}")
+        wall = time.perf_counter() - started
+        header = (
+            f"{'Quick look: the first 10 seeds of every condition' if quick else 'Full run'}; "
+            f"{report.total} runs in {len(experiments)} experiment files "
+            f"({report.done} simulated now, {report.skipped} already in the database, "
+            f"{report.failed} failed); sweep, figures and report in {wall / 60:.1f} min "
+            f"({report.wall_s / 60:.1f} min of sweep) on {workers} workers, "
+            f"{platform.platform()}, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC. "
+            f"Database: `{db.name}`; rerunning resumes and skips finished runs."
+        )
+        path = write_report(store, out, figures, header)
+    print(f"{len(drawn)} figure files in {figures}")
+    return report, path

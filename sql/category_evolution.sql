@@ -1,0 +1,22 @@
+-- Figs. catEvo and S6: distinct words and categories per robot over time, averaged over
+-- the category-game runs of each (r0, P_s). A run that stopped at word convergence keeps
+-- its last snapshot (two words, two categories per robot) from then on (ASOF join).
+-- Parameters: $step, the time grid in seconds (e.g. -p step=200).
+WITH cat_runs AS (
+    SELECT run_id, r0, p_s, t_max FROM runs WHERE status = 'ok' AND game = 'category'
+),
+grid AS (
+    SELECT c.run_id, c.r0, c.p_s,
+           unnest(range(0, CAST(c.t_max AS BIGINT) + 1, CAST($step AS BIGINT)))::DOUBLE AS t
+    FROM cat_runs c
+),
+snap AS (
+    SELECT s.run_id, s.t, s.n_words, s.n_categories_mean
+    FROM snapshots s JOIN cat_runs USING (run_id)
+)
+SELECT g.r0, g.p_s, g.t, count(*) AS runs,
+       avg(s.n_words) AS words, avg(s.n_categories_mean) AS categories
+FROM grid g
+ASOF JOIN snap s ON g.run_id = s.run_id AND s.t <= g.t
+GROUP BY ALL
+ORDER BY g.r0, g.p_s, g.t;

@@ -1,0 +1,161 @@
+"""The spatial category game (MODEL.md 9) on constructed scenes, and a small converging run."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from abm.config import default_config
+from abm.geometry import Disc, enclosing_disc
+from abm.motion import SOURCE_A, SOURCE_B
+from abm.simulation import run
+from tests.scenes import scene
+
+T = 500.0
+R0 = 0.3
+A_X, B_X = -2.5, 2.5
+
+
+def game_scene(states, positions=None, **config):
+    positions = positions or [(0.0, 0.0)] * len(states)
+    sim = scene(positions, states=states, game="category", r0=R0, p_sigma=0.0, **config)
+    return sim, sim.game
+
+
+def give(game, robot, x, y, words, r=R0):
+    """A category of ``robot`` centred at (x, y) holding ``words``."""
+    cat = game._create(robot, 0.0, x, y, set(words), "created")
+    if r != R0:
+        game._count(cat, -1)
+        cat.r = r
+        game._count(cat, +1)
+    return cat
+
+
+def test_a_hearer_with_no_matching_category_creates_one_there():
+    sim, g = game_scene([1, 1])
+    give(g, 1, 2.0, 0.0, [7])  # far from the received centre
+    word, outcome = g.hear(1, (5, A_X + 0.1, 0.0, R0), 0, T)
+    assert (word, outcome) == (5, "created")
+    new = g.cats[1][-1]
+    assert (new.x, new.y, new.r, new.words, new.source) == (A_X + 0.1, 0.0, R0, {5}, SOURCE_A)
+
+
+def test_one_matching_category_plays_the_naming_game_on_its_inventory():
+    sim, g = game_scene([1, 1])
+    cat = give(g, 1, A_X, 0.0, [3, 4])
+    assert g.hear(1, (3, A_X + 0.1, 0.05, R0), 0, T) == (3, "success")
+    assert cat.words == {3} and len(g.cats[1]) == 1
+    assert g.hear(1, (9, A_X, 0.0, R0), 0, T) == (9, "failure")
+    assert cat.words == {3, 9}
+
+
+def test_several_matching_categories_merge_two_by_two_then_play():
+    sim, g = game_scene([1, 1])
+    c1 = give(g, 1, A_X - 0.1, 0.0, [1])
+    c2 = give(g, 1, A_X + 0.1, 0.0, [2])
+    c3 = give(g, 1, A_X, 0.15, [3])
+    far = give(g, 1, B_X, 0.0, [4])
+    expected = enclosing_disc(enclosing_disc(c1.disc, c2.disc), c3.disc)
+    word, outcome = g.hear(1, (2, A_X, 0.05, R0), 0, T)
+    assert (word, outcome) == (2, "merge_success")
+    assert [c.id for c in g.cats[1]] == [c1.id, far.id]  # merged into the first, by id
+    merged = g.cats[1][0]
+    assert merged.disc == pytest.approx(expected)
+    assert merged.words == {2}  # union {1, 2, 3}, then collapsed on the known word 2
+    # a new category inside the merged one: hearing an unknown word there merges and adds
+    give(g, 1, A_X + 0.05, 0.0, [8])
+    assert g.hear(1, (6, A_X + 0.02, 0.0, R0), 0, T) == (6, "merge_failure")
+    assert g.cats[1][0].words == {2, 6, 8} and len(g.cats[1]) == 2
+
+
+def test_a_committed_speaker_speaks_only_of_its_own_source():
+    sim, g = game_scene([1, 0])
+    give(g, 0, B_X, 0.0, [1])
+    assert g.message(0, T) is None  # committed to A, only a B category: silent
+    give(g, 0, A_X, 0.0, [2])
+    for _ in range(50):
+        word, x, y, r = g.message(0, T)
+        assert word == 2 and x == A_X and r == R0
+    give(g, 1, B_X, 0.0, [3])
+    give(g, 1, A_X, 0.0, [4])
+    spoken = {g.message(1, T)[0] for _ in range(200)}  # uncommitted: any category
+    assert spoken == {3, 4}
+
+
+def test_source_entry_creates_a_category_only_at_uncovered_points_after_warmup():
+    sim, g = game_scene([1])
+    g.on_source_entry(0, 100.0, SOURCE_A, A_X + 0.3, 0.0)  # warm-up: nothing
+    assert g.cats[0] == []
+    g.on_source_entry(0, T, SOURCE_A, A_X + 0.3, 0.0)
+    assert len(g.cats[0]) == 1 and g.cats[0][0].r == R0
+    g.on_source_entry(0, T + 1, SOURCE_A, A_X + 0.3, 0.1)  # covered: nothing new
+    assert len(g.cats[0]) == 1 and len(g.word_rows) == 1
+    g.on_source_entry(0, T + 2, SOURCE_A, A_X - 0.3, 0.0)  # uncovered: a second one
+    assert len(g.cats[0]) == 2 and len(g.word_rows) == 2
+    assert g.watches_entry(0, SOURCE_A, A_X, 0.3)  # not covered yet
+    assert not g.watches_entry(0, SOURCE_A, A_X + 0.3, 0.05)  # covered: no event needed
+
+
+def test_convergence_needs_one_category_per_source_then_one_word_per_source():
+    sim, g = game_scene([1, 2, 1])
+    for r in range(3):
+        give(g, r, A_X, 0.0, [1])
+        give(g, r, B_X, 0.0, [2] if r else [2, 5])
+    g.end_step(T)
+    assert g.t_cat_conv == T and g.t_word_conv is None  # robot 0's B category has 2 words
+    g.hear(0, (2, B_X, 0.0, R0), 1, T + 1)
+    g.end_step(T + 1)
+    assert g.t_word_conv == T + 1 and g.converged
+    extra = give(g, 2, A_X + 0.25, 0.0, [1])  # a later extra category: times stay first
+    g.end_step(T + 2)
+    assert g.t_cat_conv == T and extra.source == SOURCE_A
+
+
+def test_snapshot_counts_and_geometry():
+    sim, g = game_scene([1, 2])
+    give(g, 0, A_X + 0.1, 0.0, [1])
+    give(g, 1, B_X, 0.2, [2, 3])
+    give(g, 1, A_X, 0.0, [1])
+    snap = g.snapshot(T)
+    assert snap["n_words"] == 3
+    assert snap["n_categories_mean"] == 1.5 and snap["n_categories_max"] == 2
+    assert snap["position_error"] == pytest.approx((0.1 + 0.2 + 0.0) / 3)
+    assert snap["radius_mean"] == pytest.approx(R0)
+
+
+def test_a_small_swarm_converges_on_two_categories_and_two_words():
+    cfg = default_config().replace(game="category", n_robots=20, p_sigma=0.0, p_s=0.002,
+                                   r0=0.4, t_max=30000.0)
+    result = run(cfg, 0)
+    s = result.summary
+    assert s["converged"] and s["t_cat_conv"] <= s["t_word_conv"] == s["t_end"]
+    assert 0 < s["final_position_error"] < 0.3 and s["final_radius"] >= 0.4
+    last = result.tables["snapshots"].to_pandas().iloc[-1]
+    assert last.n_words == 2 and last.n_categories_mean == 2.0
+    events = result.tables["categories"].to_pandas()
+    assert {"created", "word_added", "collapsed"} <= set(events.event)
+    games = result.tables["games"].to_pandas()
+    dist = [math.hypot(r.speaker_x - r.hearer_x, r.speaker_y - r.hearer_y)
+            for r in games.itertuples()]
+    assert max(dist) < 0.2
+
+
+def test_enclosing_disc_is_used_for_merges():
+    assert enclosing_disc(Disc(0, 0, 1), Disc(3, 0, 1)) == Disc(1.5, 0, 2.5)
+
+
+def test_the_category_game_uses_both_sources_ids():
+    assert (SOURCE_A, SOURCE_B) == (1, 2)
+
+
+def test_the_overlap_variant_matches_categories_overlapping_the_speakers_disc():
+    sim, g = game_scene([1, 1], category_match="overlap")
+    near = give(g, 1, A_X + 0.5, 0.0, [1])  # 0.5 from the centre: overlaps a 0.3 disc
+    give(g, 1, A_X + 0.7, 0.0, [2])  # 0.7 away: no overlap with radius 0.3 + 0.3
+    assert g.hear(1, (1, A_X, 0.0, R0), 0, T) == (1, "success")
+    assert near.words == {1} and len(g.cats[1]) == 2
+    sim2, g2 = game_scene([1, 1])  # MODEL.md: the centre is not inside: a new category
+    give(g2, 1, A_X + 0.5, 0.0, [1])
+    assert g2.hear(1, (1, A_X, 0.0, R0), 0, T) == (1, "created")

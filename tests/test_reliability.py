@@ -1,0 +1,139 @@
+"""Sweeps under stress: killed mid-way, two writers, failing workers, Dask (issue: the whole
+paper in one command)."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from abm.config import build_experiment
+from abm.store import Store
+from abm.sweep import sweep
+
+REPO = Path(__file__).resolve().parent.parent
+TABLES = ("runs", "commitment_events", "snapshots", "games", "words", "word_events")
+
+
+def write_config(path: Path, seeds: int = 12) -> Path:
+    path.write_text(
+        "experiment: stress\n"
+        f"seeds: {seeds}\n"
+        "game: spatial\n"
+        "p_s: 0.002\n"
+        "t_max: 1500\n"
+        "grid:\n  p_sigma: [0.7, 0.1]\n"
+    )
+    return path
+
+
+def dump(db: Path) -> dict[str, pd.DataFrame]:
+    with Store(db, read_only=True) as store:
+        out = {}
+        for table in TABLES:
+            df = store.query(f"SELECT * FROM {table}")
+            df = df.drop(columns=[c for c in ("wall_s",) if c in df.columns])
+            out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
+        return out
+
+
+def abm(*args: str, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "abm.cli", *args], cwd=REPO,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True, **kwargs)
+
+
+def wait_for_runs(proc: subprocess.Popen, total: int, at_least: int, timeout: float = 120):
+    """Read the progress bar until it shows ``at_least`` finished runs."""
+    seen = b""
+    deadline = time.monotonic() + timeout
+    pattern = re.compile(rb"(\d+)/%d" % total)
+    while time.monotonic() < deadline:
+        chunk = os.read(proc.stderr.fileno(), 4096)
+        if not chunk:
+            break
+        seen += chunk
+        counts = [int(m) for m in pattern.findall(seen)]
+        if counts and max(counts) >= at_least:
+            return max(counts)
+    raise AssertionError(f"the sweep never reached {at_least} runs: {seen[-300:]!r}")
+
+
+def test_a_killed_sweep_resumes_to_the_same_database(tmp_path):
+    config = write_config(tmp_path / "stress.yaml")
+    killed = tmp_path / "killed.duckdb"
+    proc = abm("run", str(config), "--db", str(killed), "--workers", "2")
+    done = wait_for_runs(proc, 24, at_least=4)
+    os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, mid-run
+    proc.wait()
+    assert done < 24
+    with Store(killed, read_only=True) as store:  # every finished run is there, whole
+        partial = store.query("SELECT count(*) AS n FROM runs").n[0]
+    assert partial >= 4
+    rerun = subprocess.run([sys.executable, "-m", "abm.cli", "run", str(config), "--db",
+                            str(killed), "--workers", "2", "--quiet"], cwd=REPO,
+                           capture_output=True, text=True)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"{partial} already in the database" in rerun.stdout
+    whole = tmp_path / "whole.duckdb"
+    sweep(build_experiment({"experiment": "stress", "game": "spatial", "p_s": 0.002,
+                            "t_max": 1500.0, "grid": {"p_sigma": [0.7, 0.1]}},
+                           "stress", seeds=12).run_specs(), whole, workers=1, progress=False)
+    a, b = dump(killed), dump(whole)
+    assert len(a["runs"]) == 24 and a["runs"].run_id.is_unique
+    for table in TABLES:
+        pd.testing.assert_frame_equal(a[table], b[table], check_exact=True)
+
+
+def test_a_second_sweep_on_the_same_database_gets_a_clear_error(tmp_path):
+    config = write_config(tmp_path / "stress.yaml", seeds=30)
+    db = tmp_path / "busy.duckdb"
+    first = abm("run", str(config), "--db", str(db), "--workers", "1")
+    try:
+        wait_for_runs(first, 60, at_least=1)
+        second = subprocess.run([sys.executable, "-m", "abm.cli", "run", str(config), "--db",
+                                 str(db), "--quiet"], cwd=REPO, capture_output=True, text=True)
+        assert second.returncode == 2
+        assert "in use by another process" in second.stderr
+        assert len(second.stderr.strip().splitlines()) == 1
+    finally:
+        os.killpg(first.pid, signal.SIGKILL)
+        first.wait()
+    with Store(db, read_only=True) as store:  # not corrupted
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] >= 1
+
+
+def test_a_run_that_raises_in_a_worker_is_recorded_as_failed(tmp_path):
+    # with bodies kept apart, 50 robots cannot start in a square of side 0: the run raises
+    bad = build_experiment({"experiment": "bad", "avoidance": True, "start_square": 0.0,
+                            "t_max": 300.0}, "bad", seeds=1).run_specs()
+    good = build_experiment({"experiment": "good", "t_max": 300.0}, "good", seeds=2).run_specs()
+    db = tmp_path / "f.duckdb"
+    report = sweep(good + bad, db, workers=2, progress=False)
+    assert (report.done, report.failed) == (2, 1)
+    with Store(db, read_only=True) as store:
+        failed = store.query("SELECT * FROM runs WHERE status = 'failed'")
+    assert failed.experiment.tolist() == ["bad"]
+    assert "ValueError: start_square: too small to place the robots apart" in failed.error[0]
+
+
+@pytest.mark.parametrize("workers,dask", [(1, None), (2, None), (2, "local")])
+def test_results_are_identical_with_1_2_and_dask_workers(tmp_path, workers, dask):
+    specs = build_experiment({"experiment": "same", "game": "classic", "p_s": 0.002,
+                              "t_max": 1200.0, "grid": {"p_sigma": [0.7, 0.1]}},
+                             "same", seeds=3).run_specs()
+    reference = tmp_path / "ref.duckdb"
+    sweep(specs, reference, workers=1, progress=False)
+    db = tmp_path / "other.duckdb"
+    report = sweep(list(reversed(specs)), db, workers=workers, dask=dask, progress=False)
+    assert report.done == len(specs)
+    a, b = dump(reference), dump(db)
+    for table in TABLES:
+        pd.testing.assert_frame_equal(a[table], b[table], check_exact=True)
