@@ -35,6 +35,7 @@ DECISION_NAMES = ("continue", "homing", "discovery", "source_entry", "nest_arriv
 # what a robot is doing, so that it can resume after a collision-avoidance manoeuvre
 WALKING, HOMING_TRIP, LOOP, TO_NEST = range(4)
 WALK_BATCH = 48  # random-walk steps drawn at once (96 segments; a plan holds 127)
+MAX_PLAN_ROWS = 124  # a chained loop plan stays below PLAN_SLOTS (4 rows per round)
 
 
 @dataclass
@@ -67,7 +68,7 @@ class Foraging:
         self.t_home = np.full(n, np.inf)      # when an explorer starts homing
         self.t_abandon = np.full(n, np.inf)   # when a committed robot abandons
         self.activity = np.full(n, WALKING)
-        self.t_source_visit = np.full(n, np.inf)  # end of the outward leg of the loop
+        self.loop_plans: list[np.ndarray | None] = [None] * n  # the current loop plan
         self.n_decisions = 0
         self.processes: list[simpy.Process] = []
         self.discovery_allowed = cfg.locked == "none"
@@ -179,7 +180,7 @@ class Foraging:
         tx, ty = self.target_point(r, NEST, x, y)
         seg = motion.go_to(t, x, y, h, tx, ty, self.v, self.omega)
         run = seg[1]
-        decision = (float(run[T1]), NEST_ARRIVAL, None)
+        decision = (float(run[T1]), NEST_ARRIVAL, self.sim.nest.will_read(r, float(run[T1])))
         if self.discovery_allowed:
             radius = self.arena.radius
             for source in (SOURCE_A, SOURCE_B):
@@ -195,36 +196,46 @@ class Foraging:
         return Plan(seg, [decision])
 
     def loop_plan(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
-        """One round of the exploitation loop: a target point in the robot's source (the
-        source visit), then one in the nest (the nest visit, the next decision)."""
+        """Rounds of the exploitation loop: a target point in the robot's source (a source
+        visit), then one in the nest (a nest visit). A nest visit without a read changes
+        nothing, so rounds are chained until the first visit with a read (or the plan is
+        full): that visit is the next decision."""
         source = int(self.swarm.state[r])
-        sx, sy = self.target_point(r, source, x, y)
-        nx, ny = self.target_point(r, NEST, sx, sy)
-        seg = motion.go_via(t, x, y, h, [(sx, sy), (nx, ny)], self.v, self.omega)
+        points: list[tuple[float, float]] = []
+        px, py = x, y
+        reads = False
+        while not reads and 2 * len(points) + 4 < MAX_PLAN_ROWS:
+            sx, sy = self.target_point(r, source, px, py)
+            nx, ny = self.target_point(r, NEST, sx, sy)
+            points += [(sx, sy), (nx, ny)]
+            px, py = nx, ny
+            reads = self.sim.nest.will_read(r, t)  # loops only run after warm-up
+        seg = motion.go_via(t, x, y, h, points, self.v, self.omega)
         decisions = []
         if self.source_entry_hook is not None:
-            run = seg[1]
-            cx, cy = self.arena.centres[source]
-            te = motion.segment_entry(run, cx, cy, self.arena.radius)
-            if te < run[T1]:
-                s = te - run[T0]
-                ex, ey = float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
-                if self.game.watches_entry(r, source, ex, ey):
-                    decisions.append((te, SOURCE_ENTRY, (source, ex, ey)))
-        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), NEST_ARRIVAL, None))
+            cx, cy = self.centre_xy[source]
+            for run in seg[1::4]:  # the outward straight run of every round
+                te = motion.segment_entry(run, cx, cy, self.arena.radius)
+                if te < run[T1]:
+                    s = te - run[T0]
+                    ex, ey = float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
+                    if self.game.watches_entry(r, source, ex, ey):
+                        decisions.append((te, SOURCE_ENTRY, (source, ex, ey)))
+        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), NEST_ARRIVAL, reads))
         decisions = [d for d in decisions if d[0] < arrival[0]]
         decisions.append(arrival)
         if arrival[0] < seg[-1, T1]:
             seg = motion.cut(seg, arrival[0])
         self.activity[r] = LOOP
-        self.t_source_visit[r] = float(seg[1, T1]) if len(seg) > 1 else t
+        self.loop_plans[r] = seg
         return Plan(seg, decisions)
 
     def nest_plan(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
         """A committed robot's return leg alone: to a target point in the nest."""
         tx, ty = self.target_point(r, NEST, x, y)
         seg = motion.go_to(t, x, y, h, tx, ty, self.v, self.omega)
-        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), NEST_ARRIVAL, None))
+        reads = self.sim.nest.will_read(r, float(seg[-1, T1]))
+        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), NEST_ARRIVAL, reads))
         if arrival[0] < seg[-1, T1]:
             seg = motion.cut(seg, arrival[0])
         self.activity[r] = TO_NEST
@@ -278,9 +289,16 @@ class Foraging:
             return self.walk_plan(r, t, x, y, h, new_trip=False)
         if activity == HOMING_TRIP:
             return self.homing_plan(r, t, x, y, h)
-        if activity == LOOP and t < self.t_source_visit[r]:
+        if activity == LOOP and self._outward(r, t):
             return self.loop_plan(r, t, x, y, h)
         return self.nest_plan(r, t, x, y, h)
+
+    def _outward(self, r: int, t: float) -> bool:
+        """Whether, at ``t``, robot ``r``'s loop plan had it heading for its source."""
+        seg = self.loop_plans[r]
+        ends = seg[1::2, T1]  # ends of the straight runs: source, nest, source, ...
+        k = int(np.searchsorted(ends, t, side="right"))
+        return k % 2 == 0 and k < len(ends)
 
     def _cap_abandonment(self, r: int, decision: tuple) -> tuple:
         if self.swarm.state[r] != UNCOMMITTED and self.t_abandon[r] < decision[0]:
@@ -323,7 +341,7 @@ class Foraging:
             self.source_entry_hook(r, t, source, ex, ey)
             return None
         if kind == NEST_ARRIVAL:
-            self.sim.nest.visit_end(r, t)
+            self.sim.nest.visit_end(r, t, data)
             return self._install(r, self.after_nest_visit(r, t, x, y, h), t)
         if kind == ABANDON:
             self.commit(r, UNCOMMITTED, t, "abandonment", -1)

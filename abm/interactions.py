@@ -61,13 +61,21 @@ class NestCommunication:
         return np.flatnonzero(near)
 
     # ------------------------------------------------------------------ per visit
-    def visit_end(self, r: int, t: float) -> None:
-        """End of robot ``r``'s nest visit (scheme per_visit): maybe read one message."""
-        if not self.active or self.cfg.interaction != "per_visit" or t < self.cfg.t_warmup:
+    def will_read(self, r: int, t_visit: float) -> bool:
+        """Whether robot ``r`` reads a message at the end of a nest visit at ``t_visit``
+        (scheme per_visit, probability p_read). Drawn when the visit is planned: a visit
+        without a read changes nothing, so a committed robot's loops run on without a
+        decision until the next visit with a read."""
+        if not self.active or self.cfg.interaction != "per_visit" or t_visit < self.cfg.t_warmup:
+            return False
+        return self.sim.streams.decision[r].next() < self.cfg.p_read
+
+    def visit_end(self, r: int, t: float, reads: bool) -> None:
+        """End of robot ``r``'s nest visit: if it reads (``will_read``), it reads one
+        message of a robot inside the nest within range, chosen uniformly."""
+        if not reads:
             return
         u = self.sim.streams.decision[r]
-        if u.next() >= self.cfg.p_read:
-            return
         x, y = self.sim.swarm.positions(t)
         senders = self.nest_neighbours(r, x, y)
         if len(senders) == 0:

@@ -8,6 +8,7 @@ file holds every finished run whole and no partial one.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import re
 from collections.abc import Mapping
@@ -74,7 +75,7 @@ class Store:
 
     def _connect(self, read_only: bool) -> duckdb.DuckDBPyConnection:
         try:
-            return duckdb.connect(str(self.path), read_only=read_only)
+            con = duckdb.connect(str(self.path), read_only=read_only)
         except duckdb.IOException as exc:
             text = str(exc)
             if "lock" in text.lower():
@@ -85,6 +86,11 @@ class Store:
                     "wait for it to finish or use another --db"
                 ) from None
             raise StoreError(f"{self.path}: cannot open the database: {text}") from None
+        # no progress bar in the middle of output (in Jupyter DuckDB refuses to change the
+        # setting without ipywidgets: its default is kept there)
+        with contextlib.suppress(duckdb.Error):
+            con.execute("SET enable_progress_bar = false")
+        return con
 
     def _missing_columns(self) -> list[tuple[str, str, str]]:
         """(table, column, type) of the schema that the file lacks."""

@@ -28,6 +28,8 @@ class Swarm:
         self.C[T1] = np.inf
         self._rows = np.arange(n)
         self._len = np.zeros(n, dtype=np.int64)  # slots in use, the final-pose slot included
+        self._at = np.zeros(n, dtype=np.int64)  # active slot at the last query
+        self._last_query = -np.inf
         self.plans: list[np.ndarray | None] = [None] * n
         self.plan_state = np.zeros(n, dtype=np.int8)
         self.state = np.zeros(n, dtype=np.int8)
@@ -57,6 +59,7 @@ class Swarm:
         if old_len > n + 1:
             C[T1, r, n + 1:old_len] = np.inf
         self._len[r] = n + 1
+        self._at[r] = 0
 
     def flush(self, now: float) -> None:
         """Keep every robot's plan up to ``now`` in the trajectory log (end of run)."""
@@ -70,8 +73,19 @@ class Swarm:
     # ----------------------------------------------------------------- queries
     def _active(self, t: float) -> np.ndarray:
         """Each robot's segment at ``t``, as columns ``(N_COLUMNS, n)``: the first slot
-        ending at or after ``t`` (slots past a plan are inf-padded, so one exists)."""
-        return self.C[:, self._rows, np.argmax(self.C[T1] >= t, axis=1)]
+        ending at or after ``t`` (slots past a plan are inf-padded, so one exists).
+
+        Queries never go back in time, so each robot's slot of the last query is kept and
+        only robots whose segment has ended since are searched again."""
+        at = self._at
+        if t < self._last_query:  # a query back in time (analysis code): search afresh
+            at[:] = 0
+        self._last_query = t
+        t1 = self.C[T1]
+        stale = np.flatnonzero(t1[self._rows, at] < t)
+        if len(stale):
+            at[stale] = np.argmax(t1[stale] >= t, axis=1)
+        return self.C[:, self._rows, at]
 
     def positions(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Positions of all robots at time ``t`` (not before their plans' starts)."""

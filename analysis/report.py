@@ -32,7 +32,9 @@ class Finding:
 def _markdown(df: pd.DataFrame, digits: int = 2) -> str:
     df = df.copy()
     for col in df.columns:
-        if pd.api.types.is_float_dtype(df[col]):
+        if col in ("p_s", "r0", "p_sigma", "t", "split_bin"):  # parameters: as given
+            df[col] = df[col].map(lambda v: f"{v:g}")
+        elif pd.api.types.is_float_dtype(df[col]):
             df[col] = df[col].map(lambda v: "" if pd.isna(v) else f"{v:.{digits}f}")
     header = "| " + " | ".join(str(c) for c in df.columns) + " |"
     rule = "|" + "|".join("---" for _ in df.columns) + "|"

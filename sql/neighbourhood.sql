@@ -9,49 +9,48 @@ WITH win AS (
     SELECT CAST($t_from AS DOUBLE) AS t_from, CAST($t_to AS DOUBLE) AS t_to
 ),
 runs_in AS (
-    SELECT r.run_id, r.locked, r.locked_p, r.visit, r.n_robots
-    FROM runs r
-    WHERE r.status = 'ok' AND r.record_contacts
+    SELECT run_id, locked, locked_p, visit, n_robots
+    FROM runs WHERE status = 'ok' AND record_contacts
 ),
-ends AS (  -- every contact clipped to the window, seen from both of its robots
-    SELECT c.run_id, robot, c.state_i = c.state_j AS same,
+clipped AS (
+    SELECT c.run_id, c.robot_i, c.robot_j, (c.state_i = c.state_j)::INT AS same,
            greatest(c.t_start, w.t_from) AS t0, least(c.t_end, w.t_to) AS t1
-    FROM contacts c, win w,
-         (SELECT 1 AS side UNION ALL SELECT 2) s,
-         LATERAL (SELECT CASE WHEN s.side = 1 THEN c.robot_i ELSE c.robot_j END AS robot)
+    FROM contacts c, win w
     WHERE c.t_end > w.t_from AND c.t_start < w.t_to
 ),
-steps AS (  -- +1 at a contact's start, -1 at its end, 0 at the window's bounds
-    SELECT run_id, robot, t0 AS t, 1 AS d_all, same::INT AS d_same, (NOT same)::INT AS d_other
-    FROM ends
-    UNION ALL
-    SELECT run_id, robot, t1, -1, -(same::INT), -((NOT same)::INT) FROM ends
-    UNION ALL
-    SELECT r.run_id, rb.robot, b.t, 0, 0, 0
+steps AS (  -- +1 at a contact's start, -1 at its end, for both of its robots
+    SELECT run_id, robot_i AS robot, t0 AS t, 1 AS d_all, same AS d_same FROM clipped
+    UNION ALL SELECT run_id, robot_j, t0, 1, same FROM clipped
+    UNION ALL SELECT run_id, robot_i, t1, -1, -same FROM clipped
+    UNION ALL SELECT run_id, robot_j, t1, -1, -same FROM clipped
+    UNION ALL  -- the window's bounds, so that time without neighbours counts too
+    SELECT r.run_id, rb.robot, b.t, 0, 0
     FROM runs_in r, win w,
          LATERAL (SELECT unnest(range(r.n_robots)) AS robot) rb,
          LATERAL (SELECT unnest([w.t_from, w.t_to]) AS t) b
 ),
 counts AS (
-    SELECT run_id, robot, t,
-           sum(d_all) OVER running AS n_all,
-           sum(d_same) OVER running AS n_same,
-           sum(d_other) OVER running AS n_other,
-           lead(t) OVER (PARTITION BY run_id, robot ORDER BY t, d_all) - t AS duration
+    SELECT run_id,
+           sum(d_all) OVER w AS n_all,
+           sum(d_same) OVER w AS n_same,
+           lead(t) OVER w - t AS duration
     FROM steps
-    WINDOW running AS (PARTITION BY run_id, robot ORDER BY t, d_all
-                       ROWS BETWEEN UNBOUNDED PRECEDING AND CURRENT ROW)
+    WINDOW w AS (PARTITION BY run_id, robot ORDER BY t, d_all
+                 ROWS BETWEEN UNBOUNDED PRECEDING AND CURRENT ROW)
 ),
 per_kind AS (
-    SELECT run_id, 'all' AS kind, n_all AS n, duration FROM counts WHERE duration > 0
-    UNION ALL SELECT run_id, 'same', n_same, duration FROM counts WHERE duration > 0
-    UNION ALL SELECT run_id, 'other', n_other, duration FROM counts WHERE duration > 0
+    SELECT run_id, n_all, n_same, duration FROM counts WHERE duration > 0
+),
+hist AS (
+    SELECT run_id, 'all' AS kind, n_all AS n, sum(duration) AS d FROM per_kind GROUP BY ALL
+    UNION ALL SELECT run_id, 'same', n_same, sum(duration) FROM per_kind GROUP BY ALL
+    UNION ALL SELECT run_id, 'other', n_all - n_same, sum(duration) FROM per_kind GROUP BY ALL
 )
-SELECT r.locked, r.locked_p, r.visit, k.kind, k.n,
-       sum(k.duration) / any_value(t.total) AS probability
-FROM per_kind k
+SELECT r.locked, r.locked_p, r.visit, h.kind, h.n,
+       sum(h.d) / any_value(t.total) AS probability
+FROM hist h
 JOIN runs_in r USING (run_id)
 JOIN (SELECT locked, locked_p, visit, sum(n_robots * (SELECT t_to - t_from FROM win)) AS total
       FROM runs_in GROUP BY ALL) t USING (locked, locked_p, visit)
 GROUP BY ALL
-ORDER BY r.locked, r.locked_p, r.visit, k.kind, k.n;
+ORDER BY r.locked, r.locked_p, r.visit, h.kind, h.n;

@@ -147,7 +147,7 @@ def test_no_decision_ever_acts_on_a_stale_plan():
     sim.behaviour.decide = spy_decide
     sim.behaviour.interrupt = spy_interrupt
     sim.run()
-    assert checked["interrupts"] > 20 and checked["decisions"] > 1000
+    assert checked["interrupts"] > 20 and checked["decisions"] > 200
 
 
 def test_per_step_interactions_happen_on_the_step_grid():

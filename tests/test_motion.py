@@ -241,3 +241,18 @@ def test_engine_warmup_msd_in_time_matches_crw_diffusion():
     hi = crw_msd(np.array([int(n) + 1]), CFG.crw_rho, mean_l, mean_l2)[0]
     predicted = lo + (hi - lo) * (n - int(n))
     assert msd == pytest.approx(predicted, rel=0.1)
+
+
+def test_swarm_positions_agree_with_each_robots_plan_at_any_time_order():
+    from abm.simulation import Simulation
+
+    sim = Simulation(default_config().replace(t_max=600.0), 2)
+    sim.run()
+    rng = np.random.default_rng(0)
+    plans = sim.swarm.plans
+    start = max(p[0, T0] for p in plans)
+    for t in np.concatenate((np.sort(rng.uniform(start, 600.0, 50)), rng.uniform(start, 600, 20))):
+        x, y = sim.swarm.positions(float(t))
+        for r in (0, 13, 49):
+            px, py, _ = sim.swarm.pose(r, float(t))
+            assert (x[r], y[r]) == pytest.approx((px, py), abs=1e-12)

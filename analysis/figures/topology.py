@@ -32,11 +32,26 @@ def neighbourhood_table(store: Store, visit: str = "uniform") -> pd.DataFrame:
     if t_to is None or pd.isna(t_to):
         raise ValueError("neigh: the database holds no locked-population run with contacts")
     t_from = min(NEIGH_FROM_S, t_to / 2)
-    data = store.query(read_sql_file("neighbourhood.sql"), {"t_from": t_from, "t_to": t_to})
+    data = _neighbourhoods(store, t_from, float(t_to))
     data = data[data.visit == visit]
     if data.empty:
         raise ValueError(f"neigh: no locked-population run with visit = {visit}")
     return data
+
+
+_CACHE: dict[tuple, pd.DataFrame] = {}
+
+
+def _neighbourhoods(store: Store, t_from: float, t_to: float) -> pd.DataFrame:
+    """The neighbourhood query (heavy: a sweep over every contact end point), computed once
+    per database state and window (the figure and the report both need it)."""
+    path = store.path.resolve()
+    key = (str(path), path.stat().st_mtime_ns, t_from, t_to)
+    if key not in _CACHE:
+        _CACHE.clear()
+        _CACHE[key] = store.query(read_sql_file("neighbourhood.sql"),
+                                  {"t_from": t_from, "t_to": t_to})
+    return _CACHE[key].copy()
 
 
 def _heatmap(ax, committed: pd.DataFrame, kind: str, n_max: int):
