@@ -48,12 +48,12 @@ def cmd_run(args) -> int:
     report = sweep(specs, db, workers=args.workers, dask=args.dask, progress=not args.quiet,
                    desc=label, replace=args.replace)
     if report.stale and report.replaced:
-        print(f"deleted {report.stale} runs of these experiments made with other "
-              "configurations", file=sys.stderr)
+        print(f"replaced {report.stale} runs of these experiments made with other "
+              "configurations or another version of the engine", file=sys.stderr)
     elif report.stale:
-        print(f"warning: {db} also holds {report.stale} runs of these experiments made with "
-              "other configurations (the config changed); they are kept: rerun with --replace "
-              "to delete them", file=sys.stderr)
+        print(f"warning: {db} holds {report.stale} runs of these experiments made with other "
+              "configurations or another version of the engine; they are kept: rerun with "
+              "--replace to delete them and simulate the current ones", file=sys.stderr)
     state = "interrupted" if report.interrupted else "done"
     print(
         f"{label}: {state}; {report.done} runs written, {report.skipped} already in the "
@@ -195,7 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--dask-scheduler", dest="dask", help="alias of --dask ADDRESS")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--replace", action="store_true",
-                   help="delete runs of the same experiments made with other configurations")
+                   help="delete runs of the same experiments made with other configurations "
+                   "or another version of the engine, and simulate the current ones")
     q.set_defaults(fn=cmd_run)
 
     q = sub.add_parser("config", help="print an experiment's resolved configuration")

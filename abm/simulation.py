@@ -10,6 +10,7 @@ from typing import Any
 import pyarrow as pa
 import simpy
 
+from abm import CODE_VERSION
 from abm.avoidance import Avoidance
 from abm.behaviour import Foraging
 from abm.config import Config
@@ -148,6 +149,7 @@ def run(config: Config, seed: int, experiment: str = "adhoc",
         "seed": seed,
         "status": "ok",
         "error": None,
+        "code_version": CODE_VERSION,
         "swept": ",".join(swept),
         "t_end": t_end,
         "wall_s": wall,

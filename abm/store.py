@@ -143,12 +143,15 @@ class Store:
             con.rollback()
             raise
 
-    def stale_run_ids(self, experiments: set[str], current: set[str]) -> list[str]:
-        """Runs of these experiments that the current configurations no longer produce."""
+    def stale_run_ids(self, experiments: set[str], current: set[str],
+                      code_version: str) -> list[str]:
+        """Runs of these experiments that the current configurations no longer produce, or
+        that another version of the engine made."""
         rows = self.con.execute(
-            "SELECT run_id FROM runs WHERE experiment IN (SELECT unnest(?))", [sorted(experiments)]
+            "SELECT run_id, code_version FROM runs WHERE experiment IN (SELECT unnest(?))",
+            [sorted(experiments)],
         ).fetchall()
-        return sorted(r[0] for r in rows if r[0] not in current)
+        return sorted(r for r, code in rows if r not in current or code != code_version)
 
     def delete_runs(self, run_ids: list[str]) -> None:
         """Remove runs from every table, in one transaction."""

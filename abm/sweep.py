@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pyarrow as pa
 
+from abm import CODE_VERSION
 from abm.config import RunSpec
 from abm.records import runs_table
 from abm.simulation import run
@@ -42,6 +43,7 @@ def failed_row(spec: RunSpec, exc: BaseException) -> dict:
         "seed": spec.seed,
         "status": "failed",
         "error": f"{type(exc).__name__}: {exc}{where}",
+        "code_version": CODE_VERSION,
         "swept": ",".join(spec.swept),
         "config": spec.config.to_dict(),
     }
@@ -133,7 +135,9 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
     """Run every spec not yet finished in ``db``; write each result as it arrives.
 
     Runs of the same experiments that the current configurations no longer produce (the
-    config file changed) are kept and counted as ``stale``, or deleted with ``replace``.
+    config file changed), or that another version of the engine made, are kept and counted
+    as ``stale`` (a finished run is never simulated twice), or deleted and simulated anew
+    with ``replace``.
     """
     from tqdm import tqdm  # the driver's imports: workers never load DuckDB or pandas
 
@@ -142,7 +146,8 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
     specs = list(specs)
     started = time.perf_counter()
     with Store(db) as store:
-        stale = store.stale_run_ids({s.experiment for s in specs}, {s.run_id for s in specs})
+        stale = store.stale_run_ids({s.experiment for s in specs}, {s.run_id for s in specs},
+                                    CODE_VERSION)
         if stale and replace:
             store.delete_runs(stale)
         finished = store.finished_run_ids()

@@ -50,8 +50,9 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
     specs = [spec for exp in experiments for spec in exp.run_specs()]
     db = out / "paper.duckdb"
     started = time.perf_counter()
+    # replace: the report must describe this version of the engine, never an older one
     report = sweep(specs, db, workers=workers, dask=dask, progress=progress,
-                   desc="paper (quick)" if quick else "paper")
+                   desc="paper (quick)" if quick else "paper", replace=True)
     if report.interrupted:
         return report, db
     figures = out / "figures"

@@ -11,6 +11,7 @@ CREATE TABLE IF NOT EXISTS runs (
     seed BIGINT NOT NULL,
     status VARCHAR NOT NULL,        -- 'ok' or 'failed'
     error VARCHAR,                  -- the exception text of a failed run
+    code_version VARCHAR,           -- fingerprint of the engine's source that made the run
     swept VARCHAR,                  -- comma-separated keys the experiment's grid sweeps
     t_end DOUBLE,                   -- simulated time at which the run stopped
     wall_s DOUBLE,                  -- wall-clock seconds of the simulation

@@ -115,3 +115,24 @@ def test_runs_of_a_changed_config_are_reported_and_replaced_on_request(tmp_path)
     with Store(db, read_only=True) as store:
         assert set(store.query("SELECT t_max FROM runs").t_max) == {400.0}
         assert store.query("SELECT count(*) AS n FROM snapshots WHERE t > 300").n[0] > 0
+
+
+def test_runs_made_by_another_engine_version_are_flagged_and_replaced(tmp_path):
+    import duckdb
+
+    from abm import CODE_VERSION
+
+    db = tmp_path / "v.duckdb"
+    specs = build_experiment({"experiment": "v", "t_max": 300.0}, "v", seeds=3).run_specs()
+    sweep_mod.sweep(specs, db, progress=False)
+    with Store(db, read_only=True) as store:
+        assert set(store.query("SELECT code_version FROM runs").code_version) == {CODE_VERSION}
+    con = duckdb.connect(str(db))
+    con.execute("UPDATE runs SET code_version = 'older' WHERE seed = 1")
+    con.close()
+    kept = sweep_mod.sweep(specs, db, progress=False)
+    assert (kept.stale, kept.skipped, kept.done) == (1, 3, 0)  # never simulated twice
+    redone = sweep_mod.sweep(specs, db, progress=False, replace=True)
+    assert (redone.stale, redone.skipped, redone.done) == (1, 2, 1)
+    with Store(db, read_only=True) as store:
+        assert set(store.query("SELECT code_version FROM runs").code_version) == {CODE_VERSION}
