@@ -124,6 +124,10 @@ def main(argv: list[str] | None = None) -> int:
                           cfg.replace(record_trajectories=True), range(max(2, args.runs // 3))))
     rows.append(bench_run("foraging, contacts recorded", cfg.replace(record_contacts=True),
                           range(args.runs)))
+    rows.append(bench_run("category game, r0 0.2, P_s 0.001, 40000 s",
+                          cfg.replace(game="category", r0=0.2, p_s=0.001, p_sigma=0.0,
+                                      t_max=40000.0, stop_at_convergence=False),
+                          range(3)))
     rows.append(bench_run("foraging, collision avoidance, 2000 s",
                           cfg.replace(avoidance=True, t_max=2000.0), range(2)))
     for row in rows:
