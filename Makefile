@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test bench lint paper fig-nss fig-cv fig-topology fig-cat clean
+.PHONY: help demo test bench lint paper fig-nss fig-cv fig-topology fig-cat variants clean
 
 help:  ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_.-]+:.*## / {printf "  make %-13s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -58,6 +58,21 @@ fig-topology: $(STAMP)  ## paper section 4: locked populations (Fig. neigh, ~1 m
 fig-cat: $(STAMP)  ## paper section 5: category game, 3 r0 x 4 P_s x 100 runs, Figs. catEvo, catBox, S6
 	$(BIN)/abm run configs/paper/category/*.yaml --workers $(WORKERS) --db results/paper/category.duckdb
 	$(BIN)/abm figures results/paper/category.duckdb --only catEvo,catBox,S6 --out results/figures
+
+V := results/variants
+variants: $(STAMP)  ## documented model variants of configs/variants/ into results/variants/, with their tables and figures (~10 min)
+	$(BIN)/abm run configs/variants/naming_depth.yaml configs/variants/nss_depth.yaml --workers $(WORKERS) --db $(V)/depth.duckdb
+	$(BIN)/abm run configs/variants/neigh_depth.yaml --workers $(WORKERS) --db $(V)/neigh_depth.duckdb
+	$(BIN)/abm run configs/variants/segregation.yaml --workers $(WORKERS) --db $(V)/segregation.duckdb
+	$(BIN)/abm run configs/variants/category_overlap.yaml --workers $(WORKERS) --db $(V)/category_overlap.duckdb
+	$(BIN)/abm query $(V)/depth.duckdb nss_calibration.sql -p "times=[2000, 6000, 12000]"
+	$(BIN)/abm query $(V)/depth.duckdb cv.sql
+	$(BIN)/abm summary $(V)/neigh_depth.duckdb --neighbourhood
+	$(BIN)/python -m analysis.trajectories $(V)/segregation.duckdb
+	$(BIN)/abm query $(V)/category_overlap.duckdb category_summary.sql
+	$(BIN)/abm figures $(V)/depth.duckdb --only nss_end,cv,cvSpread,disco --out $(V)/figures/depth
+	$(BIN)/abm figures $(V)/neigh_depth.duckdb --only neigh --out $(V)/figures/neigh_depth
+	$(BIN)/abm figures $(V)/category_overlap.duckdb --only catEvo,catBox --out $(V)/figures/category_overlap
 
 clean:  ## remove results/ (databases and figures); keeps .venv
 	rm -rf results

@@ -8,11 +8,19 @@ from pathlib import Path
 __version__ = "0.1.0"
 
 
-def _fingerprint() -> str:
-    """A short hash of the engine's source files: runs record which engine made them."""
+# Modules that cannot change what a run produces (command line, benchmark, sweep driver,
+# store): editing them must not make every stored run look like another engine's.
+NOT_ENGINE = frozenset({"__init__.py", "bench.py", "cli.py", "store.py", "sweep.py"})
+
+
+def _fingerprint(root: Path = Path(__file__).parent) -> str:
+    """A short hash of the engine's source files (every module of ``root`` that decides
+    what a run produces): runs record which engine made them."""
     digest = hashlib.sha256()
-    for path in sorted(Path(__file__).parent.rglob("*.py")):
-        digest.update(path.relative_to(Path(__file__).parent).as_posix().encode())
+    for path in sorted(root.rglob("*.py")):
+        if path.relative_to(root).as_posix() in NOT_ENGINE:
+            continue
+        digest.update(path.relative_to(root).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:12]
 

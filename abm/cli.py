@@ -116,7 +116,19 @@ def cmd_query(args) -> int:
 
 def cmd_summary(args) -> int:
     args.file, args.execute, args.csv, args.max_rows = "summary.sql", None, False, None
-    return cmd_query(args)
+    if not args.neighbourhood:
+        return cmd_query(args)
+    from abm.store import Store
+    from analysis.figures.topology import neighbourhood_of, neighbourhood_summary
+
+    with Store(args.db, read_only=True) as store:
+        data = neighbourhood_of(store, args.t_from, args.t_to)
+    if data.empty:
+        print("(no locked-population run with contacts)")
+        return 0
+    print(f"neighbourhoods over {args.t_from:g} to {args.t_to:g} s (sql/neighbourhood.sql):")
+    print(neighbourhood_summary(data).round(3).to_string(index=False))
+    return 0
 
 
 def cmd_figures(args) -> int:
@@ -216,6 +228,11 @@ def build_parser() -> argparse.ArgumentParser:
     q = sub.add_parser("summary", help="one line per condition of a database (sql/summary.sql)")
     q.add_argument("db")
     q.add_argument("-p", "--param", action="append", metavar="NAME=VALUE")
+    q.add_argument("--neighbourhood", action="store_true",
+                   help="instead: per locked condition, P(no other-population neighbour), "
+                        "mean own-population neighbours, P(5 or more neighbours)")
+    q.add_argument("--t-from", type=float, default=1000.0)
+    q.add_argument("--t-to", type=float, default=4000.0)
     q.set_defaults(fn=cmd_summary)
 
     q = sub.add_parser("figures", help="draw the paper's figures from a database")

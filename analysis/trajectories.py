@@ -6,6 +6,8 @@ any instant is exact, not interpolated between samples.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -69,3 +71,51 @@ def nest_segregation(segments: pd.DataFrame, states: np.ndarray, t_from: float, 
         alone[r] &= ~((d2 < d_comm**2) & other[r][:, None]).any(axis=0)
     in_nest = inside[committed].sum()
     return float(alone[committed].sum() / in_nest) if in_nest else float("nan")
+
+
+def segregation_table(db: str | Path, t_from: float = 1000.0, t_to: float = 4000.0) -> pd.DataFrame:
+    """``nest_segregation`` of every locked-population run with recorded trajectories in
+    ``db``: columns run_id, experiment, visit, locked_p, seed, share. Each robot's
+    population is its (locked) commitment in its segments."""
+    from abm.store import Store
+
+    with Store(db, read_only=True) as store:
+        runs = store.query(
+            "SELECT run_id, experiment, visit, locked_p, seed, d_comm, area_radius "
+            "FROM runs WHERE status = 'ok' AND locked = 'committed' AND record_trajectories "
+            "ORDER BY experiment, visit, locked_p, seed")
+        rows = []
+        for run in runs.itertuples():
+            seg = store.query("SELECT * FROM segments WHERE run_id = ?", [run.run_id])
+            state = seg.groupby("robot").state.agg(lambda s: s.mode().iloc[0])
+            states = np.array([{"A": 1, "B": 2}.get(state.get(r, ""), 0)
+                               for r in range(int(seg.robot.max()) + 1)])
+            share = nest_segregation(seg, states, t_from, t_to, d_comm=run.d_comm,
+                                     nest_radius=run.area_radius)
+            rows.append((run.run_id, run.experiment, run.visit, run.locked_p, run.seed, share))
+    return pd.DataFrame(rows, columns=["run_id", "experiment", "visit", "locked_p", "seed",
+                                       "share"])
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m analysis.trajectories DB``: nest segregation of every locked run."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m analysis.trajectories",
+                                     description=main.__doc__)
+    parser.add_argument("db")
+    parser.add_argument("--t-from", type=float, default=1000.0)
+    parser.add_argument("--t-to", type=float, default=4000.0)
+    args = parser.parse_args(argv)
+    table = segregation_table(args.db, args.t_from, args.t_to)
+    if table.empty:
+        print("no locked-population run with recorded trajectories in", args.db)
+        return 1
+    print(table.to_string(index=False))
+    print()
+    print(table.groupby("visit").share.agg(["count", "mean"]).to_string())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

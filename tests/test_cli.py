@@ -71,3 +71,21 @@ def test_config_prints_the_resolved_experiment(capsys):
     assert cli.main(["config", "configs/paper/nss_end.yaml"]) == 0
     out = capsys.readouterr().out
     assert "100 seeds x 2 conditions = 200 runs" in out and "p_sigma:\n  - 0.7\n  - 0.1" in out
+
+
+def test_summary_neighbourhood_of_locked_runs(tmp_path, capsys):
+    db = tmp_path / "locked.duckdb"
+    assert cli.main(["run", "configs/paper/neigh.yaml", "--db", str(db), "--quiet",
+                     "--seeds", "1", "--set", "t_max=1200", "--set", "locked_p=[3,22]"]) == 0
+    capsys.readouterr()
+    assert cli.main(["summary", str(db), "--neighbourhood", "--t-from", "600",
+                     "--t-to", "1200"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("neighbourhoods over 600 to 1200 s")
+    assert lines[1].split() == ["locked", "locked_p", "visit", "p_no_other", "mean_same",
+                                "mean_all", "p_5_or_more"]
+    rows = [line.split() for line in lines[2:]]
+    assert [r[1] for r in rows] == ["3", "22"]
+    assert all(0.5 < float(r[3]) <= 1.0 and float(r[4]) <= float(r[5]) for r in rows)
+    # the small population at |P_A| = 3 is the crowded one: more own-population neighbours
+    assert float(rows[0][4]) > float(rows[1][4])

@@ -114,3 +114,29 @@ def test_nest_segregation_counts_other_population_neighbours_in_the_nest():
                         hold(3, 1.0, 1.0)])
     share = nest_segregation(seg, np.array([1, 2, 1, 2]), 0.0, 10.0)
     assert share == pytest.approx(1 / 3)
+
+
+def test_segregation_table_reads_populations_from_a_recorded_locked_run(tmp_path):
+    from abm.config import build_experiment
+    from abm.sweep import sweep
+    from analysis.trajectories import nest_segregation, segregation_table
+
+    db = tmp_path / "seg.duckdb"
+    exp = build_experiment({"experiment": "seg", "game": "none", "locked": "committed",
+                            "locked_p": 10, "t_max": 600, "record_trajectories": True,
+                            "grid": {"visit": ["uniform", "depth"]}}, "seg", seeds=1)
+    sweep(exp.run_specs(), db, workers=1, progress=False)
+    table = segregation_table(db, t_from=300.0, t_to=600.0)
+    assert sorted(table.visit) == ["depth", "uniform"] and (table.locked_p == 10).all()
+    from abm.store import Store
+
+    with Store(db, read_only=True) as store:
+        run_id = table.run_id.iloc[0]
+        seg = store.query("SELECT * FROM segments WHERE run_id = ?", [run_id])
+    # locked_p = 10: robots 0..9 hold one population and the other 40 the other one
+    per_robot = seg.groupby("robot").state.agg(lambda s: set(s))
+    assert all(len(s) == 1 for s in per_robot)
+    states = np.array([1 if per_robot[r] == {"A"} else 2 for r in range(50)])
+    assert sorted(np.bincount(states)[1:]) == [10, 40]
+    assert table.share.iloc[0] == pytest.approx(nest_segregation(seg, states, 300.0, 600.0))
+    assert 0.0 < table.share.iloc[0] < 1.0

@@ -59,3 +59,19 @@ def test_figure_data_add_up(db):
     assert total.max() <= 1.0 + 1e-12
     for _, series in total.groupby(level=[0, 1, 2]):
         assert (series.diff().dropna() >= -1e-12).all()
+
+
+def test_neigh_draws_a_database_of_depth_visits_only(tmp_path):
+    from analysis.figures.topology import neighbourhood_table
+
+    path = tmp_path / "depth.duckdb"
+    exp = build_experiment({"experiment": "depth", "t_max": 1200.0, "locked": "committed",
+                            "visit": "depth", "record_contacts": True,
+                            "grid": {"locked_p": [3, 22]}}, "depth", seeds=1)
+    sweep(exp.run_specs(), path, workers=1, progress=False)
+    with Store(path, read_only=True) as store:
+        assert set(neighbourhood_table(store).visit) == {"depth"}
+        with pytest.raises(ValueError, match="visit = uniform"):
+            neighbourhood_table(store, visit="uniform")
+        paths = draw("neigh", store, tmp_path)
+    assert any(p.suffix == ".png" and p.stat().st_size > 20_000 for p in paths)

@@ -49,3 +49,17 @@ def test_neighbourhood_distribution_matches_per_step_sampling(tmp_path, override
     assert (both.probability - both.sampled).abs().max() < 0.01
     # the distribution is not trivial: robots do meet
     assert exact[(exact.kind == "all") & (exact.n == 0)].probability.iloc[0] < 0.9
+
+
+def test_neighbourhood_summary_of_a_hand_made_distribution():
+    from analysis.figures.topology import neighbourhood_summary
+
+    cond = ("committed", 3, "uniform")
+    rows = [cond + r for r in [("other", 0, 0.9), ("other", 1, 0.1), ("same", 2, 0.5),
+                               ("same", 6, 0.5), ("all", 2, 0.4), ("all", 5, 0.6)]]
+    data = pd.DataFrame(rows, columns=["locked", "locked_p", "visit", "kind", "n", "probability"])
+    row = neighbourhood_summary(data).iloc[0]
+    assert row.p_no_other == pytest.approx(0.9)
+    assert row.mean_same == pytest.approx(4.0)
+    assert row.mean_all == pytest.approx(3.8)
+    assert row.p_5_or_more == pytest.approx(0.6)

@@ -67,3 +67,23 @@ def test_contacts_of_a_run(store):
     assert table.contacts.sum() == len(raw)
     assert table.seconds.sum() == pytest.approx((raw.t_end - raw.t_start).sum(), abs=0.01 * len(
         table))
+
+
+def test_category_summary_aggregates_the_category_outcomes(tmp_path):
+    db = tmp_path / "cat.duckdb"
+    exp = build_experiment({"experiment": "cat", "game": "category", "p_s": 0.002,
+                            "p_sigma": 0.0, "t_max": 6000, "grid": {"r0": [0.3, 0.4]}},
+                           "cat", seeds=3)
+    sweep(exp.run_specs(), db, workers=2, progress=False)
+    with Store(db, read_only=True) as s:
+        summary = s.query(read_sql_file("category_summary.sql"))
+        runs = s.query(read_sql_file("category_outcomes.sql"))
+    assert list(summary.r0) == [0.3, 0.4] and (summary.runs == 3).all()
+    for row in summary.itertuples():
+        g = runs[runs.r0 == row.r0]
+        assert row.cat_converged == g.t_cat_conv.notna().sum()
+        assert row.word_converged == g.t_word_conv.notna().sum()
+        if row.word_converged:
+            assert row.median_t_word == pytest.approx(g.t_word_conv.median())
+        assert row.position_error == pytest.approx(g.final_position_error.mean(), abs=5e-4)
+        assert row.radius_over_r0 == pytest.approx(g.final_radius.mean() / row.r0, abs=5e-3)

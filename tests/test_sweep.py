@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 import pytest
 
@@ -136,3 +138,22 @@ def test_runs_made_by_another_engine_version_are_flagged_and_replaced(tmp_path):
     assert (redone.stale, redone.skipped, redone.done) == (1, 2, 1)
     with Store(db, read_only=True) as store:
         assert set(store.query("SELECT code_version FROM runs").code_version) == {CODE_VERSION}
+
+
+def test_the_engine_fingerprint_follows_the_engine_modules_only(tmp_path):
+    import shutil
+
+    import abm
+    from abm import _fingerprint
+
+    root = tmp_path / "abm"
+    shutil.copytree(Path(abm.__file__).parent, root, ignore=shutil.ignore_patterns("__pycache__"))
+    base = _fingerprint(root)
+    assert base == abm.CODE_VERSION
+    for name in ("cli.py", "bench.py", "sweep.py", "store.py"):
+        (root / name).write_text((root / name).read_text() + "\n# a comment\n")
+    assert _fingerprint(root) == base
+    for name in ("behaviour.py", "games/naming.py"):
+        before = _fingerprint(root)
+        (root / name).write_text((root / name).read_text() + "\n# a comment\n")
+        assert _fingerprint(root) != before

@@ -25,18 +25,47 @@ RATE_LABELS = {"within": "games within", "between": "games between",
 # ---------------------------------------------------------------------------------------
 # neigh
 # ---------------------------------------------------------------------------------------
-def neighbourhood_table(store: Store, visit: str = "uniform") -> pd.DataFrame:
-    """P_Sigma(|N| = n) for every locked condition of the database (one visit geometry)."""
+def neighbourhood_table(store: Store, visit: str | None = None) -> pd.DataFrame:
+    """P_Sigma(|N| = n) for every locked condition of the database, for one visit geometry
+    (default: ``uniform`` when the database has it, else the one it has, e.g. the
+    ``depth`` variant)."""
     t_to = store.query("SELECT min(t_end) AS t FROM runs WHERE status = 'ok' AND "
                        "record_contacts AND locked <> 'none'").t[0]
     if t_to is None or pd.isna(t_to):
         raise ValueError("neigh: the database holds no locked-population run with contacts")
     t_from = min(NEIGH_FROM_S, t_to / 2)
     data = _neighbourhoods(store, t_from, float(t_to))
+    if visit is None:
+        present = sorted(data.visit.unique())
+        visit = "uniform" if "uniform" in present or not present else present[0]
     data = data[data.visit == visit]
     if data.empty:
         raise ValueError(f"neigh: no locked-population run with visit = {visit}")
     return data
+
+
+def neighbourhood_summary(data: pd.DataFrame) -> pd.DataFrame:
+    """One row per locked condition (locked, locked_p, visit) of a ``neighbourhood.sql``
+    result: P(no neighbour of the other population), the mean number of neighbours of the
+    own population, and P(5 or more neighbours in all)."""
+
+    def row(g: pd.DataFrame) -> pd.Series:
+        other, same, every = (g[g.kind == k] for k in ("other", "same", "all"))
+        return pd.Series({
+            "p_no_other": float(other[other.n == 0].probability.sum()) if len(other) else np.nan,
+            "mean_same": float((same.n * same.probability).sum()) if len(same) else np.nan,
+            "mean_all": float((every.n * every.probability).sum()),
+            "p_5_or_more": float(every[every.n >= 5].probability.sum()),
+        })
+
+    keys = ["locked", "locked_p", "visit"]
+    return (data.groupby(keys, dropna=False)[["kind", "n", "probability"]].apply(row)
+            .reset_index().sort_values(keys, ignore_index=True))
+
+
+def neighbourhood_of(store: Store, t_from: float, t_to: float) -> pd.DataFrame:
+    """``neighbourhood.sql`` over [t_from, t_to] (cached)."""
+    return _neighbourhoods(store, t_from, t_to)
 
 
 _CACHE: dict[tuple, pd.DataFrame] = {}
@@ -105,7 +134,9 @@ def draw_neigh(store: Store, out: Path) -> list[Path]:
         ax.set_title(rf"$|\mathcal{{P}}_s| = {p}$")
         if col == 0:
             ax.legend(fontsize=8)
-    fig.suptitle("Neighbourhood sizes with locked populations (Fig. neigh)")
+    visit = committed.visit.iloc[0]
+    fig.suptitle("Neighbourhood sizes with locked populations (Fig. neigh"
+                 + (")" if visit == "uniform" else f", {visit} visits)"))
     return save(fig, out, "neigh")
 
 

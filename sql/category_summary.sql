@@ -1,0 +1,16 @@
+-- Fig. catBox in one table: per experiment, matching rule, r0 and P_s, how many runs
+-- converged (categories, words), the median convergence times over the converged runs,
+-- the mean final position error and radius, and the radius relative to r0.
+SELECT experiment, category_match, r0, p_s,
+       count(*) AS runs,
+       count(t_cat_conv) AS cat_converged,
+       count(t_word_conv) AS word_converged,
+       median(t_cat_conv) AS median_t_cat,
+       median(t_word_conv) AS median_t_word,
+       round(avg(final_position_error), 3) AS position_error,
+       round(avg(final_radius), 3) AS radius,
+       round(avg(final_radius) / r0, 2) AS radius_over_r0
+FROM runs
+WHERE status = 'ok' AND game = 'category'
+GROUP BY experiment, category_match, r0, p_s
+ORDER BY experiment, category_match, r0, p_s;
