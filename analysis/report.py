@@ -17,7 +17,7 @@ import pandas as pd
 from abm.store import Store, read_sql_file
 from analysis.figures.category import evolution_table, outcome_table
 from analysis.figures.naming import class_table, origin_table, spread_table
-from analysis.figures.topology import exchange_table, neighbourhood_table
+from analysis.figures.topology import exchange_table, neighbourhood_summary, neighbourhood_table
 
 
 @dataclass
@@ -162,24 +162,15 @@ def disco(store: Store) -> Finding:
 
 
 def neigh(store: Store) -> Finding:
-    data = neighbourhood_table(store)
-
-    def p(kind, locked, split, test):
-        sel = data[(data.kind == kind) & (data.locked == locked)]
-        if split is not None:
-            sel = sel[sel.locked_p == split]
-        return float(sel[test(sel.n)].probability.sum())
-
-    rows = []
-    for split in (3, 22, 25):
-        rows.append({"|P_A|": split,
-                     "P(no other-population neighbour)": p("other", "committed", split,
-                                                           lambda n: n == 0),
-                     "P(>= 5 own-population neighbours)": p("same", "committed", split,
-                                                            lambda n: n >= 5),
-                     "P(>= 5 neighbours)": p("all", "committed", split, lambda n: n >= 5)})
-    table = pd.DataFrame(rows)
-    exploring = p("all", "exploring", None, lambda n: n >= 5)
+    summary = neighbourhood_summary(neighbourhood_table(store))
+    committed = summary[summary.locked == "committed"].set_index("locked_p")
+    committed = committed.reindex([3, 22, 25])
+    table = pd.DataFrame({
+        "|P_A|": committed.index,
+        "P(no other-population neighbour)": committed.p_no_other.to_numpy(),
+        "P(>= 5 own-population neighbours)": committed.p_5_or_more_same.to_numpy(),
+        "P(>= 5 neighbours)": committed.p_5_or_more.to_numpy()})
+    exploring = float(summary[summary.locked == "exploring"].p_5_or_more.mean())
     f = Finding([_markdown(table, 3), f"All exploring: P(>= 5 neighbours) = {exploring:.3f}."])
     t3, t22 = table.iloc[0], table.iloc[1]
     f.checks.append(("|P_s| = 3: interactions within the large sub-population dominate and "

@@ -83,7 +83,7 @@ def test_summary_neighbourhood_of_locked_runs(tmp_path, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("neighbourhoods over 600 to 1200 s")
     assert lines[1].split() == ["locked", "locked_p", "visit", "p_no_other", "mean_same",
-                                "mean_all", "p_5_or_more"]
+                                "mean_all", "p_5_or_more", "p_5_or_more_same"]
     rows = [line.split() for line in lines[2:]]
     assert [r[1] for r in rows] == ["3", "22"]
     assert all(0.5 < float(r[3]) <= 1.0 and float(r[4]) <= float(r[5]) for r in rows)

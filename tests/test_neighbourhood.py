@@ -63,3 +63,4 @@ def test_neighbourhood_summary_of_a_hand_made_distribution():
     assert row.mean_same == pytest.approx(4.0)
     assert row.mean_all == pytest.approx(3.8)
     assert row.p_5_or_more == pytest.approx(0.6)
+    assert row.p_5_or_more_same == pytest.approx(0.5)

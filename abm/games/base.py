@@ -10,8 +10,29 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from abm.swarm import STATE_NAMES
+
 if TYPE_CHECKING:
     from abm.simulation import Simulation
+
+SOURCES = ("", "A", "B")  # source codes as the tables spell them
+
+
+def words_table(rows: list[tuple]) -> dict[str, Any]:
+    """The ``words`` table from rows (word, t_created, creator, source code, creator state
+    code, how, tiebreak): every game that invents words records them alike."""
+    cols = list(zip(*rows, strict=True)) if rows else [()] * 7
+    return {
+        "word": np.asarray(cols[0], dtype=np.int64),
+        "t_created": np.asarray(cols[1], dtype=float),
+        "creator": np.asarray(cols[2], dtype=np.int32),
+        "source": [SOURCES[s] for s in cols[3]],
+        "creator_state": [STATE_NAMES[s] for s in cols[4]],
+        "how": list(cols[5]),
+        "tiebreak": np.asarray(cols[6], dtype=float),
+    }
 
 
 class LanguageGame:

@@ -24,16 +24,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from abm.games.base import LanguageGame
+from abm.games.base import SOURCES, LanguageGame, words_table
 from abm.geometry import Disc, enclosing_disc
 from abm.motion import SOURCE_A, SOURCE_B
 from abm.streams import Uniforms
-from abm.swarm import STATE_NAMES, UNCOMMITTED
+from abm.swarm import UNCOMMITTED
 
 if TYPE_CHECKING:
     from abm.simulation import Simulation
 
-SOURCES = ("", "A", "B")
 
 
 class Category:
@@ -279,18 +278,9 @@ class CategoryGame(LanguageGame):
         }
 
     def tables(self) -> dict[str, dict[str, Any]]:
-        words = list(zip(*self.word_rows, strict=True)) if self.word_rows else [()] * 7
         events = list(zip(*self.events, strict=True)) if self.events else [()] * 9
         return {
-            "words": {
-                "word": np.asarray(words[0], dtype=np.int64),
-                "t_created": np.asarray(words[1], dtype=float),
-                "creator": np.asarray(words[2], dtype=np.int32),
-                "source": [SOURCES[s] for s in words[3]],
-                "creator_state": [STATE_NAMES[s] for s in words[4]],
-                "how": list(words[5]),
-                "tiebreak": np.asarray(words[6], dtype=float),
-            },
+            "words": words_table(self.word_rows),
             "categories": {
                 "t": np.asarray(events[0], dtype=float),
                 "robot": np.asarray(events[1], dtype=np.int32),

@@ -17,17 +17,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from abm.games.base import LanguageGame
+from abm.games.base import LanguageGame, words_table
 from abm.games.classification import classify
 from abm.motion import SOURCE_A, SOURCE_B
 from abm.streams import Uniforms
-from abm.swarm import STATE_NAMES, UNCOMMITTED
+from abm.swarm import UNCOMMITTED
 
 if TYPE_CHECKING:
     from abm.simulation import Simulation
 
 SUCCESS, FAILURE = "success", "failure"
-SOURCES = ("", "A", "B")
 
 
 class NamingGame(LanguageGame):
@@ -186,19 +185,10 @@ class NamingGame(LanguageGame):
         return {"n_words_created": len(self.words), **result.columns()}
 
     def tables(self) -> dict[str, dict[str, Any]]:
-        words = list(zip(*self.words, strict=True)) if self.words else [()] * 7
         first = list(zip(*self.first_words, strict=True)) if self.first_words else [()] * 5
         events = list(zip(*self.word_events, strict=True)) if self.word_events else [()] * 5
         return {
-            "words": {
-                "word": np.asarray(words[0], dtype=np.int64),
-                "t_created": np.asarray(words[1], dtype=float),
-                "creator": np.asarray(words[2], dtype=np.int32),
-                "source": [SOURCES[s] for s in words[3]],
-                "creator_state": [STATE_NAMES[s] for s in words[4]],
-                "how": list(words[5]),
-                "tiebreak": np.asarray(words[6], dtype=float),
-            },
+            "words": words_table(self.words),
             "first_words": {
                 "robot": np.asarray(first[0], dtype=np.int32),
                 "t": np.asarray(first[1], dtype=float),

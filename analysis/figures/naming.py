@@ -63,6 +63,32 @@ def _finish(fig, axes, top: float, title: str) -> None:
     fig.tight_layout(rect=(0, 0.04, 1, 1))
 
 
+def _at_main_p_s(data: pd.DataFrame, block, title: str, width: float = 3.0):
+    """A figure at the paper's P_s: one column per cross-inhibition condition.
+    ``block(fig, axes, data, conditions, p_s_values, col_of, label_of)`` draws the panels."""
+    p_s = _main_p_s(data.p_s)
+    conditions = sorted(data.p_sigma.unique())  # weak first
+    fig, axes = _grid(2, len(conditions), width=width)
+    top = block(fig, axes, data, conditions, [p_s], lambda ps, _: conditions.index(ps),
+                lambda ps, p: f"{condition_name(ps)}")
+    _finish(fig, axes, top, title.format(p_s=p_s))
+    return fig
+
+
+def _per_condition(data: pd.DataFrame, block, title: str, name: str, out: Path,
+                   width: float = 3.0) -> list[Path]:
+    """One supplementary figure per cross-inhibition condition: one column per P_s."""
+    p_s_values = sorted(data.p_s.unique())
+    paths = []
+    for p_sigma in sorted(data.p_sigma.unique()):
+        fig, axes = _grid(2, len(p_s_values), width=width)
+        top = block(fig, axes, data, [p_sigma], p_s_values,
+                    lambda _, p: p_s_values.index(p), lambda ps, p: f"$P_s$={p:g}")
+        _finish(fig, axes, top, title.format(condition=condition_name(p_sigma)))
+        paths += save(fig, out, f"{name}_{condition_name(p_sigma)}")
+    return paths
+
+
 # ---------------------------------------------------------------------------------------
 # cv and S1
 # ---------------------------------------------------------------------------------------
@@ -72,7 +98,8 @@ def class_table(store: Store) -> pd.DataFrame:
     return data
 
 
-def _draw_cv_block(axes, data: pd.DataFrame, conditions, p_s_values, col_of, label_of) -> float:
+def _draw_cv_block(fig, axes, data: pd.DataFrame, conditions, p_s_values, col_of,
+                   label_of) -> float:
     top = 0.0
     for i, game in enumerate(GAMES):
         for p_sigma in conditions:
@@ -90,30 +117,17 @@ def _draw_cv_block(axes, data: pd.DataFrame, conditions, p_s_values, col_of, lab
 def draw_cv(store: Store, out: Path) -> list[Path]:
     """Fig. cv: class distribution at P_s = 0.001, weak and strong cross-inhibition."""
     setup()
-    data = class_table(store)
-    p_s = _main_p_s(data.p_s)
-    conditions = sorted(data.p_sigma.unique())  # weak first
-    fig, axes = _grid(2, len(conditions))
-    top = _draw_cv_block(axes, data, conditions, [p_s], lambda ps, _: conditions.index(ps),
-                         lambda ps, p: f"{condition_name(ps)}")
-    _finish(fig, axes, top, f"Last two words by class (Fig. cv, $P_s$ = {p_s:g})")
+    fig = _at_main_p_s(class_table(store), _draw_cv_block,
+                       "Last two words by class (Fig. cv, $P_s$ = {p_s:g})")
     return save(fig, out, "cv")
 
 
 def draw_s1(store: Store, out: Path) -> list[Path]:
     """Fig. S1: class distributions for every P_s; (a) weak, (b) strong."""
     setup()
-    data = class_table(store)
-    p_s_values = sorted(data.p_s.unique())
-    paths = []
-    for p_sigma in sorted(data.p_sigma.unique()):
-        fig, axes = _grid(2, len(p_s_values))
-        top = _draw_cv_block(axes, data, [p_sigma], p_s_values,
-                             lambda _, p: p_s_values.index(p), lambda ps, p: f"$P_s$={p:g}")
-        _finish(fig, axes, top, f"Last two words by class, {condition_name(p_sigma)} "
-                "cross-inhibition (Fig. S1)")
-        paths += save(fig, out, f"S1_{condition_name(p_sigma)}")
-    return paths
+    return _per_condition(class_table(store), _draw_cv_block,
+                          "Last two words by class, {condition} cross-inhibition (Fig. S1)",
+                          "S1", out)
 
 
 # ---------------------------------------------------------------------------------------
@@ -167,31 +181,18 @@ def _draw_spread(fig, axes, data, conditions, p_s_values, col_of, label_of) -> f
 def draw_cv_spread(store: Store, out: Path) -> list[Path]:
     """Fig. cvSpread: class against the split of the swarm at convergence, P_s = 0.001."""
     setup()
-    data = spread_table(store)
-    p_s = _main_p_s(data.p_s)
-    conditions = sorted(data.p_sigma.unique())
-    fig, axes = _grid(2, len(conditions), width=3.6)
-    top = _draw_spread(fig, axes, data, conditions, [p_s], lambda ps, _: conditions.index(ps),
-                       lambda ps, p: f"{condition_name(ps)}")
-    _finish(fig, axes, top, "Class of the last two words against the split at convergence\n"
-            f"(Fig. cvSpread, $P_s$ = {p_s:g})")
+    fig = _at_main_p_s(spread_table(store), _draw_spread,
+                       "Class of the last two words against the split at convergence\n"
+                       "(Fig. cvSpread, $P_s$ = {p_s:g})", width=3.6)
     return save(fig, out, "cvSpread")
 
 
 def draw_s2(store: Store, out: Path) -> list[Path]:
     """Fig. S2: cvSpread for every P_s; (a) weak, (b) strong."""
     setup()
-    data = spread_table(store)
-    p_s_values = sorted(data.p_s.unique())
-    paths = []
-    for p_sigma in sorted(data.p_sigma.unique()):
-        fig, axes = _grid(2, len(p_s_values), width=3.6)
-        top = _draw_spread(fig, axes, data, [p_sigma], p_s_values,
-                           lambda _, p: p_s_values.index(p), lambda ps, p: f"$P_s$={p:g}")
-        _finish(fig, axes, top, f"Class against the split at convergence, "
-                f"{condition_name(p_sigma)} cross-inhibition (Fig. S2)")
-        paths += save(fig, out, f"S2_{condition_name(p_sigma)}")
-    return paths
+    return _per_condition(spread_table(store), _draw_spread,
+                          "Class against the split at convergence, {condition} "
+                          "cross-inhibition (Fig. S2)", "S2", out, width=3.6)
 
 
 # ---------------------------------------------------------------------------------------

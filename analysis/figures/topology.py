@@ -34,7 +34,7 @@ def neighbourhood_table(store: Store, visit: str | None = None) -> pd.DataFrame:
     if t_to is None or pd.isna(t_to):
         raise ValueError("neigh: the database holds no locked-population run with contacts")
     t_from = min(NEIGH_FROM_S, t_to / 2)
-    data = _neighbourhoods(store, t_from, float(t_to))
+    data = neighbourhood_of(store, t_from, float(t_to))
     if visit is None:
         present = sorted(data.visit.unique())
         visit = "uniform" if "uniform" in present or not present else present[0]
@@ -47,7 +47,8 @@ def neighbourhood_table(store: Store, visit: str | None = None) -> pd.DataFrame:
 def neighbourhood_summary(data: pd.DataFrame) -> pd.DataFrame:
     """One row per locked condition (locked, locked_p, visit) of a ``neighbourhood.sql``
     result: P(no neighbour of the other population), the mean number of neighbours of the
-    own population, and P(5 or more neighbours in all)."""
+    own population and in all, and P(5 or more neighbours) in all and of the own
+    population."""
 
     def row(g: pd.DataFrame) -> pd.Series:
         other, same, every = (g[g.kind == k] for k in ("other", "same", "all"))
@@ -56,6 +57,7 @@ def neighbourhood_summary(data: pd.DataFrame) -> pd.DataFrame:
             "mean_same": float((same.n * same.probability).sum()) if len(same) else np.nan,
             "mean_all": float((every.n * every.probability).sum()),
             "p_5_or_more": float(every[every.n >= 5].probability.sum()),
+            "p_5_or_more_same": float(same[same.n >= 5].probability.sum()),
         })
 
     keys = ["locked", "locked_p", "visit"]
@@ -63,15 +65,10 @@ def neighbourhood_summary(data: pd.DataFrame) -> pd.DataFrame:
             .reset_index().sort_values(keys, ignore_index=True))
 
 
-def neighbourhood_of(store: Store, t_from: float, t_to: float) -> pd.DataFrame:
-    """``neighbourhood.sql`` over [t_from, t_to] (cached)."""
-    return _neighbourhoods(store, t_from, t_to)
-
-
 _CACHE: dict[tuple, pd.DataFrame] = {}
 
 
-def _neighbourhoods(store: Store, t_from: float, t_to: float) -> pd.DataFrame:
+def neighbourhood_of(store: Store, t_from: float, t_to: float) -> pd.DataFrame:
     """The neighbourhood query (heavy: a sweep over every contact end point), computed once
     per database state and window (the figure and the report both need it)."""
     path = store.path.resolve()
