@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test bench lint paper fig-nss fig-cv fig-topology fig-cat variants clean
+.PHONY: help demo test baseline bench lint paper fig-nss fig-cv fig-topology fig-cat variants clean
 
 help:  ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_.-]+:.*## / {printf "  make %-13s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -30,6 +30,9 @@ demo: $(STAMP)  ## run the demo experiment (~1 min), print a summary, draw its f
 
 test: $(STAMP)  ## run the test suite
 	$(BIN)/pytest
+
+baseline: $(STAMP)  ## regenerate tests/baseline/ (table digests of seeded runs) after an intended change of results
+	$(BIN)/python -m abm.baseline --write
 
 bench: $(STAMP)  ## benchmark the engine (numbers in the README)
 	$(BIN)/python -m abm.bench

@@ -18,6 +18,7 @@ from abm.contacts import contacts_table
 from abm.games import make_game
 from abm.interactions import NestCommunication, StepClock
 from abm.motion import Arena
+from abm.provenance import provenance, started_now
 from abm.records import RunRecords
 from abm.speaking import Speaking
 from abm.streams import Streams
@@ -138,6 +139,7 @@ def run(config: Config, seed: int, experiment: str = "adhoc",
     from abm.config import run_id as make_run_id
 
     rid = make_run_id(experiment, config, seed)
+    started = started_now()
     wall = time.perf_counter()
     sim = Simulation(config, seed)
     t_end = sim.run()
@@ -150,6 +152,8 @@ def run(config: Config, seed: int, experiment: str = "adhoc",
         "status": "ok",
         "error": None,
         "code_version": CODE_VERSION,
+        **provenance(),
+        "started_at": started,
         "swept": ",".join(swept),
         "t_end": t_end,
         "wall_s": wall,

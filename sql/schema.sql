@@ -11,7 +11,11 @@ CREATE TABLE IF NOT EXISTS runs (
     seed BIGINT NOT NULL,
     status VARCHAR NOT NULL,        -- 'ok' or 'failed'
     error VARCHAR,                  -- the exception text of a failed run
-    code_version VARCHAR,           -- fingerprint of the engine's source that made the run
+    code_version VARCHAR,           -- fingerprint of the engine's syntax trees that made the run
+    python_version VARCHAR,         -- provenance: the Python that made the run,
+    packages VARCHAR,               -- the versions of the packages that shape results (JSON),
+    started_at TIMESTAMP,           -- when the simulation started (UTC)
+    host VARCHAR,                   -- and on which machine
     swept VARCHAR,                  -- comma-separated keys the experiment's grid sweeps
     t_end DOUBLE,                   -- simulated time at which the run stopped
     wall_s DOUBLE,                  -- wall-clock seconds of the simulation

@@ -39,7 +39,7 @@ def dump(db: Path) -> dict[str, pd.DataFrame]:
         out = {}
         for table in TABLES:
             df = store.query(f"SELECT * FROM {table}")
-            df = df.drop(columns=[c for c in ("wall_s",) if c in df.columns])
+            df = df.drop(columns=[c for c in ("wall_s", "started_at") if c in df.columns])
             out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
         return out
 

@@ -13,7 +13,7 @@ from abm.simulation import run
 from abm.store import Store
 
 TABLES = ("runs", "commitment_events", "snapshots", "segments")
-VOLATILE = {"wall_s"}
+VOLATILE = {"wall_s", "started_at"}  # when and how fast, not what
 
 
 def experiment(seeds=4, **extra):
@@ -36,8 +36,8 @@ def test_the_same_config_and_seed_give_identical_tables():
     cfg = default_config().replace(t_max=2000.0, record_trajectories=True)
     a, b = run(cfg, 3), run(cfg, 3)
     for name in a.tables:
-        left = a.tables[name].drop_columns(["wall_s"]) if name == "runs" else a.tables[name]
-        right = b.tables[name].drop_columns(["wall_s"]) if name == "runs" else b.tables[name]
+        left = a.tables[name].drop_columns(list(VOLATILE)) if name == "runs" else a.tables[name]
+        right = b.tables[name].drop_columns(list(VOLATILE)) if name == "runs" else b.tables[name]
         assert left.equals(right), name
     c = run(cfg, 4)
     assert not a.tables["commitment_events"].equals(c.tables["commitment_events"])
@@ -154,6 +154,12 @@ def test_the_engine_fingerprint_follows_the_engine_modules_only(tmp_path):
         (root / name).write_text((root / name).read_text() + "\n# a comment\n")
     assert _fingerprint(root) == base
     for name in ("behaviour.py", "games/naming.py"):
-        before = _fingerprint(root)
-        (root / name).write_text((root / name).read_text() + "\n# a comment\n")
-        assert _fingerprint(root) != before
+        # a comment, a docstring or a reformatting of an engine module keeps stored runs valid
+        source = (root / name).read_text()
+        (root / name).write_text(source.replace('"""', '"""Reworded. ', 1)
+                                 .replace("\n\n", "\n\n# a comment\n", 3) + "\n\n\n")
+        assert _fingerprint(root) == base
+        # code does not
+        (root / name).write_text(source + "\nX_CHANGED = 1\n")
+        assert _fingerprint(root) != base
+        (root / name).write_text(source)

@@ -1,0 +1,48 @@
+"""The golden baseline (abm/baseline.py): seeded runs give exactly the stored tables.
+
+Fails on any change of behaviour and prints what changed. When a change of results is
+intended, regenerate with `make baseline` in its own commit saying why (docs/extending.md).
+"""
+
+from __future__ import annotations
+
+import pyarrow as pa
+import pytest
+
+from abm import baseline
+
+
+@pytest.fixture(scope="module")
+def current():
+    return baseline.compute()
+
+
+def test_every_scenario_matches_the_stored_baseline(current):
+    lines = baseline.drift(baseline.load(), current)
+    assert not lines, "the engine's results changed:\n" + "\n".join(lines)
+
+
+def test_the_scenarios_cover_every_table_of_the_schema(current):
+    from abm.store import schema_columns
+
+    written = {t for digest in current.values() for t in digest["tables"]}
+    assert set(schema_columns()) - {"abm_schema", "sweep_progress"} <= written
+
+
+def test_a_digest_ignores_row_order_and_wall_clock_but_not_values():
+    a = pa.table({"run_id": ["x", "x"], "t": [1.0, 2.0], "wall_s": [0.1, 0.2]})
+    b = pa.table({"run_id": ["y", "y"], "t": [2.0, 1.0], "wall_s": [9.0, 9.0]})
+    c = pa.table({"run_id": ["x", "x"], "t": [1.0, 2.000001], "wall_s": [0.1, 0.2]})
+    d = pa.table({"run_id": ["x", "x"], "t": [1.0, 2.0 + 1e-13], "wall_s": [0.1, 0.2]})
+    assert baseline.table_digest(a) == baseline.table_digest(b)
+    assert baseline.table_digest(a) != baseline.table_digest(c)
+    assert baseline.table_digest(a) == baseline.table_digest(d)  # last-bit noise
+
+
+def test_drift_names_the_table_that_changed(current):
+    name = next(iter(current))
+    changed = {**current, name: {"tables": {**current[name]["tables"],
+                                            "snapshots": {"rows": -1, "sha256": "0"}},
+                                 "summary": current[name]["summary"]}}
+    lines = baseline.drift(current, changed)
+    assert any(line.startswith(f"{name}.snapshots: rows") for line in lines)
