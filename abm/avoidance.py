@@ -1,4 +1,4 @@
-"""Collision avoidance (MODEL.md 2, option ``avoidance``).
+"""Collision avoidance (docs/model.md §2.6, option ``avoidance``).
 
 Two robots whose centres come within ``avoid_distance`` (``2 body_radius + avoid_gap``)
 while approaching both turn away and travel straight for ``avoid_straight_s`` before
@@ -10,19 +10,20 @@ Predictions cover a short horizon (``SCAN_S``): every ``SCAN_S`` seconds all pai
 could meet within it are checked, and a robot that gets a new plan is checked again
 against every other. Each prediction carries the plan generations of its two robots; a
 prediction whose robots have re-planned since is stale and never acts.
+
+Reads: the swarm's plans (it listens to every new plan). Emits: ``Avoid`` re-plans.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
+import simpy
 
+from abm.context import Avoid, Replanner, RunContext
 from abm.motion import T0, T1, VX, VY, X0, Y0
-
-if TYPE_CHECKING:
-    from abm.simulation import Simulation
+from abm.swarm import Swarm
 
 SCAN_S = 0.5  # prediction horizon (s): short, so that few pairs are candidates
 
@@ -30,10 +31,15 @@ SCAN_S = 0.5  # prediction horizon (s): short, so that few pairs are candidates
 class Avoidance:
     """Predicts approaches and tells the behaviour to avoid."""
 
-    def __init__(self, sim: Simulation) -> None:
-        self.sim = sim
-        cfg = sim.config
+    def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: Swarm,
+                 replanner: Replanner) -> None:
+        cfg = ctx.config
+        self.env = env
+        self.swarm = swarm
+        self.replanner = replanner
         self.active = cfg.avoidance
+        if self.active:
+            swarm.plan_listeners.append(self.on_new_plan)
         self.distance = cfg.avoid_distance
         self.v = cfg.v
         self.horizon_end = -math.inf
@@ -41,10 +47,10 @@ class Avoidance:
 
     def start(self) -> None:
         if self.active:
-            self.sim.env.process(self._scan_loop())
+            self.env.process(self._scan_loop())
 
     def _scan_loop(self):
-        env = self.sim.env
+        env = self.env
         k = 0
         while True:
             t = k * SCAN_S
@@ -63,7 +69,7 @@ class Avoidance:
         """Schedule the first approach, before the horizon, of every pair that could meet
         (all pairs, or those of one robot)."""
         t_end = self.horizon_end
-        x, y = self.sim.swarm.positions(t)
+        x, y = self.swarm.positions(t)
         reach = self.distance + 2.0 * self.v * (t_end - t) + 1e-9
         if robot is None:
             close = (x[:, None] - x) ** 2 + (y[:, None] - y) ** 2 <= reach * reach
@@ -72,8 +78,8 @@ class Avoidance:
             close = (x - x[robot]) ** 2 + (y - y[robot]) ** 2 <= reach * reach
             close[robot] = False
             pairs = [(robot, j) for j in np.flatnonzero(close)]
-        generation = self.sim.swarm.generation
-        plans = self.sim.swarm.plans
+        generation = self.swarm.generation
+        plans = self.swarm.plans
         rows: dict[int, list] = {}
         for a, b in pairs:
             a, b = int(a), int(b)
@@ -119,18 +125,17 @@ class Avoidance:
         return None
 
     def _schedule(self, when: float, a: int, b: int, gen_a: int, gen_b: int) -> None:
-        env = self.sim.env
+        env = self.env
         event = env.timeout(max(0.0, when - env.now))
         event.callbacks.append(lambda _event: self._fire(a, b, gen_a, gen_b))
 
     def _fire(self, a: int, b: int, gen_a: int, gen_b: int) -> None:
-        generation = self.sim.swarm.generation
+        generation = self.swarm.generation
         if generation[a] != gen_a or generation[b] != gen_b:
             return  # one of them re-planned since: a stale prediction never acts
         self.events += 1
-        behaviour = self.sim.behaviour
-        behaviour.interrupt(a, ("avoid", b))
-        behaviour.interrupt(b, ("avoid", a))
+        self.replanner.replan(a, Avoid(b))
+        self.replanner.replan(b, Avoid(a))
 
 
 def _rows(plan: np.ndarray, t0: float, t1: float) -> list[list[float]]:

@@ -34,6 +34,7 @@ BASELINE_PATH = Path(__file__).resolve().parent.parent / "tests" / "baseline" / 
 # copy) and when, where and how fast it was made.
 NOT_BEHAVIOUR = frozenset({
     "run_id", "experiment", "config_json", "code_version", "wall_s", "n_events", "swept",
+    "game_kind",
     "started_at", "host", "python_version", "packages",
 }) | frozenset(CONFIG_KEYS)
 # Summary columns printed beside a drift, to help read it.

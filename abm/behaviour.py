@@ -1,41 +1,61 @@
-"""The robots' foraging state machine (MODEL.md 3, 4) as one SimPy process per robot.
+"""The robots' foraging state machine (docs/model.md §3, §4) as one SimPy process per robot.
 
 A robot's process computes a plan (closed-form segments) and the decision points on it,
 and sleeps until the next decision: homing start, discovery (cut at the exact instant of
 the source-edge crossing), a source entry the language game wants to hear of, a nest
-arrival, the end of a walk batch, abandonment. A committed robot's plan is one round of
-the exploitation loop (source visit, then nest visit): nothing is decided at the source.
-Nothing happens between decisions, so a robot costs one event per decision, not one
-per control step. An external change (a commitment changed by per-step nest
-interactions, or a collision-avoidance manoeuvre) re-plans the robot through a SimPy
-interrupt: the interrupted wait is dropped, so no stale decision can ever act.
+arrival, the end of a walk batch, abandonment. A committed robot's plan is a chain of
+rounds of the exploitation loop (source visit, then nest visit) up to its next nest visit
+with a read: nothing is decided at the source. Nothing happens between decisions, so a
+robot costs one event per decision, not one per control step. A change from outside (a
+commitment changed by per-step nest messages, or a collision-avoidance manoeuvre)
+re-plans the robot through a SimPy interrupt carrying a typed cause: the interrupted
+wait is dropped, so no stale decision can ever act.
+
+Reads: the context, the swarm, the nest's reading scheme, the game's interest in source
+entries. Emits: plans (to the swarm), commitment changes (through ``Commitments``).
+Registered as the behaviour ``foraging``; another behaviour is a subclass or a new class
+registered in ``abm.registry.BEHAVIOURS`` (docs/extending.md).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from enum import IntEnum
 
 import numpy as np
 import simpy
 
 from abm import motion
+from abm.commitments import Commitments
+from abm.context import Avoid, CommitmentChanged, CommitmentEvent, ReplanCause, RunContext
+from abm.games.base import LanguageGame
+from abm.interactions import NestCommunication
 from abm.motion import NEST, SOURCE_A, SOURCE_B, T0, T1, VX, VY, X0, Y0
-from abm.swarm import UNCOMMITTED
+from abm.registry import BEHAVIOURS
+from abm.swarm import UNCOMMITTED, Swarm
 
-if TYPE_CHECKING:
-    from abm.simulation import Simulation
 
-# decision kinds
-(CONTINUE, HOMING, DISCOVERY, SOURCE_ENTRY, NEST_ARRIVAL, ABANDON, START_LOOP,
- RESUME) = range(8)
-DECISION_NAMES = ("continue", "homing", "discovery", "source_entry", "nest_arrival",
-                  "abandonment", "start_loop", "resume")
+class Decision(IntEnum):
+    """What a robot decides at a decision point of its plan."""
+
+    CONTINUE = 0      # end of a walk batch: walk on
+    HOMING = 1        # an explorer starts homing
+    DISCOVERY = 2     # an uncommitted robot enters a source
+    SOURCE_ENTRY = 3  # a committed robot enters its source (for the game)
+    NEST_ARRIVAL = 4  # end of a nest visit
+    ABANDON = 5       # a committed robot abandons its source
+    START_LOOP = 6    # locked committed: the loop starts after warm-up
+    RESUME = 7        # end of an avoidance manoeuvre
+
+
 # what a robot is doing, so that it can resume after a collision-avoidance manoeuvre
 WALKING, HOMING_TRIP, LOOP, TO_NEST = range(4)
 WALK_BATCH = 48  # random-walk steps drawn at once (96 segments; a plan holds 127)
 MAX_PLAN_ROWS = 124  # a chained loop plan stays below PLAN_SLOTS (4 rows per round)
+
+DecisionPoint = tuple[float, Decision, object]
 
 
 @dataclass
@@ -43,27 +63,35 @@ class Plan:
     """Segments and the time-ordered decision points on them."""
 
     segments: np.ndarray  # (n, motion.N_COLUMNS)
-    decisions: list[tuple[float, int, object]] = field(default_factory=list)
+    decisions: list[DecisionPoint] = field(default_factory=list)
 
 
+@BEHAVIOURS.register("foraging")
 class Foraging:
     """Behaviour of every robot: exploration, homing, exploitation, decisions."""
 
-    def __init__(self, sim: Simulation) -> None:
-        self.sim = sim
-        cfg = sim.config
+    def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: Swarm,
+                 commitments: Commitments, nest: NestCommunication,
+                 game: LanguageGame) -> None:
+        cfg = ctx.config
+        self.ctx = ctx
         self.cfg = cfg
-        self.env = sim.env
-        self.swarm = sim.swarm
-        self.arena = sim.arena
-        self.clock = sim.clock
+        self.env = env
+        self.swarm = swarm
+        self.commitments = commitments
+        self.nest = nest
+        self.game = game
+        self.arena = ctx.arena
+        self.clock = ctx.clock
         self.v = cfg.v
         self.omega = cfg.omega
-        self.walk_rng = sim.streams.walk
-        self.target_u = sim.streams.target
-        self.visit_point = sim.streams.visit_point
-        self.centre_xy = [tuple(c) for c in sim.arena.centres.tolist()]
-        self.decision_u = sim.streams.decision
+        streams = ctx.streams
+        self.walk_rng = streams.walk
+        self.target_u = streams.target
+        self.visit_point = streams.visit_point
+        self.decision_u = streams.decision
+        self.centre_xy = [tuple(c) for c in ctx.arena.centres.tolist()]
+        self.sources = (SOURCE_A, SOURCE_B)
         n = cfg.n_robots
         self.t_home = np.full(n, np.inf)      # when an explorer starts homing
         self.t_abandon = np.full(n, np.inf)   # when a committed robot abandons
@@ -72,13 +100,23 @@ class Foraging:
         self.n_decisions = 0
         self.processes: list[simpy.Process] = []
         self.discovery_allowed = cfg.locked == "none"
-        self.game = sim.game
-        self.source_entry_hook = sim.game.on_source_entry if sim.game.wants_source_entries else None
+        self.source_entry_hook = game.on_source_entry if game.wants_source_entries else None
+        self.handlers: dict[Decision, Callable] = {
+            Decision.CONTINUE: self._on_continue,
+            Decision.HOMING: self._on_homing,
+            Decision.START_LOOP: self._on_start_loop,
+            Decision.DISCOVERY: self._on_discovery,
+            Decision.SOURCE_ENTRY: self._on_source_entry,
+            Decision.NEST_ARRIVAL: self._on_nest_arrival,
+            Decision.ABANDON: self._on_abandon,
+            Decision.RESUME: self._on_resume,
+        }
+        commitments.subscribe(self._on_commitment)
 
     # ------------------------------------------------------------------ processes
     def start(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> None:
         cfg = self.cfg
-        if cfg.locked == "committed":  # MODEL.md 8: populations fixed from the start
+        if cfg.locked == "committed":  # docs/model.md §8: populations fixed from the start
             self.swarm.state[:] = np.where(np.arange(cfg.n_robots) < cfg.locked_p,
                                            SOURCE_A, SOURCE_B)
             self.swarm.plan_state[:] = self.swarm.state
@@ -95,14 +133,14 @@ class Foraging:
                 raise RuntimeError(f"robot {r}: plan without a final decision")
             t, kind, data = plan.decisions[i]
             if t < env.now - 1e-9:
-                raise RuntimeError(f"robot {r}: decision {DECISION_NAMES[kind]} at {t} is in "
+                raise RuntimeError(f"robot {r}: decision {kind.name.lower()} at {t} is in "
                                    f"the past ({env.now})")
             try:
                 yield env.timeout(max(0.0, t - env.now))
             except simpy.Interrupt as interrupt:
                 cause = interrupt.cause
-                if isinstance(cause, tuple) and cause[0] == "avoid":
-                    plan, i = self.avoid(r, cause[1]), 0
+                if isinstance(cause, Avoid):
+                    plan, i = self.avoid(r, cause.other), 0
                 else:
                     plan, i = self.replan_after_change(r), 0
                 continue
@@ -113,33 +151,64 @@ class Foraging:
             else:
                 plan, i = new_plan, 0
 
-    def interrupt(self, r: int, cause) -> None:
-        """External change for robot ``r`` (its commitment, or ('avoid', other)): re-plan
-        it now."""
-        self.processes[r].interrupt(cause)
+    def replan(self, robot: int, cause: ReplanCause) -> None:
+        """A change from outside robot ``robot``'s process: re-plan it now."""
+        self.processes[robot].interrupt(cause)
+
+    def _on_commitment(self, event: CommitmentEvent, replan: bool) -> None:
+        """Reset the per-state clocks of a robot whose commitment changed."""
+        if event.new != UNCOMMITTED:
+            self.t_abandon[event.robot] = self.clock.event_time(
+                event.t, self.decision_u[event.robot].steps(self.cfg.p_alpha))
+        else:
+            self.t_abandon[event.robot] = math.inf
+        if replan:
+            self.replan(event.robot, CommitmentChanged())
 
     # ------------------------------------------------------------------ plans
     def _install(self, r: int, plan: Plan, now: float) -> Plan:
         self.swarm.set_plan(r, plan.segments, now)
-        self.sim.avoidance.on_new_plan(r, now)
         return plan
 
     def initial_plan(self, r: int, x: float, y: float, h: float) -> Plan:
         cfg = self.cfg
         if self.swarm.state[r] == UNCOMMITTED:
             # the homing clock of the first exploration starts when warm-up ends
-            self.t_home[r] = self._step_event_time(
+            self.t_home[r] = self.clock.event_time(
                 cfg.t_warmup, self.decision_u[r].steps(cfg.p_return)
             )
         else:
             self.t_home[r] = cfg.t_warmup  # locked committed: the loop starts after warm-up
         return self._install(r, self.walk_plan(r, 0.0, x, y, h, new_trip=False), 0.0)
 
-    def _step_event_time(self, t: float, k: float) -> float:
-        """Time of the ``k``-th control-step boundary after ``t``."""
-        if not math.isfinite(k):
-            return math.inf
-        return self.clock.time_of(self.clock.steps_after(t) + int(k) - 1)
+    def entry(self, run: np.ndarray, source: int, after: float = -math.inf,
+              before: float = math.inf) -> tuple[float, float, float] | None:
+        """Where and when straight segment ``run`` enters ``source`` in (after, before):
+        (t, x, y), or None."""
+        cx, cy = self.centre_xy[source]
+        te = motion.segment_entry(run, cx, cy, self.arena.radius, after=after)
+        if not te < before:
+            return None
+        s = te - run[T0]
+        return te, float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
+
+    def _discovery(self, run: np.ndarray, decision: DecisionPoint) -> DecisionPoint:
+        """The first discovery on straight segment ``run`` before ``decision``, if any."""
+        if not self.discovery_allowed:
+            return decision
+        for source in self.sources:
+            hit = self.entry(run, source, after=self.cfg.t_warmup, before=decision[0])
+            if hit is not None:
+                decision = (hit[0], Decision.DISCOVERY, (source, hit[1], hit[2]))
+        return decision
+
+    def _watched_entry(self, r: int, run: np.ndarray, source: int,
+                       before: float) -> DecisionPoint | None:
+        """A committed robot's entry into its source on ``run``, if the game cares."""
+        hit = self.entry(run, source, before=before)
+        if hit is None or not self.game.watches_entry(r, source, hit[1], hit[2]):
+            return None
+        return (hit[0], Decision.SOURCE_ENTRY, (source, hit[1], hit[2]))
 
     def walk_plan(self, r: int, t: float, x: float, y: float, h: float, new_trip: bool) -> Plan:
         """A batch of correlated-random-walk steps, cut at the first decision on it.
@@ -156,18 +225,18 @@ class Foraging:
             turns[0] = float(motion.wrap_angle(heading - h))
         seg = motion.walk(t, x, y, h, turns, runs, self.v, self.omega)
         t_end = float(seg[-1, T1])
-        decision = (t_end, CONTINUE, None)
+        decision: DecisionPoint = (t_end, Decision.CONTINUE, None)
         if self.t_home[r] < t_end:
             uncommitted = self.swarm.state[r] == UNCOMMITTED
             # a homing time that passed during an avoidance manoeuvre acts at once
-            decision = (max(float(self.t_home[r]), t), HOMING if uncommitted else START_LOOP,
-                        None)
+            decision = (max(float(self.t_home[r]), t),
+                        Decision.HOMING if uncommitted else Decision.START_LOOP, None)
         if (self.discovery_allowed and self.swarm.state[r] == UNCOMMITTED
                 and decision[0] > cfg.t_warmup):
-            entry = motion.first_entry(seg, self.arena, (SOURCE_A, SOURCE_B),
+            entry = motion.first_entry(seg, self.arena, self.sources,
                                        after=cfg.t_warmup, before=decision[0])
             if entry is not None and entry[0] < decision[0]:
-                decision = (entry[0], DISCOVERY, entry[1:])
+                decision = (entry[0], Decision.DISCOVERY, entry[1:])
         decision = self._cap_abandonment(r, decision)
         if decision[0] < t_end:
             seg = motion.cut(seg, decision[0])
@@ -180,16 +249,9 @@ class Foraging:
         tx, ty = self.target_point(r, NEST, x, y)
         seg = motion.go_to(t, x, y, h, tx, ty, self.v, self.omega)
         run = seg[1]
-        decision = (float(run[T1]), NEST_ARRIVAL, self.sim.nest.will_read(r, float(run[T1])))
-        if self.discovery_allowed:
-            radius = self.arena.radius
-            for source in (SOURCE_A, SOURCE_B):
-                cx, cy = self.arena.centres[source]
-                te = motion.segment_entry(run, cx, cy, radius, after=self.cfg.t_warmup)
-                if te < decision[0]:
-                    s = te - run[T0]
-                    decision = (te, DISCOVERY, (source, float(run[X0] + run[VX] * s),
-                                                float(run[Y0] + run[VY] * s)))
+        arrival = float(run[T1])
+        decision = self._discovery(
+            run, (arrival, Decision.NEST_ARRIVAL, self.nest.will_read(r, arrival)))
         if decision[0] < run[T1]:
             seg = motion.cut(seg, decision[0])
         self.activity[r] = HOMING_TRIP
@@ -209,19 +271,15 @@ class Foraging:
             nx, ny = self.target_point(r, NEST, sx, sy)
             points += [(sx, sy), (nx, ny)]
             px, py = nx, ny
-            reads = self.sim.nest.will_read(r, t)  # loops only run after warm-up
+            reads = self.nest.will_read(r, t)  # loops only run after warm-up
         seg = motion.go_via(t, x, y, h, points, self.v, self.omega)
         decisions = []
         if self.source_entry_hook is not None:
-            cx, cy = self.centre_xy[source]
             for run in seg[1::4]:  # the outward straight run of every round
-                te = motion.segment_entry(run, cx, cy, self.arena.radius)
-                if te < run[T1]:
-                    s = te - run[T0]
-                    ex, ey = float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
-                    if self.game.watches_entry(r, source, ex, ey):
-                        decisions.append((te, SOURCE_ENTRY, (source, ex, ey)))
-        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), NEST_ARRIVAL, reads))
+                entry = self._watched_entry(r, run, source, before=run[T1])
+                if entry is not None:
+                    decisions.append(entry)
+        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), Decision.NEST_ARRIVAL, reads))
         decisions = [d for d in decisions if d[0] < arrival[0]]
         decisions.append(arrival)
         if arrival[0] < seg[-1, T1]:
@@ -234,8 +292,8 @@ class Foraging:
         """A committed robot's return leg alone: to a target point in the nest."""
         tx, ty = self.target_point(r, NEST, x, y)
         seg = motion.go_to(t, x, y, h, tx, ty, self.v, self.omega)
-        reads = self.sim.nest.will_read(r, float(seg[-1, T1]))
-        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), NEST_ARRIVAL, reads))
+        reads = self.nest.will_read(r, float(seg[-1, T1]))
+        arrival = self._cap_abandonment(r, (float(seg[-1, T1]), Decision.NEST_ARRIVAL, reads))
         if arrival[0] < seg[-1, T1]:
             seg = motion.cut(seg, arrival[0])
         self.activity[r] = TO_NEST
@@ -245,7 +303,7 @@ class Foraging:
     def avoid(self, r: int, other: int) -> Plan:
         """Turn away from ``other`` (a heading at a random angle in [pi/2, pi] from the
         direction to it, on a random side), then go straight for ``avoid_straight_s``;
-        a source crossed on the way counts as usual (MODEL.md 2)."""
+        a source crossed on the way counts as usual (docs/model.md §2.6)."""
         t = self.env.now
         x, y, h = self.swarm.pose(r, t)
         ox, oy, _ = self.swarm.pose(other, t)
@@ -255,32 +313,19 @@ class Foraging:
         heading = bearing + side * (0.5 * math.pi + 0.5 * math.pi * u.next())
         turn = float(motion.wrap_angle(heading - h))
         seg = motion.turn_run(t, x, y, h, turn, self.cfg.avoid_straight_s, self.v, self.omega)
-        decision = (float(seg[-1, T1]), RESUME, None)
+        decision: DecisionPoint = (float(seg[-1, T1]), Decision.RESUME, None)
         run = seg[1]
         decisions = []
         state = int(self.swarm.state[r])
         if state != UNCOMMITTED and self.source_entry_hook is not None:
-            cx, cy = self.centre_xy[state]
-            te = motion.segment_entry(run, cx, cy, self.arena.radius)
-            if te < decision[0]:
-                s = te - run[T0]
-                ex, ey = float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
-                if self.game.watches_entry(r, state, ex, ey):
-                    decisions.append((te, SOURCE_ENTRY, (state, ex, ey)))
-        if state == UNCOMMITTED and self.discovery_allowed:
-            for source in (SOURCE_A, SOURCE_B):
-                cx, cy = self.centre_xy[source]
-                te = motion.segment_entry(run, cx, cy, self.arena.radius,
-                                          after=self.cfg.t_warmup)
-                if te < decision[0]:
-                    s = te - run[T0]
-                    decision = (te, DISCOVERY, (source, float(run[X0] + run[VX] * s),
-                                                float(run[Y0] + run[VY] * s)))
+            entry = self._watched_entry(r, run, state, before=decision[0])
+            if entry is not None:
+                decisions.append(entry)
+        if state == UNCOMMITTED:
+            decision = self._discovery(run, decision)
         if decision[0] < seg[-1, T1]:
             seg = motion.cut(seg, decision[0])
-        self.swarm.set_plan(r, seg, t)
-        self.sim.avoidance.on_new_plan(r, t)
-        return Plan(seg, [*decisions, decision])
+        return self._install(r, Plan(seg, [*decisions, decision]), t)
 
     def resume(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
         """Go on with what the robot was doing before an avoidance manoeuvre."""
@@ -300,14 +345,14 @@ class Foraging:
         k = int(np.searchsorted(ends, t, side="right"))
         return k % 2 == 0 and k < len(ends)
 
-    def _cap_abandonment(self, r: int, decision: tuple) -> tuple:
+    def _cap_abandonment(self, r: int, decision: DecisionPoint) -> DecisionPoint:
         if self.swarm.state[r] != UNCOMMITTED and self.t_abandon[r] < decision[0]:
             # (an abandonment time that passed during an avoidance manoeuvre acts at once)
-            return (max(float(self.t_abandon[r]), self.env.now), ABANDON, None)
+            return (max(float(self.t_abandon[r]), self.env.now), Decision.ABANDON, None)
         return decision
 
     def target_point(self, r: int, area: int, x: float, y: float) -> tuple[float, float]:
-        """A target point in ``area`` (MODEL.md 4, option ``visit``)."""
+        """A target point in ``area`` (docs/model.md §4.5, option ``visit``)."""
         cx, cy = self.centre_xy[area]
         radius = self.arena.radius
         if self.cfg.visit == "depth":
@@ -321,34 +366,42 @@ class Foraging:
         return cx + radius * dx, cy + radius * dy
 
     # ------------------------------------------------------------------ decisions
-    def decide(self, r: int, kind: int, t: float, data) -> Plan | None:
+    def decide(self, r: int, kind: Decision, t: float, data: object) -> Plan | None:
         """Handle a decision of robot ``r`` at time ``t``; returns its new plan, if any."""
         x, y, h = self.swarm.pose(r, t)
-        if kind == CONTINUE:
-            return self._install(r, self.walk_plan(r, t, x, y, h, new_trip=False), t)
-        if kind == HOMING:
-            return self._install(r, self.homing_plan(r, t, x, y, h), t)
-        if kind == START_LOOP:
-            return self._install(r, self.loop_plan(r, t, x, y, h), t)
-        if kind == DISCOVERY:
-            source, ex, ey = data
-            if self.source_entry_hook is not None:
-                self.source_entry_hook(r, t, source, ex, ey)  # still uncommitted here
-            self.commit(r, source, t, "discovery", -1)
-            return self._install(r, self.loop_plan(r, t, x, y, h), t)
-        if kind == SOURCE_ENTRY:
-            source, ex, ey = data
-            self.source_entry_hook(r, t, source, ex, ey)
-            return None
-        if kind == NEST_ARRIVAL:
-            self.sim.nest.visit_end(r, t, data)
-            return self._install(r, self.after_nest_visit(r, t, x, y, h), t)
-        if kind == ABANDON:
-            self.commit(r, UNCOMMITTED, t, "abandonment", -1)
-            return self._install(r, self.start_exploring(r, t, x, y, h), t)
-        if kind == RESUME:
-            return self._install(r, self.resume(r, t, x, y, h), t)
-        raise ValueError(f"unknown decision {kind}")
+        return self.handlers[kind](r, t, x, y, h, data)
+
+    def _on_continue(self, r, t, x, y, h, data) -> Plan:
+        return self._install(r, self.walk_plan(r, t, x, y, h, new_trip=False), t)
+
+    def _on_homing(self, r, t, x, y, h, data) -> Plan:
+        return self._install(r, self.homing_plan(r, t, x, y, h), t)
+
+    def _on_start_loop(self, r, t, x, y, h, data) -> Plan:
+        return self._install(r, self.loop_plan(r, t, x, y, h), t)
+
+    def _on_discovery(self, r, t, x, y, h, data) -> Plan:
+        source, ex, ey = data
+        if self.source_entry_hook is not None:
+            self.source_entry_hook(r, t, source, ex, ey)  # still uncommitted here
+        self.commitments.change(r, source, t, "discovery")
+        return self._install(r, self.loop_plan(r, t, x, y, h), t)
+
+    def _on_source_entry(self, r, t, x, y, h, data) -> None:
+        source, ex, ey = data
+        self.source_entry_hook(r, t, source, ex, ey)
+        return None
+
+    def _on_nest_arrival(self, r, t, x, y, h, data) -> Plan:
+        self.nest.visit_end(r, t, data)
+        return self._install(r, self.after_nest_visit(r, t, x, y, h), t)
+
+    def _on_abandon(self, r, t, x, y, h, data) -> Plan:
+        self.commitments.change(r, UNCOMMITTED, t, "abandonment")
+        return self._install(r, self.start_exploring(r, t, x, y, h), t)
+
+    def _on_resume(self, r, t, x, y, h, data) -> Plan:
+        return self._install(r, self.resume(r, t, x, y, h), t)
 
     def after_nest_visit(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
         state = int(self.swarm.state[r])
@@ -358,9 +411,7 @@ class Foraging:
 
     def start_exploring(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
         """A new exploration trip: uniformly random heading, fresh homing clock."""
-        self.t_home[r] = self._step_event_time(
-            t, self.decision_u[r].steps(self.cfg.p_return)
-        )
+        self.t_home[r] = self.clock.event_time(t, self.decision_u[r].steps(self.cfg.p_return))
         return self.walk_plan(r, t, x, y, h, new_trip=True)
 
     def replan_after_change(self, r: int) -> Plan:
@@ -373,17 +424,3 @@ class Foraging:
         else:
             plan = self.loop_plan(r, t, x, y, h)  # recruited: leave for the source
         return self._install(r, plan, t)
-
-    # ------------------------------------------------------------------ commitment
-    def commit(self, r: int, new_state: int, t: float, cause: str, partner: int) -> None:
-        """Change robot ``r``'s commitment, record it, reset its per-state clocks."""
-        old = int(self.swarm.state[r])
-        self.swarm.state[r] = new_state
-        self.sim.records.commitment(t, r, old, new_state, cause, partner)
-        if new_state != UNCOMMITTED:
-            self.t_abandon[r] = self._step_event_time(
-                t, self.decision_u[r].steps(self.cfg.p_alpha)
-            )
-        else:
-            self.t_abandon[r] = math.inf
-

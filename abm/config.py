@@ -1,4 +1,4 @@
-"""Typed, validated configuration (MODEL.md's symbols as snake-case keys).
+"""Typed, validated configuration (docs/model.md's symbols as snake-case keys).
 
 Defaults live once, in ``configs/defaults.yaml``; this module knows each key's type and
 allowed values, never its default. An experiment file overrides a few keys and may
@@ -21,6 +21,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from abm.registry import BEHAVIOURS, GAMES
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULTS_PATH = Path(os.environ.get("ABM_DEFAULTS", REPO_ROOT / "configs" / "defaults.yaml"))
@@ -111,18 +113,34 @@ def _open_interval(low: float, high: float, high_closed: bool = False):
     return check
 
 
-def _key(check, doc: str):
-    return field(metadata={"check": check, "doc": doc})
+def _registered(registry):
+    """A check accepting the names of a plug-in registry (abm.registry)."""
+
+    def check(key: str, value: Any) -> str:
+        names = registry.names()
+        if value not in names:
+            raise ConfigError(f"{key}: expected one of {', '.join(names)}; got {value!r}")
+        return value
+
+    return check
 
 
-GAMES = ("none", "classic", "spatial", "category")
+_NO_NEUTRAL = object()
+
+
+def _key(check, doc: str, neutral: Any = _NO_NEUTRAL):
+    """A configuration key: its check and documentation. ``neutral`` is given for keys
+    added after runs were first stored: the value that keeps the behaviour the engine had
+    before the key existed. A key at its neutral value is left out of the run id, so that
+    adding an option renames no stored run."""
+    return field(metadata={"check": check, "doc": doc, "neutral": neutral})
 
 
 @dataclass(frozen=True)
 class Config:
     """One fully resolved simulation configuration (every key of defaults.yaml)."""
 
-    # swarm and world (MODEL.md 1, 2)
+    # swarm and world (docs/model.md §1, §2)
     n_robots: int = _key(_int_at_least(1), "N, number of robots")
     area_radius: float = _key(_positive, "R, radius of nest and sources (m)")
     source_distance: float = _key(_positive, "d, nest to source centre distance (m)")
@@ -152,7 +170,9 @@ class Config:
     avoid_gap: float = _key(_nonnegative, "avoidance distance = 2 body_radius + avoid_gap (m)")
     avoid_straight_s: float = _key(_nonnegative, "straight travel after an avoidance turn (s)")
     # language game
-    game: str = _key(_choice(*GAMES), "language game")
+    behaviour: str = _key(_registered(BEHAVIOURS), "foraging behaviour plug-in",
+                          neutral="foraging")
+    game: str = _key(_registered(GAMES), "language game plug-in")
     p_s: float = _key(_probability, "per-step speaking probability P_s")
     hear_while_speaking: bool = _key(_boolean, "may a speaker hear in the same step")
     stop_at_convergence: bool = _key(_boolean, "stop the run at convergence t*")
@@ -187,6 +207,8 @@ class Config:
 CONFIG_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Config))
 KEY_DOCS: dict[str, str] = {f.name: f.metadata["doc"] for f in dataclasses.fields(Config)}
 _CHECKS = {f.name: f.metadata["check"] for f in dataclasses.fields(Config)}
+NEUTRAL: dict[str, Any] = {f.name: f.metadata["neutral"] for f in dataclasses.fields(Config)
+                           if f.metadata["neutral"] is not _NO_NEUTRAL}
 
 
 def _unknown_key(key: str) -> ConfigError:
@@ -301,10 +323,16 @@ class RunSpec:
         return run_id(self.experiment, self.config, self.seed)
 
 
+def identity(config: Config) -> dict[str, Any]:
+    """The configuration as it enters the run id: keys at their neutral value left out."""
+    return {k: v for k, v in config.to_dict().items()
+            if not (k in NEUTRAL and v == NEUTRAL[k])}
+
+
 def run_id(experiment: str, config: Config, seed: int) -> str:
     """A stable hash of the experiment name, the resolved config and the seed."""
     payload = json.dumps(
-        {"experiment": experiment, "config": config.to_dict(), "seed": seed},
+        {"experiment": experiment, "config": identity(config), "seed": seed},
         sort_keys=True,
         separators=(",", ":"),
     )

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pyarrow as pa
 
+from abm.context import CommitmentEvent
 from abm.motion import T0, T1, VX, VY, X0, Y0
 
 _MERGE_EPS = 1e-9
@@ -236,14 +237,14 @@ def _join(group: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> tuple[np.n
     return starts[first], np.maximum.reduceat(ends, first), group[first]
 
 
-def states_at(commitments: list[tuple], robots: np.ndarray, t: np.ndarray) -> np.ndarray:
+def states_at(commitments: list[CommitmentEvent], robots: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Commitment state code of each (robot, time) query, from the commitment events
     (robots start uncommitted)."""
     if not commitments:
         return np.zeros(len(robots), dtype=np.int64)
-    ev_t = np.array([c[0] for c in commitments])
-    ev_robot = np.array([c[1] for c in commitments])
-    ev_new = np.array([c[3] for c in commitments])
+    ev_t = np.array([c.t for c in commitments])
+    ev_robot = np.array([c.robot for c in commitments])
+    ev_new = np.array([c.new for c in commitments])
     offset = 2.0 * max(float(ev_t.max()), float(t.max()) if len(t) else 0.0) + 10.0
     keys = ev_robot * offset + ev_t
     order = np.argsort(keys, kind="stable")
@@ -254,7 +255,7 @@ def states_at(commitments: list[tuple], robots: np.ndarray, t: np.ndarray) -> np
     return np.where(valid, ev_new[np.maximum(k, 0)], 0)
 
 
-def contacts_table(log: list, commitments: list[tuple], n_robots: int, t_end: float,
+def contacts_table(log: list, commitments: list[CommitmentEvent], n_robots: int, t_end: float,
                    d: float, v: float, nest_radius: float,
                    initial_state: np.ndarray) -> dict[str, np.ndarray]:
     """The columns of the contacts table (sql/schema.sql) of one run."""

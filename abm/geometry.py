@@ -1,4 +1,4 @@
-"""Plane geometry of the category game (MODEL.md 9): discs and their merging."""
+"""Plane geometry of the category game (docs/model.md §9): discs and their merging."""
 
 from __future__ import annotations
 

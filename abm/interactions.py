@@ -1,55 +1,52 @@
-"""Recruitment and cross-inhibition through messages in the nest (MODEL.md 4).
+"""Recruitment and cross-inhibition through messages in the nest (docs/model.md §4.7).
 
 Both happen only between robots that are both inside the nest and within ``d_comm``.
 Scheme ``per_visit``: at the end of each nest visit the robot reads, with probability
 ``p_read``, one message chosen uniformly among such neighbours. Scheme ``per_step``:
 at every control step each robot inside the nest reads one such message; all messages
-of a step carry the senders' states at the start of the step.
+of a step carry the senders' states at the start of the step. Every message read is
+an interaction edge of the ``messages`` table, whatever its outcome.
+
+Reads: the context, the swarm's positions and states. Emits: commitment changes (through
+``Commitments``) and message reads (to the records' sink).
 """
 
 from __future__ import annotations
 
-import math
-from typing import TYPE_CHECKING
+from collections.abc import Callable
 
 import numpy as np
+import simpy
 
+from abm.commitments import Commitments
+from abm.context import MessageRead, RunContext, SwarmView
 from abm.swarm import UNCOMMITTED
 
-if TYPE_CHECKING:
-    from abm.simulation import Simulation
-
-
-class StepClock:
-    """The control-step grid ``n * tau_c``, in integer step indices (no drift)."""
-
-    def __init__(self, tau: float) -> None:
-        self.tau = tau
-
-    def steps_after(self, t: float) -> int:
-        """Index of the first step boundary strictly after ``t``."""
-        return int(math.floor(t / self.tau + 1e-9)) + 1
-
-    def time_of(self, n: int) -> float:
-        return n * self.tau
+RECRUITED, INHIBITED, NOTHING = "recruited", "inhibited", "nothing"
 
 
 class NestCommunication:
     """Nest messages and the commitment changes they cause."""
 
-    def __init__(self, sim: Simulation) -> None:
-        self.sim = sim
-        cfg = sim.config
+    def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: SwarmView,
+                 commitments: Commitments, emit: Callable[[MessageRead], None]) -> None:
+        cfg = ctx.config
         self.cfg = cfg
+        self.ctx = ctx
+        self.env = env
+        self.swarm = swarm
+        self.commitments = commitments
+        self.emit = emit
+        self.decision = ctx.streams.decision
         self.active = cfg.locked == "none"
         self.r_nest2 = cfg.area_radius**2
-        self.nest_x, self.nest_y = sim.arena.centres[0]
+        self.nest_x, self.nest_y = ctx.arena.centres[0]
         self.d2 = cfg.d_comm**2
         self.reads = 0
 
     def start(self) -> None:
         if self.active and self.cfg.interaction == "per_step":
-            self.sim.env.process(self.every_step())
+            self.env.process(self.every_step())
 
     # ------------------------------------------------------------------ neighbours
     def nest_neighbours(self, r: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -68,45 +65,50 @@ class NestCommunication:
         decision until the next visit with a read."""
         if not self.active or self.cfg.interaction != "per_visit" or t_visit < self.cfg.t_warmup:
             return False
-        return self.sim.streams.decision[r].next() < self.cfg.p_read
+        return self.decision[r].next() < self.cfg.p_read
 
     def visit_end(self, r: int, t: float, reads: bool) -> None:
         """End of robot ``r``'s nest visit: if it reads (``will_read``), it reads one
         message of a robot inside the nest within range, chosen uniformly."""
         if not reads:
             return
-        u = self.sim.streams.decision[r]
-        x, y = self.sim.swarm.positions(t)
+        x, y = self.swarm.positions(t)
         senders = self.nest_neighbours(r, x, y)
         if len(senders) == 0:
             return
-        sender = int(senders[u.index(len(senders))])
-        self.reads += 1
-        state = self.sim.swarm.state
-        self.apply(r, sender, int(state[r]), int(state[sender]), t)
+        sender = int(senders[self.decision[r].index(len(senders))])
+        state = self.swarm.state
+        self.read(r, sender, int(state[r]), int(state[sender]), t, replan=False)
 
-    def apply(self, reader: int, sender: int, reader_state: int, sender_state: int,
-              t: float) -> bool:
-        """The reader's response to one message; True if its commitment changed."""
+    def read(self, reader: int, sender: int, reader_state: int, sender_state: int, t: float,
+             replan: bool) -> str:
+        """The reader's response to one message (recorded); returns its outcome."""
+        outcome = self._respond(reader, sender, reader_state, sender_state, t, replan)
+        self.reads += 1
+        self.emit(MessageRead(t, reader, sender, reader_state, sender_state, True, True,
+                              outcome))
+        return outcome
+
+    def _respond(self, reader: int, sender: int, reader_state: int, sender_state: int,
+                 t: float, replan: bool) -> str:
         if sender_state == UNCOMMITTED:
-            return False
-        u = self.sim.streams.decision[reader]
-        behaviour = self.sim.behaviour
+            return NOTHING
+        u = self.decision[reader]
         if reader_state == UNCOMMITTED:
             if u.next() < self.cfg.p_rho:
-                behaviour.commit(reader, sender_state, t, "recruitment", sender)
-                return True
+                self.commitments.change(reader, sender_state, t, "recruitment", sender, replan)
+                return RECRUITED
         elif reader_state != sender_state and u.next() < self.cfg.p_sigma:
-            behaviour.commit(reader, UNCOMMITTED, t, "cross_inhibition", sender)
-            return True
-        return False
+            self.commitments.change(reader, UNCOMMITTED, t, "cross_inhibition", sender, replan)
+            return INHIBITED
+        return NOTHING
 
     # ------------------------------------------------------------------ per step
     def every_step(self):
         """Scheme per_step: every robot in the nest reads one message at every step."""
-        env = self.sim.env
-        swarm = self.sim.swarm
-        clock = self.sim.clock
+        env = self.env
+        swarm = self.swarm
+        clock = self.ctx.clock
         n = clock.steps_after(self.cfg.t_warmup) - 1
         while True:
             n += 1
@@ -125,7 +127,6 @@ class NestCommunication:
             for a in np.flatnonzero(close.any(axis=1)):
                 reader = int(inside[a])
                 choices = np.flatnonzero(close[a])
-                b = int(choices[self.sim.streams.decision[reader].index(len(choices))])
-                self.reads += 1
-                if self.apply(reader, int(inside[b]), int(states[a]), int(states[b]), t):
-                    self.sim.behaviour.interrupt(reader, "commitment")
+                b = int(choices[self.decision[reader].index(len(choices))])
+                self.read(reader, int(inside[b]), int(states[a]), int(states[b]), t,
+                          replan=True)

@@ -1,4 +1,4 @@
-"""Analytic e-puck kinematics (MODEL.md 2): rotation in place and straight travel.
+"""Analytic e-puck kinematics (docs/model.md §2): rotation in place and straight travel.
 
 A robot's motion is a sequence of closed-form segments, one row each of a float array
 with the columns below. A rotation keeps the position and turns the heading at
@@ -47,7 +47,7 @@ def _wrap(a: float) -> float:
 
 @dataclass(frozen=True)
 class Arena:
-    """Nest at the origin, sources A and B on the x axis (MODEL.md 1)."""
+    """Nest at the origin, sources A and B on the x axis (docs/model.md §1)."""
 
     centres: np.ndarray  # shape (3, 2): nest, A, B
     radius: float
@@ -114,7 +114,7 @@ def cut(seg: np.ndarray, t: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------
-# random-walk draws (MODEL.md 4)
+# random-walk draws (docs/model.md §4)
 # ---------------------------------------------------------------------------------------
 def wrapped_cauchy(u, rho: float):
     """Turn angles of the wrapped Cauchy law with concentration ``rho`` from uniforms ``u``."""

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
+from abm.context import CommitmentEvent, MessageRead
 from abm.motion import (
     AREA_NAMES,
     H0,
@@ -49,16 +50,16 @@ class RunRecords:
 
     def __init__(self, keep_trajectories: bool, write_segments: bool = True) -> None:
         self.write_segments = write_segments
-        self.commitments: list[tuple] = []
+        self.messages: list[MessageRead] = []
         self.snapshot_rows: list[tuple] = []
         self.snapshot_extra: dict[str, list] = {}
         self.trajectory_log: list | None = [] if keep_trajectories else None
         self.tables_extra: dict[str, dict[str, Any]] = {}
 
     # ------------------------------------------------------------------ during the run
-    def commitment(self, t: float, robot: int, old: int, new: int, cause: str,
-                   partner: int) -> None:
-        self.commitments.append((t, robot, old, new, cause, partner))
+    def message(self, read: MessageRead) -> None:
+        """A nest message read (the nest's sink)."""
+        self.messages.append(read)
 
     def snapshot(self, t: float, counts: tuple[int, int, int], extra: dict[str, Any]) -> None:
         n_u, n_a, n_b = counts
@@ -71,29 +72,17 @@ class RunRecords:
         self.tables_extra[name] = columns
 
     # ------------------------------------------------------------------ at the end
-    def tables(self, run_id: str, run_row: dict[str, Any], arena: Arena) -> dict[str, pa.Table]:
+    def tables(self, run_id: str, run_row: dict[str, Any], arena: Arena,
+               commitments: list[CommitmentEvent]) -> dict[str, pa.Table]:
         out = {"runs": runs_table([run_row])}
-        out["commitment_events"] = self._commitment_table(run_id)
+        out["commitment_events"] = _commitment_table(run_id, commitments)
+        out["messages"] = _message_table(run_id, self.messages)
         out["snapshots"] = self._snapshot_table(run_id)
         if self.trajectory_log is not None and self.write_segments:
             out["segments"] = segments_table(run_id, self.trajectory_log, arena)
         for name, columns in self.tables_extra.items():
             out[name] = with_run_id(run_id, pa.table(columns))
         return out
-
-    def _commitment_table(self, run_id: str) -> pa.Table:
-        rows = self.commitments
-        cols = list(zip(*rows, strict=True)) if rows else [()] * 6
-        t, robot, old, new, cause, partner = (np.asarray(c) for c in cols)
-        partner = np.asarray(partner, dtype=np.int64)
-        return with_run_id(run_id, pa.table({
-            "t": pa.array(t, pa.float64()),
-            "robot": pa.array(robot, pa.int32()),
-            "old_state": _strings(old, _STATES),
-            "new_state": _strings(new, _STATES),
-            "cause": pa.array(cause.astype(str) if len(cause) else [], pa.string()),
-            "partner": pa.array(partner, pa.int32(), mask=partner < 0),
-        }))
 
     def _snapshot_table(self, run_id: str) -> pa.Table:
         rows = self.snapshot_rows
@@ -106,6 +95,35 @@ class RunRecords:
         }
         columns.update({k: pa.array(v) for k, v in self.snapshot_extra.items()})
         return with_run_id(run_id, pa.table(columns))
+
+
+def _commitment_table(run_id: str, rows: list[CommitmentEvent]) -> pa.Table:
+    cols = list(zip(*rows, strict=True)) if rows else [()] * 6
+    t, robot, old, new, cause, partner = (np.asarray(c) for c in cols)
+    partner = np.asarray(partner, dtype=np.int64)
+    return with_run_id(run_id, pa.table({
+        "t": pa.array(t, pa.float64()),
+        "robot": pa.array(robot, pa.int32()),
+        "old_state": _strings(old, _STATES),
+        "new_state": _strings(new, _STATES),
+        "cause": pa.array(cause.astype(str) if len(cause) else [], pa.string()),
+        "partner": pa.array(partner, pa.int32(), mask=partner < 0),
+    }))
+
+
+def _message_table(run_id: str, rows: list[MessageRead]) -> pa.Table:
+    cols = list(zip(*rows, strict=True)) if rows else [()] * 8
+    t, reader, sender, reader_state, sender_state, reader_in, sender_in, outcome = cols
+    return with_run_id(run_id, pa.table({
+        "t": pa.array(np.asarray(t, dtype=float), pa.float64()),
+        "reader": pa.array(np.asarray(reader, dtype=np.int32), pa.int32()),
+        "sender": pa.array(np.asarray(sender, dtype=np.int32), pa.int32()),
+        "reader_state": _strings(np.asarray(reader_state, dtype=np.int64), _STATES),
+        "sender_state": _strings(np.asarray(sender_state, dtype=np.int64), _STATES),
+        "reader_in_nest": pa.array(np.asarray(reader_in, dtype=bool), pa.bool_()),
+        "sender_in_nest": pa.array(np.asarray(sender_in, dtype=bool), pa.bool_()),
+        "outcome": pa.array(list(outcome), pa.string()),
+    }))
 
 
 def with_run_id(run_id: str, table: pa.Table) -> pa.Table:

@@ -12,14 +12,15 @@ import simpy
 
 from abm import CODE_VERSION
 from abm.avoidance import Avoidance
-from abm.behaviour import Foraging
+from abm.commitments import Commitments
 from abm.config import Config
 from abm.contacts import contacts_table
-from abm.games import make_game
-from abm.interactions import NestCommunication, StepClock
+from abm.context import RunContext, StepClock
+from abm.interactions import NestCommunication
 from abm.motion import Arena
 from abm.provenance import provenance, started_now
 from abm.records import RunRecords
+from abm.registry import BEHAVIOURS, GAMES
 from abm.speaking import Speaking
 from abm.streams import Streams
 from abm.swarm import Swarm
@@ -35,7 +36,12 @@ class RunResult:
 
 
 class Simulation:
-    """The SimPy environment of one run and everything that lives in it."""
+    """One run: the SimPy environment and its parts, composed in dependency order.
+
+    Each part receives what it reads and where it emits (docs/model.md §11 for the
+    streams); none of them sees this object. The behaviour and the game are the plug-ins
+    named by the configuration keys ``behaviour`` and ``game``.
+    """
 
     def __init__(self, config: Config, seed: int) -> None:
         self.config = config
@@ -44,18 +50,23 @@ class Simulation:
         self.streams = Streams(seed, config.n_robots)
         self.arena = Arena.from_config(config)
         self.clock = StepClock(config.tau_c)
+        self.ctx = RunContext(config, seed, self.clock, self.streams, self.arena)
         self.records = RunRecords(
             keep_trajectories=config.record_trajectories or config.record_contacts,
             write_segments=config.record_trajectories,
         )
         self.swarm = Swarm(config.n_robots, trajectory_log=self.records.trajectory_log)
-        self.game = make_game(self)
-        self.behaviour = Foraging(self)
-        self.nest = NestCommunication(self)
-        self.speaking = Speaking(self)
-        self.avoidance = Avoidance(self)
+        self.commitments = Commitments(self.swarm.state)
+        self.game = GAMES.get(config.game)(self.ctx, self.swarm, self.commitments, self)
+        self.nest = NestCommunication(self.ctx, self.env, self.swarm, self.commitments,
+                                      self.records.message)
+        self.behaviour = BEHAVIOURS.get(config.behaviour)(
+            self.ctx, self.env, self.swarm, self.commitments, self.nest, self.game)
+        self.speaking = Speaking(self.ctx, self.env, self.swarm, self.game, self)
+        self.avoidance = Avoidance(self.ctx, self.env, self.swarm, self.behaviour)
         self.stopped = self.env.event()
         self.t_converged: float | None = None
+        self.started = False
 
     # ------------------------------------------------------------------ lifecycle
     def place_robots(self):
@@ -111,8 +122,11 @@ class Simulation:
     def take_snapshot(self, t: float) -> None:
         self.records.snapshot(t, self.swarm.counts(), self.game.snapshot(t))
 
-    def run(self) -> float:
-        """Simulate until ``t_max`` or convergence; returns the stop time."""
+    def start(self) -> None:
+        """Place the robots and start every process (once)."""
+        if self.started:
+            return
+        self.started = True
         x, y, h = self.place_robots()
         self.initial_poses = (x, y, h)
         self.behaviour.start(x, y, h)
@@ -122,15 +136,50 @@ class Simulation:
         self.avoidance.start()
         self.env.process(self._timer())
         self.env.process(self._snapshots())
-        self.env.run(until=self.stopped)
+
+    @property
+    def finished(self) -> bool:
+        return self.stopped.triggered
+
+    def run(self, until: float | None = None) -> float:
+        """Simulate to the end (``t_max`` or convergence), or only up to ``until``;
+        returns the simulated time reached. Calls with growing ``until`` go on where the
+        last one stopped (a test or a live view looking midway); the records are complete
+        once the run has ended."""
+        self.start()
+        if not self.finished:
+            if until is None:
+                self.env.run(until=self.stopped)
+            elif until > self.env.now:
+                limit = self.env.timeout(until - self.env.now)
+                self.env.run(until=self.env.any_of([self.stopped, limit]))
+            if self.finished:
+                self._finish()
+        return self.env.now
+
+    def tables(self, run_id: str, summary: dict[str, Any]) -> dict[str, pa.Table]:
+        """Every table of the finished run (the store's schema)."""
+        cfg = self.config
+        records = self.records
+        for name, columns in self.game.tables().items():
+            records.add_table(name, columns)
+        if self.game.speaks:
+            records.add_table("games", self.speaking.table())
+        if cfg.record_contacts:
+            records.add_table("contacts", contacts_table(
+                records.trajectory_log, self.commitments.events, cfg.n_robots, self.t_end,
+                cfg.d_comm, cfg.v, cfg.area_radius, self.initial_state))
+        return records.tables(run_id, summary, self.arena, self.commitments.events)
+
+    def _finish(self) -> None:
         t_end = self.env.now
+        self.t_end = t_end
         # SimPy numbers every scheduled event; the next number is how many there were
         self.n_events = next(self.env._eid)
         last = self.records.snapshot_rows[-1][0] if self.records.snapshot_rows else -1.0
         if last < t_end:
             self.take_snapshot(t_end)
         self.swarm.flush(t_end)
-        return t_end
 
 
 def run(config: Config, seed: int, experiment: str = "adhoc",
@@ -161,15 +210,8 @@ def run(config: Config, seed: int, experiment: str = "adhoc",
         "n_a_end": n_a,
         "n_b_end": n_b,
         "n_u_end": n_u,
+        "game_kind": sim.game.kind,
         **sim.game.summary(),
         "config": config.to_dict(),
     }
-    for name, columns in sim.game.tables().items():
-        sim.records.add_table(name, columns)
-    if sim.game.speaks:
-        sim.records.add_table("games", sim.speaking.table())
-    if config.record_contacts:
-        sim.records.add_table("contacts", contacts_table(
-            sim.records.trajectory_log, sim.records.commitments, config.n_robots, t_end,
-            config.d_comm, config.v, config.area_radius, sim.initial_state))
-    return RunResult(rid, sim.records.tables(rid, summary, sim.arena), summary)
+    return RunResult(rid, sim.tables(rid, summary), summary)

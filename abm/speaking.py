@@ -1,4 +1,4 @@
-"""The engine side of a language game: who speaks when, who hears what (MODEL.md 5).
+"""The engine side of a language game: who speaks when, who hears what (docs/model.md §5).
 
 At every control step after warm-up each robot speaks with probability ``P_s``. Rather
 than polling every step, the process draws the number of steps until the next step in
@@ -8,34 +8,42 @@ the step are collected before any hearer resolves; each robot within ``d_comm`` 
 or more speakers hears exactly one of their messages, chosen uniformly. Every played
 game is an interaction edge of the ``games`` table. The engine never looks inside a
 message: the game says what is spoken and what hearing it does.
+
+Reads: the context, the swarm's positions and states. Emits: played games (its log, the
+``games`` table) and the convergence instant (to the run's control).
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
+import simpy
 
+from abm.context import RunContext, RunControl, SwarmView
+from abm.games.base import LanguageGame
 from abm.streams import Uniforms
-
-if TYPE_CHECKING:
-    from abm.simulation import Simulation
+from abm.swarm import STATE_NAMES
 
 
 class Speaking:
     """The speaking process and the log of played games."""
 
-    def __init__(self, sim: Simulation) -> None:
-        self.sim = sim
-        cfg = sim.config
-        self.game = sim.game
+    def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: SwarmView,
+                 game: LanguageGame, control: RunControl) -> None:
+        cfg = ctx.config
+        self.ctx = ctx
+        self.env = env
+        self.swarm = swarm
+        self.game = game
+        self.control = control
+        self.hear_while_speaking = cfg.hear_while_speaking
         self.p = cfg.p_s
         self.n = cfg.n_robots
         self.d2 = cfg.d_comm**2
         self.r2 = cfg.area_radius**2
-        self.u = Uniforms(sim.streams.speaking)
-        self.rng = sim.streams.speaking
+        self.u = Uniforms(ctx.streams.speaking)
+        self.rng = ctx.streams.speaking
         self.log: list[tuple] = []
         self.n_steps = 0
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
@@ -43,7 +51,7 @@ class Speaking:
 
     def start(self) -> None:
         if self.game.speaks and self.p > 0:
-            self.sim.env.process(self.loop())
+            self.env.process(self.loop())
 
     def speakers(self) -> list[int]:
         """The robots speaking in a step known to have at least one speaker."""
@@ -63,9 +71,9 @@ class Speaking:
         return [first, *sorted(rest.tolist())]
 
     def loop(self):
-        env = self.sim.env
-        clock = self.sim.clock
-        step = clock.steps_after(self.sim.config.t_warmup) - 1
+        env = self.env
+        clock = self.ctx.clock
+        step = clock.steps_after(self.ctx.config.t_warmup) - 1
         while True:  # after convergence games go on (all successes), for the topology
             step += self.u.steps(self.q)
             t = clock.time_of(step)
@@ -86,10 +94,10 @@ class Speaking:
             self.deliver(t, said)
         game.end_step(t)
         if game.converged:
-            self.sim.on_converged(t)
+            self.control.on_converged(t)
 
     def deliver(self, t: float, said: list[tuple[int, object]]) -> None:
-        x, y = self.sim.swarm.positions(t)
+        x, y = self.swarm.positions(t)
         if len(said) == 1:  # the common case: every robot in range hears the one speaker
             s = said[0][0]
             reach = (x - x[s]) ** 2 + (y - y[s]) ** 2 < self.d2
@@ -100,7 +108,7 @@ class Speaking:
             who = np.array([s for s, _ in said])
             reach2 = (x[who, None] - x) ** 2 + (y[who, None] - y) ** 2 < self.d2
             reach2[np.arange(len(who)), who] = False
-            if not self.sim.config.hear_while_speaking:
+            if not self.hear_while_speaking:
                 reach2[:, who] = False
             hearers = np.flatnonzero(reach2.any(axis=0)).tolist()
             choice = reach2
@@ -108,7 +116,7 @@ class Speaking:
             return
         xs, ys = x.tolist(), y.tolist()
         r2 = self.r2
-        state = self.sim.swarm.state.tolist()
+        state = self.swarm.state.tolist()
         game = self.game
         log = self.log
         for h in hearers:
@@ -125,8 +133,6 @@ class Speaking:
                         hx * hx + hy * hy < r2, sx, sy, hx, hy))
 
     def table(self) -> dict:
-        from abm.swarm import STATE_NAMES
-
         cols = list(zip(*self.log, strict=True)) if self.log else [()] * 13
         names = np.array(STATE_NAMES)
         return {

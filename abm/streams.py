@@ -1,4 +1,4 @@
-"""Named random streams of one run (MODEL.md 11).
+"""Named random streams of one run (docs/model.md §11).
 
 Every stream is a child of the run's ``numpy.random.SeedSequence``, addressed by a fixed
 name (and robot), so adding a stream or drawing more from one never shifts another: the
@@ -60,7 +60,7 @@ class Uniforms:
 
 
 class DiscPoints:
-    """Points uniform in the unit disc, drawn in blocks (visit targets, MODEL.md 4)."""
+    """Points uniform in the unit disc, drawn in blocks (visit targets, docs/model.md §4)."""
 
     __slots__ = ("rng", "_buf", "_i")
 

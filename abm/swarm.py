@@ -10,6 +10,8 @@ exact whichever of the two happens first.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from abm.motion import H0, N_COLUMNS, ROTATE, T0, T1, VX, VY, X0, Y0, W, cut
@@ -35,10 +37,12 @@ class Swarm:
         self.state = np.zeros(n, dtype=np.int8)
         self.generation = np.zeros(n, dtype=np.int64)  # plans installed so far, per robot
         self.trajectory_log = trajectory_log  # None: do not keep executed segments
+        self.plan_listeners: list[Callable[[int, float], None]] = []  # (robot, now)
 
     # ----------------------------------------------------------------- plans
     def set_plan(self, r: int, seg: np.ndarray, now: float) -> None:
-        """Replace robot ``r``'s plan at time ``now`` (the old one is kept up to ``now``)."""
+        """Replace robot ``r``'s plan at time ``now`` (the old one is kept up to ``now``);
+        the plan listeners (collision avoidance) hear of it."""
         n = len(seg)
         if n >= PLAN_SLOTS:
             raise ValueError(f"a plan holds at most {PLAN_SLOTS - 1} segments, got {n}")
@@ -60,6 +64,8 @@ class Swarm:
             C[T1, r, n + 1:old_len] = np.inf
         self._len[r] = n + 1
         self._at[r] = 0
+        for listener in self.plan_listeners:
+            listener(r, now)
 
     def flush(self, now: float) -> None:
         """Keep every robot's plan up to ``now`` in the trajectory log (end of run)."""

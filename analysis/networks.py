@@ -45,7 +45,7 @@ def states_from_events(events: pd.DataFrame, n_robots: int, t: float,
 
 
 def initial_states(run: dict) -> dict[int, str]:
-    """Commitments at t = 0: all U, except locked committed populations (MODEL.md 8)."""
+    """Commitments at t = 0: all U, except locked committed populations (docs/model.md §8)."""
     if run.get("locked") == "committed":
         p = int(run["locked_p"])
         return {r: ("A" if r < p else "B") for r in range(int(run["n_robots"]))}

@@ -1,4 +1,4 @@
-"""``abm paper`` / ``make paper``: every experiment of MODEL.md 10, every figure, the report.
+"""``abm paper`` / ``make paper``: every experiment of docs/model.md §10, every figure, the report.
 
 One resumable sweep over all the paper's experiments into one database, then every
 figure of the registry, then REPORT.md. ``quick`` keeps the first 10 seeds of each
@@ -29,7 +29,7 @@ QUICK_SEEDS = 10
 
 
 def paper_experiments(quick: bool = False) -> list[Experiment]:
-    """The experiments of MODEL.md 10 (with at most 10 seeds each when ``quick``)."""
+    """The experiments of docs/model.md §10 (with at most 10 seeds each when ``quick``)."""
     experiments = []
     for pattern in PAPER_CONFIGS:
         for path in sorted(REPO_ROOT.glob(pattern)):

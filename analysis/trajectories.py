@@ -56,7 +56,7 @@ def positions_of(segments: pd.DataFrame, robot: int, times) -> tuple[np.ndarray,
 def nest_segregation(segments: pd.DataFrame, states: np.ndarray, t_from: float, t_to: float,
                      d_comm: float = 0.2, nest_radius: float = 0.3, step: float = 0.1) -> float:
     """Share of the control steps that committed robots spend in the nest with no robot of
-    the other population within ``d_comm`` (MODEL.md 4, visit geometry): the paper's
+    the other population within ``d_comm`` (docs/model.md §4, visit geometry): the paper's
     count of time steps, sampled on the control-step grid. ``states`` gives each robot's
     fixed population (1 = A, 2 = B; locked populations)."""
     times = np.arange(t_from, t_to, step)

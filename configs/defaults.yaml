@@ -1,8 +1,8 @@
-# Every default of the model, once (MODEL.md). Experiment files override a few keys.
+# Every default of the model, once (docs/model.md). Experiment files override a few keys.
 # Units: metres, seconds, radians. Keys are the model's symbols in snake case and are
 # also the columns of the `runs` table.
 
-# --- swarm and world (MODEL.md 1, 2) ---
+# --- swarm and world (docs/model.md §1, §2) ---
 n_robots: 50            # N
 area_radius: 0.3        # R, radius of nest and sources
 source_distance: 2.5    # d, nest centre to each source centre (A at -d, B at +d on x)
@@ -13,17 +13,17 @@ d_comm: 0.2             # d_I, communication range (centre to centre)
 tau_c: 0.1              # control step; every per-step probability lives on this grid
 start_square: 0.8       # robots start uniformly in a square of this side centred on the nest
 
-# --- time (MODEL.md 3, 7) ---
+# --- time (docs/model.md §3, §7) ---
 t_max: 12000.0          # end of a run when it does not stop earlier
 t_warmup: 200.0         # blind random walk: no communication, no perception, no homing
 
-# --- exploration: correlated random walk (MODEL.md 4) ---
+# --- exploration: correlated random walk (docs/model.md §4) ---
 crw_rho: 0.5            # wrapped Cauchy concentration of the turn angles
 crw_sigma: 2.0          # scale (s) of the run durations |X|
 crw_alpha: 2.0          # [choice] stability index of X: 2 = Gaussian N(0, crw_sigma), < 2 = Levy walk
 p_return: 0.002         # [choice] per-step probability that an explorer starts homing
 
-# --- foraging decisions (MODEL.md 4) ---
+# --- foraging decisions (docs/model.md §4) ---
 p_rho: 0.7              # recruitment probability
 p_sigma: 0.7            # cross-inhibition probability (0.7 strong, 0.1 weak)
 p_alpha: 0.0            # per-step abandonment probability (0 in the paper)
@@ -31,22 +31,25 @@ interaction: per_visit  # [choice] per_visit | per_step
 p_read: 0.3             # [choice] per_visit: probability of reading one message at a nest visit
 visit: uniform          # [choice] uniform | depth: how target points in an area are drawn
 
-# --- collision avoidance (MODEL.md 2) ---
+# --- collision avoidance (docs/model.md §2) ---
 avoidance: false        # [choice] off by default
 avoid_gap: 0.03         # avoidance triggers at 2 * body_radius + avoid_gap centre distance
 avoid_straight_s: 1.0   # after turning away, travel straight this long before resuming
 
-# --- language game (MODEL.md 5-9) ---
+# --- plug-ins (abm.registry; docs/extending.md) ---
+behaviour: foraging     # the foraging state machine of docs/model.md §4
+
+# --- language game (docs/model.md §5 to §9) ---
 game: none              # none | classic | spatial | category
 p_s: 0.001              # per-step speaking probability
 hear_while_speaking: false   # [choice] a robot does not hear in a step in which it speaks
 stop_at_convergence: true    # stop the run at the convergence instant t*
 r0: 0.3                 # category game: initial category radius
 category_match: centre  # [choice] centre: a hearer's categories containing the received
-                        # prototype centre match (MODEL.md 9); overlap: those overlapping
+                        # prototype centre match (docs/model.md §9); overlap: those overlapping
                         # the speaker's category disc (a variant, radius sent too)
 
-# --- locked populations (MODEL.md 8) ---
+# --- locked populations (docs/model.md §8) ---
 locked: none            # none | committed | exploring
 locked_p: 25            # locked: committed -> |P_A| = locked_p, |P_B| = N - locked_p
 

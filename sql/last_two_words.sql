@@ -1,4 +1,4 @@
--- The last two words of every converged run and its class (MODEL.md 7), computed from the
+-- The last two words of every converged run and its class (docs/model.md §7), computed from the
 -- logged tables alone: word_events, words, commitment_events and the convergence instant.
 -- abm.games.classification computes the same in the run (runs.w_f, runs.class, ...);
 -- tests/test_classification.py checks that both agree.

@@ -3,7 +3,7 @@
 -- of the other one ('other'), time-weighted and exact: each robot's neighbour count is a
 -- step function whose steps are the end points of its contact intervals (a running sum
 -- over them, ordered in time). Populations are the commitments at each contact's start,
--- which are fixed in the locked-population experiments (MODEL.md 8).
+-- which are fixed in the locked-population experiments (docs/model.md §8).
 -- Parameters: $t_from, $t_to, the measurement window (s).
 WITH win AS (
     SELECT CAST($t_from AS DOUBLE) AS t_from, CAST($t_to AS DOUBLE) AS t_to

@@ -1,4 +1,4 @@
--- MODEL.md 4 calibration table: per condition and time, mean P_O / P_X / P_U, how many
+-- docs/model.md §4 calibration table: per condition and time, mean P_O / P_X / P_U, how many
 -- runs are split (P_X / (P_O + P_X) >= 0.2) or at consensus (P_O = N), and the median
 -- time at which P_O first reaches 48 (NULL: half the runs or more never reach it).
 -- Parameters: $times, e.g. -p "times=[2000, 6000, 12000]".

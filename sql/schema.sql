@@ -4,7 +4,7 @@
 -- Commitment states: 'U' uncommitted, 'A' / 'B' committed to source A / B.
 -- Areas: 'nest', 'A', 'B', or NULL outside all three.
 
--- One row per run: identity, outcome, and every configuration key (MODEL.md symbols).
+-- One row per run: identity, outcome, and every configuration key (docs/model.md symbols).
 CREATE TABLE IF NOT EXISTS runs (
     run_id VARCHAR PRIMARY KEY,     -- hash of (experiment, resolved config, seed)
     experiment VARCHAR NOT NULL,
@@ -23,7 +23,8 @@ CREATE TABLE IF NOT EXISTS runs (
     n_a_end INTEGER,                -- |P_A|, |P_B|, |P_U| at t_end
     n_b_end INTEGER,
     n_u_end INTEGER,
-    -- language game (MODEL.md 7); NULL for game none
+    game_kind VARCHAR,              -- what kind of game the run played: none | naming | category
+    -- language game (docs/model.md §7); NULL for game none
     n_words_created INTEGER,
     converged BOOLEAN,              -- every inventory the same single word before t_max
     t_conv DOUBLE,                  -- t*, the convergence instant
@@ -41,7 +42,7 @@ CREATE TABLE IF NOT EXISTS runs (
     w_xo DOUBLE,
     w_xx DOUBLE,
     split_at_conv DOUBLE,           -- P_X / (P_O + P_X) at t_conv
-    -- category game (MODEL.md 9); converged and t_conv are the word convergence
+    -- category game (docs/model.md §9); converged and t_conv are the word convergence
     t_cat_conv DOUBLE,              -- first instant every robot holds one category per source
     t_word_conv DOUBLE,             -- ... and every category one word, one word per source
     final_position_error DOUBLE,    -- mean |prototype - associated source centre| at t_end
@@ -72,6 +73,7 @@ CREATE TABLE IF NOT EXISTS runs (
     avoidance BOOLEAN,
     avoid_gap DOUBLE,
     avoid_straight_s DOUBLE,
+    behaviour VARCHAR,
     game VARCHAR,
     p_s DOUBLE,
     hear_while_speaking BOOLEAN,
@@ -85,7 +87,7 @@ CREATE TABLE IF NOT EXISTS runs (
     record_contacts BOOLEAN
 );
 
--- Every change of commitment (MODEL.md 4).
+-- Every change of commitment (docs/model.md §4).
 CREATE TABLE IF NOT EXISTS commitment_events (
     run_id VARCHAR NOT NULL,
     t DOUBLE NOT NULL,
@@ -96,8 +98,23 @@ CREATE TABLE IF NOT EXISTS commitment_events (
     partner INTEGER                 -- the sender of the message (NULL: none)
 );
 
+-- Every nest message read (docs/model.md §4.7): an interaction edge of foraging, whatever
+-- its outcome. Recruitment and cross-inhibition events of commitment_events are exactly
+-- the rows with outcome recruited / inhibited.
+CREATE TABLE IF NOT EXISTS messages (
+    run_id VARCHAR NOT NULL,
+    t DOUBLE NOT NULL,
+    reader INTEGER NOT NULL,
+    sender INTEGER NOT NULL,
+    reader_state VARCHAR NOT NULL,  -- U | A | B when the message was read
+    sender_state VARCHAR NOT NULL,  -- the state the message carries
+    reader_in_nest BOOLEAN NOT NULL,
+    sender_in_nest BOOLEAN NOT NULL,
+    outcome VARCHAR NOT NULL        -- recruited | inhibited | nothing
+);
+
 -- Population counts every snapshot_every_s, plus one row at t_end.
--- Language-game columns (MODEL.md 6) are NULL for game none.
+-- Language-game columns (docs/model.md §6) are NULL for game none.
 CREATE TABLE IF NOT EXISTS snapshots (
     run_id VARCHAR NOT NULL,
     t DOUBLE NOT NULL,
@@ -142,7 +159,7 @@ CREATE TABLE IF NOT EXISTS segments (
     state VARCHAR NOT NULL          -- the robot's commitment during the segment
 );
 
--- Every played game: an interaction edge of the language game (MODEL.md 5). The hearer
+-- Every played game: an interaction edge of the language game (docs/model.md §5). The hearer
 -- chose this message among those it received in the step.
 CREATE TABLE IF NOT EXISTS games (
     run_id VARCHAR NOT NULL,
@@ -163,7 +180,7 @@ CREATE TABLE IF NOT EXISTS games (
     hearer_y DOUBLE NOT NULL
 );
 
--- Every word, at its creation (MODEL.md 5).
+-- Every word, at its creation (docs/model.md §5).
 CREATE TABLE IF NOT EXISTS words (
     run_id VARCHAR NOT NULL,
     word BIGINT NOT NULL,
@@ -211,7 +228,7 @@ CREATE TABLE IF NOT EXISTS contacts (
     in_nest_j BOOLEAN NOT NULL
 );
 
--- Every event of the category game (MODEL.md 9): a category created on source entry
+-- Every event of the category game (docs/model.md §9): a category created on source entry
 -- ('created') or by a hearer for a message no category covers ('created_heard'), merged
 -- (the surviving category, with its new disc) and 'absorbed' (a category merged into
 -- another), 'word_added' or 'collapsed' (the naming game on its inventory).

@@ -1,6 +1,6 @@
 -- One line per experiment condition: runs, failures, end-state populations, consensus,
 -- and for the naming games convergence and the classes of the last two words.
--- P_O / P_X: the larger / smaller committed population at t_end (MODEL.md 4).
+-- P_O / P_X: the larger / smaller committed population at t_end (docs/model.md §4).
 -- Usage: abm summary DB   (or: abm query DB sql/summary.sql)
 SELECT
     experiment,

@@ -1,4 +1,4 @@
-"""Collision avoidance (MODEL.md 2, option avoidance)."""
+"""Collision avoidance (docs/model.md §2, option avoidance)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Foraging rules (MODEL.md 3, 4) checked on recorded runs and instrumented simulations."""
+"""Foraging rules (docs/model.md §3, §4) checked on recorded runs and instrumented simulations."""
 
 from __future__ import annotations
 
@@ -80,9 +80,10 @@ def test_no_commitment_and_no_homing_during_warmup():
 
     sim.behaviour.decide = spy
     sim.run()
-    assert all(t > CFG.t_warmup for kind, t in seen if kind in (bh.HOMING, bh.DISCOVERY))
-    assert any(kind == bh.HOMING for kind, _ in seen)
-    assert all(t >= CFG.t_warmup for t, *_ in sim.records.commitments)
+    perceiving = (bh.Decision.HOMING, bh.Decision.DISCOVERY)
+    assert all(t > CFG.t_warmup for kind, t in seen if kind in perceiving)
+    assert any(kind == bh.Decision.HOMING for kind, _ in seen)
+    assert all(t >= CFG.t_warmup for t, *_ in sim.commitments.events)
 
 
 def test_homing_starts_on_the_control_step_grid():
@@ -91,7 +92,7 @@ def test_homing_starts_on_the_control_step_grid():
     decide = sim.behaviour.decide
 
     def spy(r, kind, t, data):
-        if kind == bh.HOMING:
+        if kind == bh.Decision.HOMING:
             homing.append(t)
         return decide(r, kind, t, data)
 
@@ -129,12 +130,12 @@ def test_no_decision_ever_acts_on_a_stale_plan():
     swarm = sim.swarm
     checked = {"decisions": 0, "interrupts": 0}
     decide = sim.behaviour.decide
-    interrupt = sim.behaviour.interrupt
+    interrupt = sim.behaviour.replan
 
     def spy_decide(r, kind, t, data):
         plan = swarm.plans[r]
         assert plan[0, T0] <= t + 1e-9 <= plan[-1, T1] + 2e-9
-        if kind == bh.NEST_ARRIVAL:
+        if kind == bh.Decision.NEST_ARRIVAL:
             assert t == pytest.approx(plan[-1, T1])
             assert math.hypot(*swarm.pose(r, t)[:2]) < CFG.area_radius
         checked["decisions"] += 1
@@ -145,7 +146,7 @@ def test_no_decision_ever_acts_on_a_stale_plan():
         return interrupt(r, cause)
 
     sim.behaviour.decide = spy_decide
-    sim.behaviour.interrupt = spy_interrupt
+    sim.behaviour.replan = spy_interrupt
     sim.run()
     assert checked["interrupts"] > 20 and checked["decisions"] > 200
 

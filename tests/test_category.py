@@ -1,4 +1,4 @@
-"""The spatial category game (MODEL.md 9) on constructed scenes, and a small converging run."""
+"""The spatial category game (docs/model.md §9) on constructed scenes, and a converging run."""
 
 from __future__ import annotations
 
@@ -156,6 +156,6 @@ def test_the_overlap_variant_matches_categories_overlapping_the_speakers_disc():
     give(g, 1, A_X + 0.7, 0.0, [2])  # 0.7 away: no overlap with radius 0.3 + 0.3
     assert g.hear(1, (1, A_X, 0.0, R0), 0, T) == (1, "success")
     assert near.words == {1} and len(g.cats[1]) == 2
-    sim2, g2 = game_scene([1, 1])  # MODEL.md: the centre is not inside: a new category
+    sim2, g2 = game_scene([1, 1])  # docs/model.md: the centre is not inside: a new category
     give(g2, 1, A_X + 0.5, 0.0, [1])
     assert g2.hear(1, (1, A_X, 0.0, R0), 0, T) == (1, "created")

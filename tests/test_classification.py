@@ -1,4 +1,4 @@
-"""The last two words and the class (MODEL.md 7): every tie branch, and SQL agreeing with
+"""The last two words and the class (docs/model.md §7): every tie branch, and SQL agreeing with
 the in-run computation."""
 
 from __future__ import annotations

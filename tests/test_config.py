@@ -66,7 +66,7 @@ BAD_INPUTS = [
     ("t_max: -5\n", "t_max: expected a number > 0, got -5"),
     ("t_warmup: -1\n", "t_warmup: expected a number >= 0, got -1"),
     ("interaction: sometimes\n", "interaction: expected one of per_visit, per_step; got"),
-    ("game: chess\n", "game: expected one of none, classic, spatial, category; got 'chess'"),
+    ("game: chess\n", "game: expected one of none, category, classic, spatial; got 'chess'"),
     ("record_contacts: maybe\n", "record_contacts: expected true or false, got 'maybe'"),
     ("grid:\n  p_s: 0.1\n", "grid.p_s: expected a non-empty list of values"),
     ("grid:\n  p_s: [0.1, 2]\n", "p_s: expected a probability in [0, 1], got 2"),

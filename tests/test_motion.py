@@ -1,4 +1,4 @@
-"""Kinematics (MODEL.md 2): closed-form segments against brute force and theory."""
+"""Kinematics (docs/model.md §2): closed-form segments against brute force and theory."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The minimal naming game, classic and spatial (MODEL.md 5-7), on constructed scenes
+"""The minimal naming game, classic and spatial (docs/model.md §5 to §7), on constructed scenes
 and statistically."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""P_Sigma(|N| = n) (MODEL.md 8): exact SQL over contact intervals against per-step sampling."""
+"""P_Sigma(|N| = n) (docs/model.md §8): exact SQL over contact intervals, against sampling."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
-"""Statistics of whole runs against MODEL.md's calibration table (fixed seeds).
+"""Statistics of whole runs against docs/model.md's calibration table (fixed seeds).
 
-The reference (MODEL.md 4, 40 seeds, default setting) gives, as P_O / P_X / P_U means:
+The reference (docs/model.md §4, 40 seeds, default setting) gives, as P_O / P_X / P_U means:
 strong 33.0 / 6.2 / 10.8 at 2000 s and 40/40 at consensus by 12000 s; weak
 30.6 / 15.8 / 3.7 at 2000 s with 34/40 split, 25/40 split at 6000 s. The bounds below
 are several standard errors wide for 20 seeds, and far from what a model without

@@ -1,4 +1,4 @@
-"""Random streams (MODEL.md 2, 11): geometric waiting times and stream independence."""
+"""Random streams (docs/model.md §2, §11): geometric waiting times and stream independence."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from abm.interactions import StepClock
+from abm.context import StepClock
 from abm.streams import Streams, Uniforms
 
 

@@ -1,4 +1,4 @@
-"""Sweeps and reproducibility (MODEL.md 11): same (config, seed), same tables."""
+"""Sweeps and reproducibility (docs/model.md §11): same (config, seed), same tables."""
 
 from __future__ import annotations
 

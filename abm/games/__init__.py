@@ -1,27 +1,13 @@
-"""Language games, one module each, chosen by the config key ``game``.
+"""Language games, one module each, registered in ``abm.registry.GAMES``.
 
-A new game is one module implementing ``LanguageGame`` plus an entry in ``GAMES``.
+A new game is one module with a ``LanguageGame`` subclass decorated with
+``@GAMES.register("name")``; the config key ``game`` accepts every registered name.
 """
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 from abm.games.base import LanguageGame
 from abm.games.category import CategoryGame
 from abm.games.naming import ClassicGame, SpatialGame
 
-if TYPE_CHECKING:
-    from abm.simulation import Simulation
-
-GAMES: dict[str, type[LanguageGame]] = {
-    "none": LanguageGame,
-    "classic": ClassicGame,
-    "spatial": SpatialGame,
-    "category": CategoryGame,
-}
-
-
-def make_game(sim: Simulation) -> LanguageGame:
-    """The game named by ``sim.config.game``."""
-    return GAMES[sim.config.game](sim)
+__all__ = ["CategoryGame", "ClassicGame", "LanguageGame", "SpatialGame"]

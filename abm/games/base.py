@@ -1,21 +1,23 @@
-"""The language-game interface the engine calls (MODEL.md 5-9).
+"""The language-game interface the engine calls (docs/model.md §5 to §9).
 
 The engine knows nothing of words: it tells a game that a robot entered a source, asks
 it what each speaker broadcasts, hands each hearer its one chosen message, and asks
-whether the run has converged. A game knows nothing of SimPy: it sees the swarm through
-a read-only view (commitment states, positions at the current instant).
+whether the run has converged. A game knows nothing of SimPy: it sees the run's context
+(configuration, its own random stream, the arena), the swarm through a read-only view
+(commitment states, poses at the current instant), the history of commitment changes,
+and the run's control, to which it may announce convergence. A game is a class
+registered once in ``abm.registry.GAMES`` (docs/extending.md).
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from abm.context import CommitmentHistory, RunContext, RunControl, SwarmView
+from abm.registry import GAMES
 from abm.swarm import STATE_NAMES
-
-if TYPE_CHECKING:
-    from abm.simulation import Simulation
 
 SOURCES = ("", "A", "B")  # source codes as the tables spell them
 
@@ -35,15 +37,23 @@ def words_table(rows: list[tuple]) -> dict[str, Any]:
     }
 
 
+@GAMES.register("none")
 class LanguageGame:
     """Base class, and the ``none`` game: foraging only, nothing spoken."""
 
     name = "none"
+    kind = "none"                 # the runs table's game_kind: none | naming | category
     wants_source_entries = False  # call on_source_entry at every source entry
     speaks = False                # the engine runs the speaking process
 
-    def __init__(self, sim: Simulation) -> None:
-        self.sim = sim
+    def __init__(self, ctx: RunContext, swarm: SwarmView, history: CommitmentHistory,
+                 control: RunControl) -> None:
+        self.ctx = ctx
+        self.config = ctx.config
+        self.arena = ctx.arena
+        self.swarm = swarm
+        self.history = history
+        self.control = control
 
     def watches_entry(self, robot: int, source: int, x: float, y: float) -> bool:
         """Whether ``robot`` entering ``source`` at the predicted point ``(x, y)`` may
@@ -72,7 +82,7 @@ class LanguageGame:
 
     @property
     def converged(self) -> bool:
-        """Whether the run's language has converged (MODEL.md 7, 9)."""
+        """Whether the run's language has converged (docs/model.md §7, §9)."""
         return False
 
     def snapshot(self, t: float) -> dict[str, Any]:

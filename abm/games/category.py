@@ -1,4 +1,4 @@
-"""The spatial category game (MODEL.md 9), a second language-game plug-in.
+"""The spatial category game (docs/model.md §9), a second language-game plug-in.
 
 A category is a disc (prototype centre, radius) with an inventory of words, associated
 with the source nearest its centre. A robot entering a source at a point none of its
@@ -20,19 +20,17 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from abm.context import CommitmentHistory, RunContext, RunControl, SwarmView
 from abm.games.base import SOURCES, LanguageGame, words_table
 from abm.geometry import Disc, enclosing_disc
 from abm.motion import SOURCE_A, SOURCE_B
+from abm.registry import GAMES
 from abm.streams import Uniforms
 from abm.swarm import UNCOMMITTED
-
-if TYPE_CHECKING:
-    from abm.simulation import Simulation
-
 
 
 class Category:
@@ -54,20 +52,22 @@ class Category:
         return Disc(self.x, self.y, self.r)
 
 
+@GAMES.register("category")
 class CategoryGame(LanguageGame):
-    """MODEL.md 9, with the counts and convergence times of Figs. catEvo and catBox."""
+    """docs/model.md §9, with the counts and convergence times of Figs. catEvo and catBox."""
 
-    name = "category"
+    kind = "category"
     speaks = True
     wants_source_entries = True
 
-    def __init__(self, sim: Simulation) -> None:
-        super().__init__(sim)
-        n = sim.config.n_robots
+    def __init__(self, ctx: RunContext, swarm: SwarmView, history: CommitmentHistory,
+                 control: RunControl) -> None:
+        super().__init__(ctx, swarm, history, control)
+        n = ctx.config.n_robots
         self.n = n
-        self.r0 = sim.config.r0
-        self.match_overlap = sim.config.category_match == "overlap"
-        self.u = Uniforms(sim.streams.game)
+        self.r0 = ctx.config.r0
+        self.match_overlap = ctx.config.category_match == "overlap"
+        self.u = Uniforms(ctx.streams.game)
         self.cats: list[list[Category]] = [[] for _ in range(n)]
         self.next_category = 0
         self.word_rows: list[tuple] = []     # (word, t, creator, source, state, how, key)
@@ -79,15 +79,15 @@ class CategoryGame(LanguageGame):
         self.source_words = [Counter(), Counter(), Counter()]  # source -> word -> categories
         self.t_cat_conv: float | None = None
         self.t_word_conv: float | None = None
-        # running sums over all categories, for the snapshots (MODEL.md 9)
+        # running sums over all categories, for the snapshots (docs/model.md §9)
         self.n_categories = 0
         self.sum_radius = 0.0
         self.sum_error = 0.0
-        self.centres = [tuple(c) for c in sim.arena.centres.tolist()]
+        self.centres = [tuple(c) for c in ctx.arena.centres.tolist()]
 
     # ------------------------------------------------------------------ bookkeeping
     def _nearest_source(self, x: float, y: float) -> int:
-        source = self.sim.arena.nearest_source(x, y)
+        source = self.arena.nearest_source(x, y)
         if source < 0:  # equidistant: a fair coin
             source = SOURCE_A if self.u.next() < 0.5 else SOURCE_B
         return source
@@ -133,7 +133,7 @@ class CategoryGame(LanguageGame):
 
     def _new_word(self, robot: int, t: float, source: int) -> int:
         word = len(self.word_rows)
-        self.word_rows.append((word, t, robot, source, int(self.sim.swarm.state[robot]),
+        self.word_rows.append((word, t, robot, source, int(self.swarm.state[robot]),
                                "source_entry", self.u.next()))
         return word
 
@@ -190,7 +190,7 @@ class CategoryGame(LanguageGame):
                 and len(self.source_words[SOURCE_A]) == 1
                 and len(self.source_words[SOURCE_B]) == 1):
             self.t_word_conv = t
-            self.sim.on_converged(t)
+            self.control.on_converged(t)
 
     # ------------------------------------------------------------------ the game
     def watches_entry(self, robot: int, source: int, x: float, y: float) -> bool:
@@ -200,7 +200,7 @@ class CategoryGame(LanguageGame):
                        for c in self.cats[robot])
 
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
-        if t <= self.sim.config.t_warmup or any(c.covers(x, y) for c in self.cats[robot]):
+        if t <= self.config.t_warmup or any(c.covers(x, y) for c in self.cats[robot]):
             return
         category_source = self._nearest_source(x, y)
         word = self._new_word(robot, t, category_source)
@@ -211,7 +211,7 @@ class CategoryGame(LanguageGame):
         cats = self.cats[speaker]
         if not cats:
             return None
-        state = int(self.sim.swarm.state[speaker])
+        state = int(self.swarm.state[speaker])
         options = cats if state == UNCOMMITTED else [c for c in cats if c.source == state]
         if not options:
             return None
@@ -226,7 +226,7 @@ class CategoryGame(LanguageGame):
         if self.match_overlap:  # variant: categories overlapping the speaker's disc
             matches = [c for c in self.cats[hearer]
                        if (x - c.x) ** 2 + (y - c.y) ** 2 < (r + c.r) ** 2]
-        else:  # MODEL.md 9: categories containing the received prototype centre
+        else:  # docs/model.md §9: categories containing the received prototype centre
             matches = [c for c in self.cats[hearer]
                        if (x - c.x) ** 2 + (y - c.y) ** 2 <= c.r * c.r + 1e-12]
         if not matches:

@@ -1,4 +1,4 @@
-"""The last two words and the class of a converged run (MODEL.md 7).
+"""The last two words and the class of a converged run (docs/model.md §7).
 
 A pure function of the logged records (word events, words' sources, commitment events,
 the convergence instant), so the same numbers can be recomputed from the store by SQL
@@ -84,7 +84,7 @@ def selected(counts: tuple[int, int]) -> str:
 
 
 def class_weights(source_f: str, sel_conv: str, source_e: str, sel_t2: str) -> dict[str, float]:
-    """MODEL.md 7's class of a (w_f, w_e) pair, with the tie rules."""
+    """docs/model.md §7's class of a (w_f, w_e) pair, with the tie rules."""
     if sel_conv == "tie" and sel_t2 == "tie":
         if source_f == source_e:
             return {"OO": 0.5, "OX": 0.0, "XO": 0.0, "XX": 0.5}

@@ -1,4 +1,4 @@
-"""The minimal naming game, classic and spatial (MODEL.md 5-7).
+"""The minimal naming game, classic and spatial (docs/model.md §5 to §7).
 
 Each robot holds an inventory of words (unique integers of the run). A speaker broadcasts
 a word drawn uniformly from its inventory; a hearer that knows the received word
@@ -13,18 +13,17 @@ known at every instant without scanning inventories.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from abm.context import CommitmentHistory, RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame, words_table
 from abm.games.classification import classify
 from abm.motion import SOURCE_A, SOURCE_B
+from abm.registry import GAMES
 from abm.streams import Uniforms
 from abm.swarm import UNCOMMITTED
-
-if TYPE_CHECKING:
-    from abm.simulation import Simulation
 
 SUCCESS, FAILURE = "success", "failure"
 
@@ -32,12 +31,14 @@ SUCCESS, FAILURE = "success", "failure"
 class NamingGame(LanguageGame):
     """State and rules shared by both variants; subclasses say when words are created."""
 
+    kind = "naming"
     speaks = True
 
-    def __init__(self, sim: Simulation) -> None:
-        super().__init__(sim)
-        n = sim.config.n_robots
-        self.u = Uniforms(sim.streams.game)
+    def __init__(self, ctx: RunContext, swarm: SwarmView, history: CommitmentHistory,
+                 control: RunControl) -> None:
+        super().__init__(ctx, swarm, history, control)
+        n = ctx.config.n_robots
+        self.u = Uniforms(ctx.streams.game)
         self.inventory: list[set[int]] = [set() for _ in range(n)]
         # per word
         self.word_source: list[int] = []
@@ -57,12 +58,12 @@ class NamingGame(LanguageGame):
     def create_word(self, robot: int, t: float, how: str, x: float, y: float) -> int:
         """A new word in ``robot``'s empty inventory, associated with the nearest source."""
         word = len(self.word_source)
-        source = self.sim.arena.nearest_source(x, y)
+        source = self.arena.nearest_source(x, y)
         if source < 0:  # equidistant: a fair coin
             source = SOURCE_A if self.u.next() < 0.5 else SOURCE_B
         self.word_source.append(source)
         self.holders.append(0)
-        state = int(self.sim.swarm.state[robot])
+        state = int(self.swarm.state[robot])
         self.words.append((word, t, robot, source, state, how, self.u.next()))
         self.alive += 1
         self.alive_by_source[source] += 1
@@ -74,7 +75,7 @@ class NamingGame(LanguageGame):
         inv = self.inventory[robot]
         if not inv:
             self.n_empty -= 1
-            state = "Un" if self.sim.swarm.state[robot] == UNCOMMITTED else "Co"
+            state = "Un" if self.swarm.state[robot] == UNCOMMITTED else "Co"
             self.first_words.append((robot, t, word, origin, state))
         inv.add(word)
         self.holders[word] += 1
@@ -143,8 +144,8 @@ class NamingGame(LanguageGame):
 
     # ------------------------------------------------------------------ observables
     def snapshot(self, t: float) -> dict[str, Any]:
-        """MODEL.md 6 at time ``t``: populations by vocabulary, polarisation, matching."""
-        state = self.sim.swarm.state
+        """docs/model.md §6 at time ``t``: populations by vocabulary, polarisation, matching."""
+        state = self.swarm.state
         has_a = self.n_a_words > 0
         has_b = self.n_b_words > 0
         in_a = state == SOURCE_A
@@ -173,13 +174,12 @@ class NamingGame(LanguageGame):
         }
 
     def summary(self) -> dict[str, Any]:
-        """The runs-table columns of MODEL.md 7 (convergence, last two words, class)."""
-        rec = self.sim.records
+        """The runs-table columns of docs/model.md §7 (convergence, last two words, class)."""
         result = classify(
             word_events=self.word_events,
             word_source={w[0]: w[3] for w in self.words},
             word_key={w[0]: w[6] for w in self.words},
-            commitments=[(t, old, new) for t, _, old, new, _, _ in rec.commitments],
+            commitments=[(e.t, e.old, e.new) for e in self.history.events],
             t_conv=self.t_converged,
         )
         return {"n_words_created": len(self.words), **result.columns()}
@@ -207,28 +207,28 @@ class NamingGame(LanguageGame):
         }
 
 
+@GAMES.register("classic")
 class ClassicGame(NamingGame):
-    """Words are created by speakers with an empty inventory (MODEL.md 5)."""
+    """Words are created by speakers with an empty inventory (docs/model.md §5)."""
 
-    name = "classic"
 
     def message(self, speaker: int, t: float) -> int | None:
         if not self.inventory[speaker]:
-            x, y = self.sim.swarm.pose(speaker, t)[:2]
+            x, y = self.swarm.pose(speaker, t)[:2]
             return self.create_word(speaker, t, "speaking", x, y)
         return super().message(speaker, t)
 
 
+@GAMES.register("spatial")
 class SpatialGame(NamingGame):
     """Words are created on source entry with an empty inventory; empty speakers are
-    silent (MODEL.md 5)."""
+    silent (docs/model.md §5)."""
 
-    name = "spatial"
     wants_source_entries = True
 
     def watches_entry(self, robot: int, source: int, x: float, y: float) -> bool:
         return not self.inventory[robot]  # an inventory never empties again
 
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
-        if t > self.sim.config.t_warmup and not self.inventory[robot]:
+        if t > self.config.t_warmup and not self.inventory[robot]:
             self.create_word(robot, t, "source_entry", x, y)

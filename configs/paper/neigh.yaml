@@ -1,4 +1,4 @@
-# Paper Fig. neigh (MODEL.md 8): locked populations. Every robot is committed from the start
+# Paper Fig. neigh (docs/model.md §8): locked populations. Every robot is committed from the start
 # and never changes, |P_A| = locked_p and |P_B| = 50 - locked_p, for every locked_p in
 # 0..50; contacts are recorded and P_Sigma(|N| = n) is measured over t in [1000, 4000] s
 # (after warm-up and the first loops). configs/paper/neigh_exploring.yaml is the

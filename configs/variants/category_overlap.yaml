@@ -1,7 +1,7 @@
 # A documented variant of paper section 5 (not the default model): the speaker also sends
 # its category's radius, and every category of the hearer that overlaps that disc matches
 # (category_match: overlap) instead of only those containing the prototype centre. Under
-# MODEL.md's rule disjoint prototypes never merge, and small r0 does not converge.
+# docs/model.md's rule disjoint prototypes never merge, and small r0 does not converge.
 experiment: category_overlap
 seeds: 100
 game: category

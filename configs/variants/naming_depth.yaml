@@ -1,6 +1,6 @@
 # A documented variant of paper section 3 (not the default model): visits with the
 # `depth` geometry (head for an area's centre, turn back at a depth U[0, R] past its edge),
-# which segregates the committed populations in the nest, with p_read = 0.5 as MODEL.md 4
+# which segregates the committed populations in the nest, with p_read = 0.5 as docs/model.md §4
 # pairs them. Same games, conditions and P_s values as configs/paper/naming/.
 experiment: naming_depth
 seeds: 100

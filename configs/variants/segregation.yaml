@@ -1,4 +1,4 @@
-# How the visit geometry segregates the two populations in the nest (MODEL.md 4 quotes a
+# How the visit geometry segregates the two populations in the nest (docs/model.md §4 quotes a
 # reference implementation: committed robots in the nest with no other-population
 # neighbour 52 % of the time with uniform visits, 90 % with depth visits, 25/25 split).
 # Locked 25/25 populations with trajectories, measured by
