@@ -120,9 +120,9 @@ def render(store: Store, run_id: str, out: Path, start: float | None = None,
     n = int(run.n_robots)
     times = frame_times(run, start, end, every)
     xs, ys, states = robot_positions(segments, n, times)
-    if run.game in ("classic", "spatial"):
+    if run.game_kind == "naming":
         labels = word_labels(store, run_id, n, times)
-    elif run.game == "category":
+    elif run.game_kind == "category":
         labels = category_labels(store, run_id, n, times)
     else:
         labels = np.full((n, len(times)), "", dtype=object)

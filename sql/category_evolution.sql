@@ -3,7 +3,7 @@
 -- its last snapshot (two words, two categories per robot) from then on (ASOF join).
 -- Parameters: $step, the time grid in seconds (e.g. -p step=200).
 WITH cat_runs AS (
-    SELECT run_id, r0, p_s, t_max FROM runs WHERE status = 'ok' AND game = 'category'
+    SELECT run_id, r0, p_s, t_max FROM runs WHERE status = 'ok' AND game_kind = 'category'
 ),
 grid AS (
     SELECT c.run_id, c.r0, c.p_s,

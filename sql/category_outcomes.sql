@@ -4,5 +4,5 @@
 SELECT run_id, seed, r0, p_s, t_max, t_cat_conv, t_word_conv, final_position_error,
        final_radius, n_words_created, t_end
 FROM runs
-WHERE status = 'ok' AND game = 'category'
+WHERE status = 'ok' AND game_kind = 'category'
 ORDER BY r0, p_s, seed;

@@ -11,6 +11,6 @@ SELECT experiment, category_match, r0, p_s,
        round(avg(final_radius), 3) AS radius,
        round(avg(final_radius) / r0, 2) AS radius_over_r0
 FROM runs
-WHERE status = 'ok' AND game = 'category'
+WHERE status = 'ok' AND game_kind = 'category'
 GROUP BY experiment, category_match, r0, p_s
 ORDER BY experiment, category_match, r0, p_s;

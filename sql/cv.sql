@@ -17,6 +17,6 @@ SELECT
     coalesce(sum(w_xx), 0) AS xx,
     round(median(t_conv), 0) AS median_t_conv
 FROM runs
-WHERE status = 'ok' AND game IN ('classic', 'spatial')
+WHERE status = 'ok' AND game_kind = 'naming'
 GROUP BY ALL
 ORDER BY game, p_sigma, p_s;

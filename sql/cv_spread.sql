@@ -12,7 +12,7 @@ SELECT
     sum(w_xo) AS xo,
     sum(w_xx) AS xx
 FROM runs
-WHERE status = 'ok' AND game IN ('classic', 'spatial') AND w_e IS NOT NULL
+WHERE status = 'ok' AND game_kind = 'naming' AND w_e IS NOT NULL
   AND split_at_conv IS NOT NULL
 GROUP BY ALL
 ORDER BY game, p_sigma, p_s, split_bin;

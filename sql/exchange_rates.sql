@@ -8,7 +8,7 @@
 -- Parameters: $window, the window width in seconds (e.g. -p window=250).
 WITH cond AS (
     SELECT run_id, game, p_sigma, p_s, t_end, t_warmup
-    FROM runs WHERE status = 'ok' AND game IN ('classic', 'spatial')
+    FROM runs WHERE status = 'ok' AND game_kind = 'naming'
 ),
 grid AS (
     SELECT DISTINCT c.game, c.p_sigma, c.p_s, w.t

@@ -9,7 +9,7 @@ WITH grid AS (
 conditions AS (
     SELECT game, p_sigma, p_s, count(*) AS runs, any_value(n_robots) AS n_robots
     FROM runs
-    WHERE status = 'ok' AND game IN ('classic', 'spatial')
+    WHERE status = 'ok' AND game_kind = 'naming'
     GROUP BY ALL
 ),
 fw AS (

@@ -6,7 +6,7 @@ WITH snap AS (
     SELECT r.p_rho, r.p_sigma, r.run_id, r.n_robots, s.t,
            greatest(s.n_a, s.n_b) AS p_o, least(s.n_a, s.n_b) AS p_x, s.n_u AS p_u
     FROM snapshots s JOIN runs r USING (run_id)
-    WHERE r.status = 'ok' AND r.game = 'none' AND r.locked = 'none'
+    WHERE r.status = 'ok' AND r.game_kind = 'none' AND r.locked = 'none'
 ),
 reach AS (
     SELECT p_rho, p_sigma, run_id, min(t) FILTER (WHERE p_o >= 48) AS t48

@@ -1,5 +1,5 @@
 -- Fig. nss_end: percentage of robots committed to A and to B at chosen times, per run,
--- for foraging-only runs (game = 'none'), with the run's condition.
+-- for foraging-only runs (game_kind = 'none'), with the run's condition.
 -- Parameters: $times, a list of snapshot times in seconds, e.g. -p "times=[2000, 12000]".
 SELECT
     r.run_id,
@@ -14,6 +14,6 @@ SELECT
 FROM snapshots AS s
 JOIN runs AS r USING (run_id)
 WHERE r.status = 'ok'
-  AND r.game = 'none' AND r.locked = 'none'
+  AND r.game_kind = 'none' AND r.locked = 'none'
   AND list_contains($times, s.t)
 ORDER BY r.p_sigma DESC, r.p_rho, s.t, r.seed;

@@ -6,7 +6,7 @@ SELECT
     experiment,
     game,
     p_sigma,
-    CASE WHEN game = 'none' THEN NULL ELSE p_s END AS p_s,
+    CASE WHEN game_kind = 'none' THEN NULL ELSE p_s END AS p_s,
     count(*) FILTER (WHERE status = 'ok') AS runs,
     count(*) FILTER (WHERE status <> 'ok') AS failed,
     round(avg(greatest(n_a_end, n_b_end)), 1) AS p_o_end,
@@ -18,7 +18,7 @@ SELECT
     ) AS split,
     count(*) FILTER (WHERE converged) AS converged,
     round(median(t_conv), 0) AS median_t_conv,
-    CASE WHEN bool_or(game <> 'none') THEN
+    CASE WHEN bool_or(game_kind <> 'none') THEN
         printf('%g/%g/%g/%g', sum(w_oo), sum(w_ox), sum(w_xo), sum(w_xx)) END AS "OO/OX/XO/XX",
     round(avg(wall_s), 3) AS wall_s_per_run
 FROM runs

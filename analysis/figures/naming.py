@@ -199,7 +199,7 @@ def draw_s2(store: Store, out: Path) -> list[Path]:
 # disco and S3
 # ---------------------------------------------------------------------------------------
 def origin_table(store: Store, step: float = 50.0) -> pd.DataFrame:
-    t_max = store.query("SELECT max(t_max) AS t FROM runs WHERE game IN ('classic', 'spatial')"
+    t_max = store.query("SELECT max(t_max) AS t FROM runs WHERE game_kind = 'naming'"
                         ).t[0]
     if t_max is None or pd.isna(t_max):
         _need(pd.DataFrame(), "disco")
