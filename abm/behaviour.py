@@ -89,7 +89,9 @@ class Foraging:
         self.walk_rng = streams.walk
         self.target_u = streams.target
         self.visit_point = streams.visit_point
-        self.decision_u = streams.decision
+        self.homing_u = streams.homing
+        self.abandonment_u = streams.abandonment
+        self.avoidance_u = streams.avoidance
         self.centre_xy = [tuple(c) for c in ctx.arena.centres.tolist()]
         self.sources = (SOURCE_A, SOURCE_B)
         n = cfg.n_robots
@@ -97,6 +99,9 @@ class Foraging:
         self.t_abandon = np.full(n, np.inf)   # when a committed robot abandons
         self.activity = np.full(n, WALKING)
         self.loop_plans: list[np.ndarray | None] = [None] * n  # the current loop plan
+        # per robot with a chained loop plan: each round's start time and the positions of
+        # its target-point streams after the round's draws (see _release_unused)
+        self.loop_rounds: list[tuple[np.ndarray, list[tuple[int, int]]] | None] = [None] * n
         self.n_decisions = 0
         self.processes: list[simpy.Process] = []
         self.discovery_allowed = cfg.locked == "none"
@@ -138,6 +143,7 @@ class Foraging:
             try:
                 yield env.timeout(max(0.0, t - env.now))
             except simpy.Interrupt as interrupt:
+                self._release_unused(r, env.now)
                 cause = interrupt.cause
                 if isinstance(cause, Avoid):
                     plan, i = self.avoid(r, cause.other), 0
@@ -157,9 +163,9 @@ class Foraging:
 
     def _on_commitment(self, event: CommitmentEvent, replan: bool) -> None:
         """Reset the per-state clocks of a robot whose commitment changed."""
-        if event.new != UNCOMMITTED:
+        if event.new != UNCOMMITTED and self.cfg.p_alpha > 0:
             self.t_abandon[event.robot] = self.clock.event_time(
-                event.t, self.decision_u[event.robot].steps(self.cfg.p_alpha))
+                event.t, self.abandonment_u[event.robot].steps(self.cfg.p_alpha))
         else:
             self.t_abandon[event.robot] = math.inf
         if replan:
@@ -174,9 +180,7 @@ class Foraging:
         cfg = self.cfg
         if self.swarm.state[r] == UNCOMMITTED:
             # the homing clock of the first exploration starts when warm-up ends
-            self.t_home[r] = self.clock.event_time(
-                cfg.t_warmup, self.decision_u[r].steps(cfg.p_return)
-            )
+            self.t_home[r] = self.homing_time(r, cfg.t_warmup)
         else:
             self.t_home[r] = cfg.t_warmup  # locked committed: the loop starts after warm-up
         return self._install(r, self.walk_plan(r, 0.0, x, y, h, new_trip=False), 0.0)
@@ -264,15 +268,18 @@ class Foraging:
         full): that visit is the next decision."""
         source = int(self.swarm.state[r])
         points: list[tuple[float, float]] = []
+        drawn: list[tuple[int, int]] = []
         px, py = x, y
         reads = False
         while not reads and 2 * len(points) + 4 < MAX_PLAN_ROWS:
             sx, sy = self.target_point(r, source, px, py)
             nx, ny = self.target_point(r, NEST, sx, sy)
             points += [(sx, sy), (nx, ny)]
+            drawn.append((self.visit_point[r].tell(), self.target_u[r].tell()))
             px, py = nx, ny
             reads = self.nest.will_read(r, t)  # loops only run after warm-up
         seg = motion.go_via(t, x, y, h, points, self.v, self.omega)
+        self.loop_rounds[r] = (seg[0::4, T0].copy(), drawn)
         decisions = []
         if self.source_entry_hook is not None:
             for run in seg[1::4]:  # the outward straight run of every round
@@ -307,7 +314,7 @@ class Foraging:
         t = self.env.now
         x, y, h = self.swarm.pose(r, t)
         ox, oy, _ = self.swarm.pose(other, t)
-        u = self.target_u[r]
+        u = self.avoidance_u[r]
         bearing = math.atan2(oy - y, ox - x)
         side = 1.0 if u.next() < 0.5 else -1.0
         heading = bearing + side * (0.5 * math.pi + 0.5 * math.pi * u.next())
@@ -368,8 +375,27 @@ class Foraging:
     # ------------------------------------------------------------------ decisions
     def decide(self, r: int, kind: Decision, t: float, data: object) -> Plan | None:
         """Handle a decision of robot ``r`` at time ``t``; returns its new plan, if any."""
+        if kind is not Decision.SOURCE_ENTRY:  # every other decision replaces the plan
+            self._release_unused(r, t)
         x, y, h = self.swarm.pose(r, t)
         return self.handlers[kind](r, t, x, y, h, data)
+
+    def _release_unused(self, r: int, t: float) -> None:
+        """Give back the target points drawn for rounds of a chained loop plan that had not
+        started by ``t``, when that plan is replaced: the robot then draws the same points
+        whatever the length of its chains (which depends on ``p_read`` through the
+        visits with a read), so its motion depends on ``p_read`` only through what it
+        reads (docs/model.md §11)."""
+        rounds = self.loop_rounds[r]
+        if rounds is None:
+            return
+        self.loop_rounds[r] = None
+        starts, drawn = rounds
+        used = int(np.searchsorted(starts, t, side="right"))
+        if 0 < used < len(drawn):
+            visit, target = drawn[used - 1]
+            self.visit_point[r].seek(visit)
+            self.target_u[r].seek(target)
 
     def _on_continue(self, r, t, x, y, h, data) -> Plan:
         return self._install(r, self.walk_plan(r, t, x, y, h, new_trip=False), t)
@@ -411,8 +437,13 @@ class Foraging:
 
     def start_exploring(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
         """A new exploration trip: uniformly random heading, fresh homing clock."""
-        self.t_home[r] = self.clock.event_time(t, self.decision_u[r].steps(self.cfg.p_return))
+        self.t_home[r] = self.homing_time(r, t)
         return self.walk_plan(r, t, x, y, h, new_trip=True)
+
+    def homing_time(self, r: int, t: float) -> float:
+        """When an exploration trip started (or whose clock starts) at ``t`` turns home:
+        per-step probability ``p_return``, a geometric number of control steps."""
+        return self.clock.event_time(t, self.homing_u[r].steps(self.cfg.p_return))
 
     def replan_after_change(self, r: int) -> Plan:
         """Re-plan robot ``r`` now, after an external change of its commitment."""

@@ -37,7 +37,7 @@ class NestCommunication:
         self.swarm = swarm
         self.commitments = commitments
         self.emit = emit
-        self.decision = ctx.streams.decision
+        self.nest_u = ctx.streams.nest
         self.active = cfg.locked == "none"
         self.r_nest2 = cfg.area_radius**2
         self.nest_x, self.nest_y = ctx.arena.centres[0]
@@ -65,7 +65,7 @@ class NestCommunication:
         decision until the next visit with a read."""
         if not self.active or self.cfg.interaction != "per_visit" or t_visit < self.cfg.t_warmup:
             return False
-        return self.decision[r].next() < self.cfg.p_read
+        return self.nest_u[r].next() < self.cfg.p_read
 
     def visit_end(self, r: int, t: float, reads: bool) -> None:
         """End of robot ``r``'s nest visit: if it reads (``will_read``), it reads one
@@ -76,7 +76,7 @@ class NestCommunication:
         senders = self.nest_neighbours(r, x, y)
         if len(senders) == 0:
             return
-        sender = int(senders[self.decision[r].index(len(senders))])
+        sender = int(senders[self.nest_u[r].index(len(senders))])
         state = self.swarm.state
         self.read(r, sender, int(state[r]), int(state[sender]), t, replan=False)
 
@@ -93,7 +93,7 @@ class NestCommunication:
                  t: float, replan: bool) -> str:
         if sender_state == UNCOMMITTED:
             return NOTHING
-        u = self.decision[reader]
+        u = self.nest_u[reader]
         if reader_state == UNCOMMITTED:
             if u.next() < self.cfg.p_rho:
                 self.commitments.change(reader, sender_state, t, "recruitment", sender, replan)
@@ -127,6 +127,6 @@ class NestCommunication:
             for a in np.flatnonzero(close.any(axis=1)):
                 reader = int(inside[a])
                 choices = np.flatnonzero(close[a])
-                b = int(choices[self.decision[reader].index(len(choices))])
+                b = int(choices[self.nest_u[reader].index(len(choices))])
                 self.read(reader, int(inside[b]), int(states[a]), int(states[b]), t,
                           replan=True)

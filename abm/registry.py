@@ -39,8 +39,11 @@ class Registry:
         """Class decorator: make the class selectable as ``name``."""
 
         def add(cls: type) -> type:
-            if name in self._classes and self._classes[name] is not cls:
-                raise ValueError(f"{self.kind} {name!r} is registered twice")
+            old = self._classes.get(name)
+            if old is not None and (old.__module__, old.__qualname__) != (cls.__module__,
+                                                                           cls.__qualname__):
+                raise ValueError(f"{self.kind} {name!r} is already registered by "
+                                 f"{old.__module__}.{old.__qualname__}")
             self._classes[name] = cls
             cls.name = name
             return cls

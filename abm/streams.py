@@ -1,4 +1,4 @@
-"""Named random streams of one run (docs/model.md §11).
+"""Named random streams of one run, one per purpose (docs/model.md §11).
 
 Every stream is a child of the run's ``numpy.random.SeedSequence``, addressed by a fixed
 name (and robot), so adding a stream or drawing more from one never shifts another: the
@@ -12,9 +12,14 @@ import math
 
 import numpy as np
 
-# the position in this tuple is the stream's spawn key: never reorder, only append
-STREAM_NAMES = ("placement", "walk", "target", "decision", "speaking", "game", "avoidance",
-                "visit_point")
+# The position in this tuple is the stream's spawn key: never reorder, only append.
+# Per robot: walk (turns and run lengths), target (a new trip's heading, depth draws),
+# homing (the p_return clock; key 3 served every decision before the streams were split),
+# visit_point (uniform points in an area), abandonment (the p_alpha clock), nest (whether
+# a nest visit reads, whom it reads, and the response), avoidance (the manoeuvre's turn).
+# Swarm-level: placement, speaking, game.
+STREAM_NAMES = ("placement", "walk", "target", "homing", "speaking", "game", "avoidance",
+                "visit_point", "abandonment", "nest")
 _BLOCK = 256
 
 
@@ -23,22 +28,54 @@ def generator(seed: int, *key: int) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=key)))
 
 
-class Uniforms:
-    """Scalar U[0, 1) draws from a generator, fetched in blocks (a scalar numpy draw
-    costs about a microsecond; a list pop a tenth of that)."""
+class _Buffered:
+    """Scalar draws fetched in blocks (a scalar numpy draw costs about a microsecond; a
+    list index a tenth of that). ``tell`` and ``seek`` move within the last two blocks, so
+    that draws made ahead for a plan that was cut short can be given back (docs/model.md
+    §11: a robot's motion then does not depend on how far ahead it planned)."""
 
-    __slots__ = ("rng", "_buf", "_i")
+    __slots__ = ("rng", "_buf", "_i", "_start")
 
     def __init__(self, rng: np.random.Generator) -> None:
         self.rng = rng
-        self._buf: list[float] = []
+        self._buf: list = []
         self._i = 0
+        self._start = 0  # absolute index of _buf[0]
+
+    def _block(self) -> list:
+        raise NotImplementedError
+
+    def _refill(self) -> None:
+        keep = self._buf[-_BLOCK:]
+        self._start += len(self._buf) - len(keep)
+        self._i -= len(self._buf) - len(keep)
+        self._buf = keep + self._block()
+
+    def tell(self) -> int:
+        """The absolute position of the next draw."""
+        return self._start + self._i
+
+    def seek(self, position: int) -> None:
+        """Make the draw at ``position`` (a recent ``tell``) the next one."""
+        i = position - self._start
+        if not 0 <= i <= len(self._buf):
+            raise ValueError(f"cannot seek to draw {position}: only the last two blocks kept")
+        self._i = i
+
+
+class Uniforms(_Buffered):
+    """Scalar U[0, 1) draws from a generator."""
+
+    __slots__ = ()
+
+    def _block(self) -> list[float]:
+        return self.rng.random(_BLOCK).tolist()
 
     def next(self) -> float:
         i = self._i
         if i == len(self._buf):
-            self._buf = self.rng.random(_BLOCK).tolist()
-            i = 0
+            self._refill()
+            i = self._i
         self._i = i + 1
         return self._buf[i]
 
@@ -59,42 +96,59 @@ class Uniforms:
         return max(1, math.ceil(math.log(u) / math.log1p(-p)))
 
 
-class DiscPoints:
-    """Points uniform in the unit disc, drawn in blocks (visit targets, docs/model.md §4)."""
+class DiscPoints(Uniforms):
+    """Points uniform in the unit disc (visit targets, docs/model.md §4.5)."""
 
-    __slots__ = ("rng", "_buf", "_i")
+    __slots__ = ()
 
-    def __init__(self, rng: np.random.Generator) -> None:
-        self.rng = rng
-        self._buf: list[tuple[float, float]] = []
-        self._i = 0
+    def _block(self) -> list[tuple[float, float]]:
+        u = self.rng.random((2, _BLOCK))
+        radius = np.sqrt(u[0])
+        angle = np.pi * (2.0 * u[1] - 1.0)
+        return list(zip((radius * np.cos(angle)).tolist(),
+                        (radius * np.sin(angle)).tolist(), strict=True))
 
-    def next(self) -> tuple[float, float]:
-        i = self._i
-        if i == len(self._buf):
-            u = self.rng.random((2, _BLOCK))
-            radius = np.sqrt(u[0])
-            angle = np.pi * (2.0 * u[1] - 1.0)
-            self._buf = list(zip((radius * np.cos(angle)).tolist(),
-                                 (radius * np.sin(angle)).tolist(), strict=True))
-            i = 0
-        self._i = i + 1
-        return self._buf[i]
+
+class PerRobot:
+    """One stream per robot, each created on first use (a swarm of 10000 robots does not
+    pay for streams its robots never draw from)."""
+
+    __slots__ = ("seed", "key", "wrap", "_items")
+
+    def __init__(self, seed: int, key: int, n: int, wrap=None) -> None:
+        self.seed, self.key, self.wrap = seed, key, wrap
+        self._items: list = [None] * n
+
+    def __getitem__(self, r: int):
+        item = self._items[r]
+        if item is None:
+            rng = generator(self.seed, self.key, r)
+            item = self._items[r] = rng if self.wrap is None else self.wrap(rng)
+        return item
+
+    def __len__(self) -> int:
+        return len(self._items)
 
 
 class Streams:
-    """The run's random streams: per-robot walk, target, visit-point and decision
-    streams, and swarm-level placement, speaking, game and avoidance streams."""
+    """The run's random streams, one per purpose (docs/model.md §11): per robot walk,
+    target, homing, visit-point, abandonment, nest and avoidance streams, and swarm-level
+    placement, speaking and game streams."""
 
     def __init__(self, seed: int, n_robots: int) -> None:
         self.seed = seed
         key = {name: i for i, name in enumerate(STREAM_NAMES)}
+
+        def per_robot(name: str, wrap=None) -> PerRobot:
+            return PerRobot(seed, key[name], n_robots, wrap)
+
         self.placement = generator(seed, key["placement"])
-        self.walk = [generator(seed, key["walk"], r) for r in range(n_robots)]
-        self.target = [Uniforms(generator(seed, key["target"], r)) for r in range(n_robots)]
-        self.decision = [Uniforms(generator(seed, key["decision"], r)) for r in range(n_robots)]
-        self.visit_point = [DiscPoints(generator(seed, key["visit_point"], r))
-                            for r in range(n_robots)]
+        self.walk = per_robot("walk")
+        self.target = per_robot("target", Uniforms)
+        self.homing = per_robot("homing", Uniforms)
+        self.visit_point = per_robot("visit_point", DiscPoints)
+        self.abandonment = per_robot("abandonment", Uniforms)
+        self.nest = per_robot("nest", Uniforms)
+        self.avoidance = per_robot("avoidance", Uniforms)
         self.speaking = generator(seed, key["speaking"])
         self.game = generator(seed, key["game"])
-        self.avoidance = generator(seed, key["avoidance"])

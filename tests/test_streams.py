@@ -67,4 +67,68 @@ def test_streams_are_independent_of_each_other_and_of_the_swarm_size():
     # drawing from one stream never shifts another
     d, e = Streams(5, 10), Streams(5, 10)
     d.speaking.random(1000)
-    assert np.array_equal(d.decision[0].rng.random(3), e.decision[0].rng.random(3))
+    for _ in range(100):
+        d.nest[0].next()
+    assert np.array_equal(d.homing[0].rng.random(3), e.homing[0].rng.random(3))
+    assert np.array_equal(d.abandonment[0].rng.random(3), e.abandonment[0].rng.random(3))
+
+
+def test_every_stream_purpose_has_its_own_spawn_key():
+    from abm.streams import STREAM_NAMES
+
+    assert len(set(STREAM_NAMES)) == len(STREAM_NAMES)
+    s = Streams(1, 3)
+
+    def first_draw(name: str) -> float:
+        stream = getattr(s, name)
+        if not isinstance(stream, np.random.Generator):
+            stream = stream[0]  # per robot: robot 0's
+        return float(getattr(stream, "rng", stream).random())
+
+    assert len({first_draw(name) for name in STREAM_NAMES}) == len(STREAM_NAMES)
+
+
+def test_changing_p_read_leaves_every_walk_and_homing_time_unchanged_until_the_first_read():
+    """One stream per purpose: the reading probability draws only from the nest stream, so
+    in two runs that differ only in p_read each robot moves identically until it first
+    reads a message (only what it reads changes its commitment). With abandonment, so that
+    committed robots go back to exploring without any read: a shared stream would shift
+    their homing clocks by the reads drawn for their loops."""
+    from abm.behaviour import Decision
+    from abm.config import default_config
+    from abm.simulation import Simulation
+
+    def trace(p_read):
+        sim = Simulation(default_config().replace(p_read=p_read, t_max=2500.0, p_alpha=0.002,
+                                                  record_trajectories=True), seed=3)
+        homing, decide = [], sim.behaviour.decide
+
+        def spy(r, kind, t, data):
+            if kind == Decision.HOMING:
+                homing.append((r, t))
+            return decide(r, kind, t, data)
+
+        sim.behaviour.decide = spy
+        sim.run()
+        first_read = np.full(sim.config.n_robots, np.inf)
+        for m in sim.records.messages:
+            first_read[m.reader] = min(first_read[m.reader], m.t)
+        segs = sorted((r, tuple(np.round(row[:5], 9)))
+                      for r, _, seg in sim.records.trajectory_log for row in seg)
+        return first_read, homing, segs
+
+    read_a, homing_a, segs_a = trace(0.3)
+    read_b, homing_b, segs_b = trace(0.9)
+    first = np.minimum(read_a, read_b)  # each robot's first read in either run
+    assert np.isfinite(first).sum() > 40
+
+    def before(rows):
+        return [row for row in rows if row[1] < first[row[0]]]
+
+    assert before(homing_a) == before(homing_b)
+    assert len([t for r, t in before(homing_a) if t > 400.0]) >= 3  # homing after abandoning
+    early_a = [s for s in segs_a if s[1][1] <= first[s[0]]]
+    early_b = [s for s in segs_b if s[1][1] <= first[s[0]]]
+    assert len(early_a) > 5000 and early_a == early_b
+    # and afterwards the runs differ: the reading probability does act
+    assert segs_a != segs_b
