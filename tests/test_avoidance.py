@@ -61,7 +61,18 @@ def test_robots_never_come_closer_than_the_avoidance_distance():
     # a pair that starts closer than D never gets closer; every other pair stays >= D
     floor = np.minimum(start, D) - 1e-9
     assert (dist.min(axis=1) >= floor).all()
-    assert (dist[:, 5000:] >= D - 1e-9).all() or (start < D).any()
+    # a pair that starts apart never comes within D; one that starts closer, once it has
+    # separated to D, never comes closer again
+    apart = start >= D
+    assert apart.sum() > 1000 and (dist[apart] >= D - 1e-9).all()
+    close = np.flatnonzero(~apart)
+    assert len(close) > 0
+    for p in close:
+        out = np.flatnonzero(dist[p] >= D)
+        if len(out):
+            assert (dist[p, out[0]:] >= D - 1e-9).all()
+    # pairs do come near: the bound is reached, not avoided by staying far apart
+    assert (dist.min(axis=1) < D + 0.02).sum() > 50
     # and the swarm still forages
     assert result.summary["n_a_end"] + result.summary["n_b_end"] > 0
 

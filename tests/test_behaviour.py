@@ -196,3 +196,37 @@ def test_locked_exploring_swarm_never_commits():
     rec = recorded_run(0, locked="exploring", t_max=1500.0)
     assert rec["commitment_events"].empty
     assert (rec["snapshots"].n_u == 50).all()
+
+
+def test_abandonment_follows_a_geometric_clock_from_each_commitment():
+    """P_alpha > 0 (docs/model.md §4.8): a committed robot abandons after a geometric number
+    of control steps counted from its commitment, becomes uncommitted and explores."""
+    p_alpha = 0.0005
+    result = recorded_run(13, p_alpha=p_alpha, t_max=6000.0, p_sigma=0.0)
+    ev, seg = result["commitment_events"], result["segments"]
+    ab = ev[ev.cause == "abandonment"]
+    assert len(ab) > 30
+    assert (ab.old_state != "U").all() and (ab.new_state == "U").all()
+    steps = ab.t.to_numpy() / CFG.tau_c
+    assert np.abs(steps - np.round(steps)).max() < 1e-6  # on the control-step grid
+    # every commitment is followed by its abandonment or censored at t_max (with
+    # P_sigma = 0 nothing else ends it): the censored maximum-likelihood estimate of the
+    # per-step probability is events / steps at risk
+    events, at_risk = 0, 0.0
+    for _robot, g in ev.sort_values("t").groupby("robot"):
+        rows = list(g.itertuples())
+        for k, row in enumerate(rows):
+            if row.new_state == "U":
+                continue
+            end = rows[k + 1] if k + 1 < len(rows) else None
+            stop = end.t if end is not None else 6000.0
+            at_risk += (stop - row.t) / CFG.tau_c
+            events += end is not None
+    assert events == len(ab)
+    estimate = events / at_risk
+    half_width = 3 * estimate / math.sqrt(events)  # three standard errors
+    assert abs(estimate - p_alpha) < half_width < 0.5 * p_alpha  # and 2x or 0.5x is excluded
+    # after abandoning, a robot explores: its segments are uncommitted random-walk steps
+    r, t = int(ab.iloc[0].robot), float(ab.iloc[0].t)
+    after = seg[(seg.robot == r) & (seg.t0 >= t) & (seg.t0 < t + 20)]
+    assert (after.state == "U").all() and after.area.isna().any()

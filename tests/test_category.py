@@ -5,9 +5,11 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from abm.config import default_config
-from abm.geometry import Disc, enclosing_disc
+from abm.geometry import enclosing_disc
 from abm.motion import SOURCE_A, SOURCE_B
 from abm.simulation import run
 from tests.scenes import scene
@@ -142,12 +144,38 @@ def test_a_small_swarm_converges_on_two_categories_and_two_words():
     assert max(dist) < 0.2
 
 
-def test_enclosing_disc_is_used_for_merges():
-    assert enclosing_disc(Disc(0, 0, 1), Disc(3, 0, 1)) == Disc(1.5, 0, 2.5)
-
-
-def test_the_category_game_uses_both_sources_ids():
-    assert (SOURCE_A, SOURCE_B) == (1, 2)
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 5), st.floats(-3.0, 3.0),
+                          st.floats(-0.6, 0.6)), min_size=1, max_size=60))
+def test_incremental_counts_equal_a_recount_after_any_sequence_of_games(messages):
+    """The game keeps its counts incrementally (for convergence at every instant); after
+    any sequence of heard messages they equal a recount from the categories."""
+    sim, g = game_scene([0, 1, 2])
+    for hearer, word, x, y in messages:
+        g.hear(hearer, (word, x, y, R0), (hearer + 1) % 3, T)
+    cats = [c for robot in g.cats for c in robot]
+    assert g.n_categories == len(cats)
+    assert g.sum_radius == pytest.approx(sum(c.r for c in cats))
+    assert g.multi == sum(len(c.words) > 1 for c in cats)
+    for robot in range(3):
+        for source in (SOURCE_A, SOURCE_B):
+            assert g.per_source[robot, source] == sum(c.source == source for c in g.cats[robot])
+    holders = {}
+    for c in cats:
+        for w in c.words:
+            holders[w] = holders.get(w, 0) + 1
+    assert dict(g.holders) == holders
+    for source in (SOURCE_A, SOURCE_B):
+        per = {}
+        for c in cats:
+            if c.source == source:
+                for w in c.words:
+                    per[w] = per.get(w, 0) + 1
+        assert dict(g.source_words[source]) == per
+    # every category is associated with the source nearest its centre
+    for c in cats:
+        assert c.source == (SOURCE_A if abs(c.x - A_X) < abs(c.x - B_X) else SOURCE_B) \
+            or abs(c.x) < 1e-12
 
 
 def test_the_overlap_variant_matches_categories_overlapping_the_speakers_disc():

@@ -63,12 +63,8 @@ def test_replay_equals_the_simulations_own_inventories_midway(db):
     from abm.config import make_config
 
     sim = Simulation(make_config(json.loads(run.config_json)), int(run.seed))
-    x, y, h = sim.place_robots()
-    sim.initial_poses = (x, y, h)
-    sim.behaviour.start(x, y, h)
-    sim.nest.start()
-    sim.speaking.start()
-    sim.env.run(until=t + 1e-6)
+    assert sim.run(until=t + 1e-6) == pytest.approx(t + 1e-6)  # the run itself, midway
+    assert not sim.finished
     inventories = sim.game.inventory
     expected = ["" if not inv else (str(min(inv)) if len(inv) == 1 else
                                     f"{min(inv)}+{len(inv) - 1}") for inv in inventories]
