@@ -88,3 +88,28 @@ def test_the_fixed_return_behaviour_turns_home_exactly_after_the_mean_trip():
     # the default behaviour's trips are geometric: they would fail the check above
     default = [t for r, kind, t, _ in seen if kind == Decision.HOMING and t < 300]
     assert np.allclose(default, 250.0)
+
+
+def test_plugins_named_in_abm_plugins_reach_spawned_workers(tmp_path):
+    """A sweep on two spawned workers runs a game defined outside the package."""
+    import os
+    import subprocess
+    import sys
+
+    blocks = dict(re.findall(r"```python\n# example: ([^\n]+)\n(.*?)```", DOC, flags=re.S))
+    (tmp_path / "mylab_games.py").write_text(blocks["recency game"])
+    (tmp_path / "exp.yaml").write_text("experiment: plug\ngame: recency\np_s: 0.002\n"
+                                       "t_max: 600.0\nseeds: 2\n")
+    env = {**os.environ, "ABM_PLUGINS": "mylab_games",
+           "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    db = tmp_path / "p.duckdb"
+    done = subprocess.run([sys.executable, "-m", "abm.cli", "run", str(tmp_path / "exp.yaml"),
+                           "--workers", "2", "--db", str(db), "--quiet"],
+                          env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    from abm.store import Store
+
+    with Store(db, read_only=True) as store:
+        runs = store.query("SELECT game, status, game_kind FROM runs")
+    assert list(runs.status) == ["ok", "ok"] and set(runs.game) == {"recency"}
+    assert set(runs.game_kind) == {"naming"}
