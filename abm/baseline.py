@@ -6,7 +6,8 @@ depth visits, locked populations). For every table a run writes, the baseline ke
 row count and a hash of its sorted rows; wall-clock, provenance and identity columns are
 left out (they say when, where and under which name a run was made, not what it did).
 Floats are hashed at 10 significant digits, so a refactor that reorders an addition passes
-and any real change of behaviour fails.
+and any real change of behaviour fails. Digests are compared over the stored columns: a
+table or column added since is reported as an addition, not as a change.
 
 ``tests/test_baseline.py`` recomputes every digest and prints what changed.
 Regenerate on purpose, in its own commit saying why: ``make baseline``.
@@ -30,13 +31,14 @@ from abm.config import CONFIG_KEYS, default_config
 
 BASELINE_PATH = Path(__file__).resolve().parent.parent / "tests" / "baseline" / "digests.json"
 
-# Columns that do not describe what a run did: its name (run_id, experiment, the config
-# copy) and when, where and how fast it was made.
+# Columns that do not describe what a run did: its name (run_id, experiment, and in the
+# runs table the configuration, which the run id already names) and when, where and how
+# fast it was made.
 NOT_BEHAVIOUR = frozenset({
     "run_id", "experiment", "config_json", "code_version", "wall_s", "n_events", "swept",
-    "game_kind",
     "started_at", "host", "python_version", "packages",
-}) | frozenset(CONFIG_KEYS)
+})
+RUNS_IDENTITY = frozenset(CONFIG_KEYS) | {"game_kind"}
 # Summary columns printed beside a drift, to help read it.
 KEY_SUMMARY = ("t_end", "n_a_end", "n_b_end", "n_u_end", "n_words_created", "converged",
                "t_conv", "class", "t_cat_conv", "n_events")
@@ -80,30 +82,56 @@ def _column_text(column: pd.Series) -> pd.Series:
     return column.astype(object).where(column.notna(), "").astype(str)
 
 
-def table_digest(table: pa.Table) -> dict[str, Any]:
-    """Row count and a hash of the sorted rows of a table (behaviour columns only)."""
-    df = table.to_pandas()
-    columns = sorted(c for c in df.columns if c not in NOT_BEHAVIOUR)
-    if not columns or df.empty:
-        return {"rows": len(df), "sha256": hashlib.sha256(",".join(columns).encode()).hexdigest()}
-    text = pd.DataFrame({c: _column_text(df[c]) for c in columns})
-    rows = sorted("\x1f".join(r) for r in text.itertuples(index=False, name=None))
+def behaviour_columns(table: pa.Table, name: str) -> list[str]:
+    """The columns of a table that describe what the run did."""
+    skip = NOT_BEHAVIOUR | (RUNS_IDENTITY if name == "runs" else frozenset())
+    return sorted(c for c in table.column_names if c not in skip)
+
+
+def table_digest(table: pa.Table, name: str = "",
+                 columns: list[str] | None = None) -> dict[str, Any]:
+    """Row count and a hash of the sorted rows of a table, over its behaviour columns (or
+    over ``columns``: those of a stored digest, so that a column added since does not
+    count as a change), with one hash per column to say which changed."""
+    if columns is None:
+        columns = behaviour_columns(table, name)
+    df = table.select([c for c in columns if c in table.column_names]).to_pandas()
+    text = pd.DataFrame({c: _column_text(df[c]) if c in df.columns else pd.Series(
+        ["<absent>"] * len(df), dtype=object) for c in columns})
     digest = hashlib.sha256(",".join(columns).encode())
-    for row in rows:
+    for row in sorted("\x1f".join(r) for r in text.itertuples(index=False, name=None)):
         digest.update(row.encode())
         digest.update(b"\n")
-    return {"rows": len(df), "sha256": digest.hexdigest()}
+    per_column = {c: hashlib.sha256("\n".join(sorted(text[c])).encode()).hexdigest()[:16]
+                  for c in columns}
+    return {"rows": len(df), "columns": columns, "sha256": digest.hexdigest(),
+            "per_column": per_column}
 
 
-def scenario_digest(name: str) -> dict[str, Any]:
-    """Digests of every table of one scenario's run, and its key summaries."""
+def scenario_tables(name: str) -> tuple[dict[str, pa.Table], dict[str, Any]]:
+    """The tables and key summaries of one scenario's run."""
     from abm.simulation import run
 
     config, seed = scenario_config(SCENARIOS[name])
     result = run(config, seed, experiment=f"baseline_{name}")
     summary = {k: _plain(result.summary.get(k)) for k in KEY_SUMMARY if k in result.summary}
-    return {"tables": {t: table_digest(tab) for t, tab in sorted(result.tables.items())},
-            "summary": summary}
+    return result.tables, summary
+
+
+def scenario_digest(name: str, stored: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Digests of every table of one scenario's run (over the stored digests' columns when
+    given), its key summaries, and the columns it has beyond the stored ones."""
+    tables, summary = scenario_tables(name)
+    stored_tables = (stored or {}).get("tables", {})
+    digests, added = {}, {}
+    for t, tab in sorted(tables.items()):
+        old = stored_tables.get(t, {}).get("columns")
+        digests[t] = table_digest(tab, t, old)
+        if old is not None:
+            new = [c for c in behaviour_columns(tab, t) if c not in old]
+            if new:
+                added[t] = new
+    return {"tables": digests, "summary": summary, "added_columns": added}
 
 
 def _plain(value: Any) -> Any:
@@ -112,8 +140,11 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def compute(names: list[str] | None = None) -> dict[str, Any]:
-    return {name: scenario_digest(name) for name in (names or list(SCENARIOS))}
+def compute(names: list[str] | None = None,
+            stored: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Every scenario's digests (over the columns of ``stored``, when comparing)."""
+    stored = stored or {}
+    return {name: scenario_digest(name, stored.get(name)) for name in (names or list(SCENARIOS))}
 
 
 def load(path: Path = BASELINE_PATH) -> dict[str, Any]:
@@ -121,25 +152,42 @@ def load(path: Path = BASELINE_PATH) -> dict[str, Any]:
 
 
 def drift(stored: Mapping[str, Any], current: Mapping[str, Any]) -> list[str]:
-    """Every difference between two baselines, one line each (empty: identical)."""
+    """Every change of results between two baselines, one line each (empty: identical).
+    Additions (a new table, a new column) are not changes: see ``additions``."""
     lines = []
     for name in sorted(set(stored) | set(current)):
         if name not in current or name not in stored:
             lines.append(f"{name}: scenario {'removed' if name not in current else 'added'}")
             continue
         a, b = stored[name]["tables"], current[name]["tables"]
-        for table in sorted(set(a) | set(b)):
-            if table not in b or table not in a:
-                lines.append(f"{name}.{table}: table {'gone' if table not in b else 'new'}")
-            elif a[table] != b[table]:
-                what = (f"rows {a[table]['rows']} -> {b[table]['rows']}"
-                        if a[table]["rows"] != b[table]["rows"] else "same row count, other rows")
+        for table in sorted(a):
+            if table not in b:
+                lines.append(f"{name}.{table}: table gone")
+            elif (a[table]["rows"], a[table]["sha256"]) != (b[table]["rows"], b[table]["sha256"]):
+                if a[table]["rows"] != b[table]["rows"]:
+                    what = f"rows {a[table]['rows']} -> {b[table]['rows']}"
+                else:
+                    cols = [c for c, h in a[table].get("per_column", {}).items()
+                            if b[table]["per_column"].get(c) != h]
+                    what = "same row count, other rows" + (f" (columns {', '.join(cols)})"
+                                                           if cols else "")
                 lines.append(f"{name}.{table}: {what}")
         sa, sb = stored[name].get("summary", {}), current[name].get("summary", {})
-        changed = [f"{k} {sa.get(k)!r} -> {sb.get(k)!r}" for k in sorted(set(sa) | set(sb))
+        changed = [f"{k} {sa.get(k)!r} -> {sb.get(k)!r}" for k in sorted(set(sa) & set(sb))
                    if sa.get(k) != sb.get(k) and k != "n_events"]
         if changed and any(line.startswith(f"{name}.") for line in lines):
             lines.append(f"{name}: " + "; ".join(changed))
+    return lines
+
+
+def additions(stored: Mapping[str, Any], current: Mapping[str, Any]) -> list[str]:
+    """Tables and columns the current runs write beyond the stored baseline."""
+    lines = []
+    for name in sorted(set(stored) & set(current)):
+        for table in sorted(set(current[name]["tables"]) - set(stored[name]["tables"])):
+            lines.append(f"{name}.{table}: new table")
+        for table, cols in sorted(current[name].get("added_columns", {}).items()):
+            lines.append(f"{name}.{table}: new columns {', '.join(cols)}")
     return lines
 
 
@@ -149,14 +197,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--write", action="store_true",
                         help="regenerate tests/baseline/digests.json")
     args = parser.parse_args(argv)
-    current = compute()
+    stored = None if args.write else load()
+    current = compute(stored=stored)
     if args.write:
         BASELINE_PATH.parent.mkdir(parents=True, exist_ok=True)
         BASELINE_PATH.write_text(json.dumps(current, indent=1, sort_keys=True) + "\n")
         print(f"wrote {len(current)} scenarios to {BASELINE_PATH}")
         return 0
-    lines = drift(load(), current)
+    lines = drift(stored, current)
     print("\n".join(lines) if lines else "baseline unchanged")
+    extra = additions(stored, current)
+    if extra:
+        print("additions (not changes; `make baseline` records them):\n" + "\n".join(extra))
     return 1 if lines else 0
 
 

@@ -32,7 +32,7 @@ from abm.commitments import Commitments
 from abm.context import Avoid, CommitmentChanged, CommitmentEvent, ReplanCause, RunContext
 from abm.games.base import LanguageGame
 from abm.interactions import NestCommunication
-from abm.motion import NEST, SOURCE_A, SOURCE_B, T0, T1, VX, VY, X0, Y0
+from abm.motion import KIND, NEST, SOURCE_A, SOURCE_B, T0, T1, VX, VY, X0, Y0
 from abm.registry import BEHAVIOURS
 from abm.swarm import UNCOMMITTED, Swarm
 
@@ -53,7 +53,7 @@ class Decision(IntEnum):
 # what a robot is doing, so that it can resume after a collision-avoidance manoeuvre
 WALKING, HOMING_TRIP, LOOP, TO_NEST = range(4)
 WALK_BATCH = 48  # random-walk steps drawn at once (96 segments; a plan holds 127)
-MAX_PLAN_ROWS = 124  # a chained loop plan stays below PLAN_SLOTS (4 rows per round)
+MAX_PLAN_ROWS = 124  # a chained loop plan stays below PLAN_SLOTS (4 or 5 rows per round)
 
 DecisionPoint = tuple[float, Decision, object]
 
@@ -92,6 +92,9 @@ class Foraging:
         self.homing_u = streams.homing
         self.abandonment_u = streams.abandonment
         self.avoidance_u = streams.avoidance
+        self.dwell_u = streams.dwell
+        # per-step probability that a pause at the nest point ends (0: no pause)
+        self.dwell_p = min(1.0, cfg.tau_c / cfg.nest_dwell_s) if cfg.nest_dwell_s > 0 else 0.0
         self.centre_xy = [tuple(c) for c in ctx.arena.centres.tolist()]
         self.sources = (SOURCE_A, SOURCE_B)
         n = cfg.n_robots
@@ -263,26 +266,32 @@ class Foraging:
 
     def loop_plan(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
         """Rounds of the exploitation loop: a target point in the robot's source (a source
-        visit), then one in the nest (a nest visit). A nest visit without a read changes
-        nothing, so rounds are chained until the first visit with a read (or the plan is
-        full): that visit is the next decision."""
+        visit), then one in the nest (a nest visit, with a pause there under option
+        ``nest_dwell_s``). A nest visit without a read changes nothing, so rounds are
+        chained until the first visit with a read (or the plan is full): that visit's end
+        is the next decision."""
         source = int(self.swarm.state[r])
         points: list[tuple[float, float]] = []
-        drawn: list[tuple[int, int]] = []
+        pauses: list[float] | None = [] if self.dwell_p > 0.0 else None
+        drawn: list[tuple[int, int, int]] = []
+        per_round = 5 if pauses is not None else 4
         px, py = x, y
         reads = False
-        while not reads and 2 * len(points) + 4 < MAX_PLAN_ROWS:
+        while not reads and per_round * (len(points) // 2 + 1) < MAX_PLAN_ROWS:
             sx, sy = self.target_point(r, source, px, py)
             nx, ny = self.target_point(r, NEST, sx, sy)
             points += [(sx, sy), (nx, ny)]
-            drawn.append((self.visit_point[r].tell(), self.target_u[r].tell()))
+            if pauses is not None:
+                pauses += [0.0, self.dwell_time(r)]
+            drawn.append((self.visit_point[r].tell(), self.target_u[r].tell(),
+                          self.dwell_u[r].tell() if pauses is not None else 0))
             px, py = nx, ny
             reads = self.nest.will_read(r, t)  # loops only run after warm-up
-        seg = motion.go_via(t, x, y, h, points, self.v, self.omega)
-        self.loop_rounds[r] = (seg[0::4, T0].copy(), drawn)
+        seg = motion.go_via(t, x, y, h, points, self.v, self.omega, pauses)
+        self.loop_rounds[r] = (seg[0::per_round, T0].copy(), drawn)
         decisions = []
         if self.source_entry_hook is not None:
-            for run in seg[1::4]:  # the outward straight run of every round
+            for run in seg[1::per_round]:  # the outward straight run of every round
                 entry = self._watched_entry(r, run, source, before=run[T1])
                 if entry is not None:
                     decisions.append(entry)
@@ -294,6 +303,11 @@ class Foraging:
         self.activity[r] = LOOP
         self.loop_plans[r] = seg
         return Plan(seg, decisions)
+
+    def dwell_time(self, r: int) -> float:
+        """A committed robot's pause at its nest point (option ``nest_dwell_s``): a
+        geometric number of control steps with mean nest_dwell_s (docs/model.md §12.1)."""
+        return self.dwell_u[r].steps(self.dwell_p) * self.cfg.tau_c
 
     def nest_plan(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
         """A committed robot's return leg alone: to a target point in the nest."""
@@ -348,7 +362,7 @@ class Foraging:
     def _outward(self, r: int, t: float) -> bool:
         """Whether, at ``t``, robot ``r``'s loop plan had it heading for its source."""
         seg = self.loop_plans[r]
-        ends = seg[1::2, T1]  # ends of the straight runs: source, nest, source, ...
+        ends = seg[seg[:, KIND] == motion.STRAIGHT, T1]  # source, nest, source, ...
         k = int(np.searchsorted(ends, t, side="right"))
         return k % 2 == 0 and k < len(ends)
 
@@ -393,9 +407,11 @@ class Foraging:
         starts, drawn = rounds
         used = int(np.searchsorted(starts, t, side="right"))
         if 0 < used < len(drawn):
-            visit, target = drawn[used - 1]
+            visit, target, dwell = drawn[used - 1]
             self.visit_point[r].seek(visit)
             self.target_u[r].seek(target)
+            if self.dwell_p > 0.0:
+                self.dwell_u[r].seek(dwell)
 
     def _on_continue(self, r, t, x, y, h, data) -> Plan:
         return self._install(r, self.walk_plan(r, t, x, y, h, new_trip=False), t)

@@ -165,6 +165,11 @@ class Config:
     interaction: str = _key(_choice("per_visit", "per_step"), "nest interaction scheme")
     p_read: float = _key(_probability, "per_visit: probability to read a message")
     visit: str = _key(_choice("uniform", "depth"), "visit geometry")
+    nest_dwell_s: float = _key(_nonnegative, "mean pause of a committed robot at its nest "
+                               "point (s); 0: no pause", neutral=0.0)
+    sender_anywhere: bool = _key(_boolean, "a reader in the nest also reads robots outside it "
+                                 "within d_comm (false: senders inside the nest only)",
+                                 neutral=False)
     # collision avoidance
     avoidance: bool = _key(_boolean, "collision avoidance on/off")
     avoid_gap: float = _key(_nonnegative, "avoidance distance = 2 body_radius + avoid_gap (m)")
@@ -175,9 +180,14 @@ class Config:
     game: str = _key(_registered(GAMES), "language game plug-in")
     p_s: float = _key(_probability, "per-step speaking probability P_s")
     hear_while_speaking: bool = _key(_boolean, "may a speaker hear in the same step")
+    uncommitted_play: str = _key(_choice("speak_hear", "hear", "none"),
+                                 "whether uncommitted robots speak and hear",
+                                 neutral="speak_hear")
+    second_letter_at: str = _key(_choice("t2", "t_conv"), "the instant whose selected source "
+                                 "classes the second-last word", neutral="t2")
     stop_at_convergence: bool = _key(_boolean, "stop the run at convergence t*")
     r0: float = _key(_positive, "category game: initial category radius (m)")
-    category_match: str = _key(_choice("centre", "overlap"),
+    category_match: str = _key(_choice("centre", "overlap", "r0disc"),
                                "category game: which hearer categories match a message")
     # locked populations
     locked: str = _key(_choice("none", "committed", "exploring"), "locked populations")

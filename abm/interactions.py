@@ -50,12 +50,18 @@ class NestCommunication:
 
     # ------------------------------------------------------------------ neighbours
     def nest_neighbours(self, r: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Robots inside the nest within ``d_comm`` of robot ``r`` (itself excluded)."""
-        dx = x - self.nest_x
-        dy = y - self.nest_y
-        near = (dx * dx + dy * dy < self.r_nest2) & ((x - x[r]) ** 2 + (y - y[r]) ** 2 < self.d2)
+        """The senders robot ``r`` can read: robots within ``d_comm`` of it, inside the nest
+        (option ``sender_anywhere``: wherever they are), itself excluded."""
+        near = (x - x[r]) ** 2 + (y - y[r]) ** 2 < self.d2
+        if not self.cfg.sender_anywhere:
+            dx = x - self.nest_x
+            dy = y - self.nest_y
+            near &= dx * dx + dy * dy < self.r_nest2
         near[r] = False
         return np.flatnonzero(near)
+
+    def _in_nest(self, x: float, y: float) -> bool:
+        return (x - self.nest_x) ** 2 + (y - self.nest_y) ** 2 < self.r_nest2
 
     # ------------------------------------------------------------------ per visit
     def will_read(self, r: int, t_visit: float) -> bool:
@@ -78,15 +84,16 @@ class NestCommunication:
             return
         sender = int(senders[self.nest_u[r].index(len(senders))])
         state = self.swarm.state
-        self.read(r, sender, int(state[r]), int(state[sender]), t, replan=False)
+        self.read(r, sender, int(state[r]), int(state[sender]), t, replan=False,
+                  sender_in_nest=self._in_nest(float(x[sender]), float(y[sender])))
 
     def read(self, reader: int, sender: int, reader_state: int, sender_state: int, t: float,
-             replan: bool) -> str:
+             replan: bool, sender_in_nest: bool = True) -> str:
         """The reader's response to one message (recorded); returns its outcome."""
         outcome = self._respond(reader, sender, reader_state, sender_state, t, replan)
         self.reads += 1
-        self.emit(MessageRead(t, reader, sender, reader_state, sender_state, True, True,
-                              outcome))
+        self.emit(MessageRead(t, reader, sender, reader_state, sender_state, True,
+                              sender_in_nest, outcome))
         return outcome
 
     def _respond(self, reader: int, sender: int, reader_state: int, sender_state: int,
@@ -117,16 +124,21 @@ class NestCommunication:
             x, y = swarm.positions(t)
             dx = x - self.nest_x
             dy = y - self.nest_y
-            inside = np.flatnonzero(dx * dx + dy * dy < self.r_nest2)
-            if len(inside) < 2:
+            is_in = dx * dx + dy * dy < self.r_nest2
+            inside = np.flatnonzero(is_in)
+            if len(inside) < (1 if self.cfg.sender_anywhere else 2):
                 continue
+            # readers: robots inside the nest; senders: inside too, or anywhere in range
+            senders = np.arange(len(x)) if self.cfg.sender_anywhere else inside
             px, py = x[inside], y[inside]
-            close = (px[:, None] - px) ** 2 + (py[:, None] - py) ** 2 < self.d2
-            np.fill_diagonal(close, False)
-            states = swarm.state[inside].copy()  # messages carry the step-start states
+            close = (px[:, None] - x[senders]) ** 2 + (py[:, None] - y[senders]) ** 2 < self.d2
+            close[np.arange(len(inside)), np.searchsorted(senders, inside)] = False
+            reader_states = swarm.state[inside].copy()  # messages carry step-start states
+            sender_states = swarm.state[senders].copy()
             for a in np.flatnonzero(close.any(axis=1)):
                 reader = int(inside[a])
                 choices = np.flatnonzero(close[a])
                 b = int(choices[self.nest_u[reader].index(len(choices))])
-                self.read(reader, int(inside[b]), int(states[a]), int(states[b]), t,
-                          replan=True)
+                self.read(reader, int(senders[b]), int(reader_states[a]),
+                          int(sender_states[b]), t, replan=True,
+                          sender_in_nest=bool(is_in[senders[b]]))

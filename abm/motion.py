@@ -195,10 +195,12 @@ def _turn_run_rows(t, x, y, h, turn, duration, v, omega):
 
 
 def go_via(t: float, x: float, y: float, h: float, points: list[tuple[float, float]],
-           v: float, omega: float) -> np.ndarray:
-    """For each waypoint in turn: rotate in place (shortest way) to face it, go straight to it."""
+           v: float, omega: float, pauses: list[float] | None = None) -> np.ndarray:
+    """For each waypoint in turn: rotate in place (shortest way) to face it, go straight to
+    it, then stay there ``pauses[i]`` s if given (a pause is a rotation of zero angle; a
+    zero pause adds no row)."""
     rows = []
-    for tx, ty in points:
+    for i, (tx, ty) in enumerate(points):
         dist = math.hypot(tx - x, ty - y)
         target_h = math.atan2(ty - y, tx - x) if dist > 0 else h
         turn = _wrap(target_h - h)
@@ -206,6 +208,9 @@ def go_via(t: float, x: float, y: float, h: float, points: list[tuple[float, flo
         rows += _turn_run_rows(t, x, y, h, turn, duration, v, omega)
         t = rows[-1][T1]
         x, y, h = tx, ty, h + turn
+        if pauses is not None and pauses[i] > 0.0:
+            rows.append((t, t + pauses[i], x, y, h, 0.0, 0.0, 0.0, ROTATE))
+            t += pauses[i]
     return np.array(rows)
 
 

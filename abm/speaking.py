@@ -23,7 +23,7 @@ import simpy
 from abm.context import RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame
 from abm.streams import Uniforms
-from abm.swarm import STATE_NAMES
+from abm.swarm import STATE_NAMES, UNCOMMITTED
 
 
 class Speaking:
@@ -38,6 +38,9 @@ class Speaking:
         self.game = game
         self.control = control
         self.hear_while_speaking = cfg.hear_while_speaking
+        # option uncommitted_play (docs/model.md §12.2): what uncommitted robots play
+        self.uncommitted_speak = cfg.uncommitted_play == "speak_hear"
+        self.uncommitted_hear = cfg.uncommitted_play != "none"
         self.p = cfg.p_s
         self.n = cfg.n_robots
         self.d2 = cfg.d_comm**2
@@ -85,6 +88,9 @@ class Speaking:
         game = self.game
         game.begin_step(t)
         said = []
+        if self.uncommitted_speak is False:  # option uncommitted_play: hear or none
+            state = self.swarm.state
+            speakers = [s for s in speakers if state[s] != UNCOMMITTED]
         for s in speakers:
             message = game.message(s, t)
             if message is not None:
@@ -102,6 +108,8 @@ class Speaking:
             s = said[0][0]
             reach = (x - x[s]) ** 2 + (y - y[s]) ** 2 < self.d2
             reach[s] = False
+            if not self.uncommitted_hear:
+                reach &= self.swarm.state != UNCOMMITTED
             hearers = reach.nonzero()[0].tolist()
             choice = None
         else:
@@ -110,6 +118,8 @@ class Speaking:
             reach2[np.arange(len(who)), who] = False
             if not self.hear_while_speaking:
                 reach2[:, who] = False
+            if not self.uncommitted_hear:
+                reach2[:, self.swarm.state == UNCOMMITTED] = False
             hearers = np.flatnonzero(reach2.any(axis=0)).tolist()
             choice = reach2
         if not hearers:

@@ -16,10 +16,11 @@ import numpy as np
 # Per robot: walk (turns and run lengths), target (a new trip's heading, depth draws),
 # homing (the p_return clock; key 3 served every decision before the streams were split),
 # visit_point (uniform points in an area), abandonment (the p_alpha clock), nest (whether
-# a nest visit reads, whom it reads, and the response), avoidance (the manoeuvre's turn).
+# a nest visit reads, whom it reads, and the response), avoidance (the manoeuvre's turn),
+# dwell (the pauses of committed robots at their nest points, option nest_dwell_s).
 # Swarm-level: placement, speaking, game.
 STREAM_NAMES = ("placement", "walk", "target", "homing", "speaking", "game", "avoidance",
-                "visit_point", "abandonment", "nest")
+                "visit_point", "abandonment", "nest", "dwell")
 _BLOCK = 256
 
 
@@ -132,8 +133,8 @@ class PerRobot:
 
 class Streams:
     """The run's random streams, one per purpose (docs/model.md §11): per robot walk,
-    target, homing, visit-point, abandonment, nest and avoidance streams, and swarm-level
-    placement, speaking and game streams."""
+    target, homing, visit-point, abandonment, nest, avoidance and dwell streams, and
+    swarm-level placement, speaking and game streams."""
 
     def __init__(self, seed: int, n_robots: int) -> None:
         self.seed = seed
@@ -150,5 +151,6 @@ class Streams:
         self.abandonment = per_robot("abandonment", Uniforms)
         self.nest = per_robot("nest", Uniforms)
         self.avoidance = per_robot("avoidance", Uniforms)
+        self.dwell = per_robot("dwell", Uniforms)
         self.speaking = generator(seed, key["speaking"])
         self.game = generator(seed, key["game"])

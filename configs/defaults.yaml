@@ -30,6 +30,9 @@ p_alpha: 0.0            # per-step abandonment probability (0 in the paper)
 interaction: per_visit  # [choice] per_visit | per_step
 p_read: 0.3             # [choice] per_visit: probability of reading one message at a nest visit
 visit: uniform          # [choice] uniform | depth: how target points in an area are drawn
+nest_dwell_s: 0.0       # [choice] mean pause of a committed robot at its nest point (s), 0: none
+sender_anywhere: false  # [choice] false: a nest message comes from a robot inside the nest;
+                        # true: from any robot within d_comm of the reader in the nest
 
 # --- collision avoidance (docs/model.md §2) ---
 avoidance: false        # [choice] off by default
@@ -43,11 +46,14 @@ behaviour: foraging     # the foraging state machine of docs/model.md §4
 game: none              # none | classic | spatial | category
 p_s: 0.001              # per-step speaking probability
 hear_while_speaking: false   # [choice] a robot does not hear in a step in which it speaks
+uncommitted_play: speak_hear # [choice] speak_hear | hear | none: what uncommitted robots play
+second_letter_at: t2         # [choice] t2 | t_conv: when the second-last word's letter is read
 stop_at_convergence: true    # stop the run at the convergence instant t*
 r0: 0.3                 # category game: initial category radius
 category_match: centre  # [choice] centre: a hearer's categories containing the received
                         # prototype centre match (docs/model.md §9); overlap: those overlapping
-                        # the speaker's category disc (a variant, radius sent too)
+                        # the speaker's category disc (radius sent too); r0disc: those
+                        # overlapping the disc of radius r0 around the received centre
 
 # --- locked populations (docs/model.md §8) ---
 locked: none            # none | committed | exploring

@@ -8,8 +8,11 @@
 --   t2:  when the vocabulary became exactly {w_f, w_e}; if it dropped from 3+ words straight
 --        to {w_f}, the instant w_e vanished (direct_drop)
 --   the selected source at an instant counts every commitment change up to and including it
+--   the second letter reads the source selected at t2, or at t_conv for runs made with
+--   second_letter_at = 't_conv' (docs/model.md §12.3)
 WITH conv AS (
-    SELECT run_id, t_conv FROM runs WHERE status = 'ok' AND converged
+    SELECT run_id, t_conv, coalesce(second_letter_at, 't2') AS second_letter_at
+    FROM runs WHERE status = 'ok' AND converged
 ),
 ext AS (
     SELECT e.run_id, e.word, e.t, e.holders_before, w.tiebreak
@@ -41,7 +44,8 @@ prior AS (
     GROUP BY l.run_id
 ),
 pairs AS (
-    SELECT c.run_id, c.t_conv, f.w_f, wf.source AS w_f_source, l.w_e, we.source AS w_e_source,
+    SELECT c.run_id, c.t_conv, c.second_letter_at, f.w_f, wf.source AS w_f_source, l.w_e,
+           we.source AS w_e_source,
            CASE WHEN p.size_before = 2 THEN p.t_before ELSE l.t_e END AS t2,
            CASE WHEN l.w_e IS NULL THEN NULL ELSE coalesce(p.size_before, 0) <> 2 END
                AS direct_drop
@@ -77,14 +81,20 @@ selected AS (
                AS selected_at_t2
     FROM pairs p JOIN counts USING (run_id)
 ),
+second AS (
+    SELECT *,
+           CASE WHEN second_letter_at = 't_conv' THEN selected_at_conv ELSE selected_at_t2 END
+               AS selected_second
+    FROM selected
+),
 letters AS (
     SELECT *,
            CASE WHEN selected_at_conv = 'tie' THEN 0.5
                 ELSE (w_f_source = selected_at_conv)::DOUBLE END AS p1,
-           CASE WHEN selected_at_t2 = 'tie' THEN 0.5
-                ELSE (w_e_source = selected_at_t2)::DOUBLE END AS p2,
-           selected_at_conv = 'tie' AND selected_at_t2 = 'tie' AS both_tied
-    FROM selected
+           CASE WHEN selected_second = 'tie' THEN 0.5
+                ELSE (w_e_source = selected_second)::DOUBLE END AS p2,
+           selected_at_conv = 'tie' AND selected_second = 'tie' AS both_tied
+    FROM second
 )
 SELECT run_id, t_conv, w_f, w_e, w_f_source, w_e_source, t2, direct_drop,
        selected_at_conv, selected_at_t2,

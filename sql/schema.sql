@@ -41,6 +41,10 @@ CREATE TABLE IF NOT EXISTS runs (
     w_ox DOUBLE,
     w_xo DOUBLE,
     w_xx DOUBLE,
+    w_oo_t_conv DOUBLE,             -- the class weights with both letters read at t_conv
+    w_ox_t_conv DOUBLE,             -- (option second_letter_at: t_conv); w_oo..w_xx and
+    w_xo_t_conv DOUBLE,             -- "class" follow the run's second_letter_at
+    w_xx_t_conv DOUBLE,
     split_at_conv DOUBLE,           -- P_X / (P_O + P_X) at t_conv
     -- category game (docs/model.md §9); converged and t_conv are the word convergence
     t_cat_conv DOUBLE,              -- first instant every robot holds one category per source
@@ -70,6 +74,8 @@ CREATE TABLE IF NOT EXISTS runs (
     interaction VARCHAR,
     p_read DOUBLE,
     visit VARCHAR,
+    nest_dwell_s DOUBLE,
+    sender_anywhere BOOLEAN,
     avoidance BOOLEAN,
     avoid_gap DOUBLE,
     avoid_straight_s DOUBLE,
@@ -77,6 +83,8 @@ CREATE TABLE IF NOT EXISTS runs (
     game VARCHAR,
     p_s DOUBLE,
     hear_while_speaking BOOLEAN,
+    uncommitted_play VARCHAR,
+    second_letter_at VARCHAR,
     stop_at_convergence BOOLEAN,
     r0 DOUBLE,
     category_match VARCHAR,

@@ -14,12 +14,14 @@ from abm import baseline
 
 @pytest.fixture(scope="module")
 def current():
-    return baseline.compute()
+    return baseline.compute(stored=baseline.load())
 
 
 def test_every_scenario_matches_the_stored_baseline(current):
     lines = baseline.drift(baseline.load(), current)
-    assert not lines, "the engine's results changed:\n" + "\n".join(lines)
+    extra = baseline.additions(baseline.load(), current)
+    assert not lines, ("the engine's results changed:\n" + "\n".join(lines)
+                       + ("\n(additions: " + "; ".join(extra) + ")" if extra else ""))
 
 
 def test_the_scenarios_cover_every_table_of_the_schema(current):
@@ -39,10 +41,21 @@ def test_a_digest_ignores_row_order_and_wall_clock_but_not_values():
     assert baseline.table_digest(a) == baseline.table_digest(d)  # last-bit noise
 
 
-def test_drift_names_the_table_that_changed(current):
+def test_drift_names_the_table_and_column_that_changed(current):
     name = next(iter(current))
-    changed = {**current, name: {"tables": {**current[name]["tables"],
-                                            "snapshots": {"rows": -1, "sha256": "0"}},
-                                 "summary": current[name]["summary"]}}
-    lines = baseline.drift(current, changed)
-    assert any(line.startswith(f"{name}.snapshots: rows") for line in lines)
+    snap = current[name]["tables"]["snapshots"]
+    fewer = {**snap, "rows": -1}
+    other = {**snap, "sha256": "0", "per_column": {**snap["per_column"], "n_a": "x"}}
+    for fake, expected in ((fewer, "rows"), (other, "same row count, other rows (columns n_a)")):
+        changed = {**current, name: {**current[name],
+                                     "tables": {**current[name]["tables"], "snapshots": fake}}}
+        lines = baseline.drift(current, changed)
+        assert any(line.startswith(f"{name}.snapshots: {expected}") for line in lines)
+
+
+def test_an_added_column_is_an_addition_not_a_change():
+    old = pa.table({"t": [1.0, 2.0]})
+    new = pa.table({"t": [1.0, 2.0], "extra": [5, 6]})
+    stored = baseline.table_digest(old, "x")
+    assert baseline.table_digest(new, "x", stored["columns"])["sha256"] == stored["sha256"]
+    assert baseline.table_digest(new, "x")["sha256"] != stored["sha256"]

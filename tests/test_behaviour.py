@@ -230,3 +230,37 @@ def test_abandonment_follows_a_geometric_clock_from_each_commitment():
     r, t = int(ab.iloc[0].robot), float(ab.iloc[0].t)
     after = seg[(seg.robot == r) & (seg.t0 >= t) & (seg.t0 < t + 20)]
     assert (after.state == "U").all() and after.area.isna().any()
+
+
+def test_committed_robots_pause_at_their_nest_points_for_a_geometric_time():
+    """Option nest_dwell_s (docs/model.md §12.1): after each nest point, a pause of a
+    geometric number of control steps with the given mean, spent inside the nest; the
+    visit (and its read) ends when the pause does."""
+    mean = 8.0
+    rec = recorded_run(14, nest_dwell_s=mean, t_max=3000.0)
+    seg, msg = rec["segments"], rec["messages"]
+    pauses = seg[(seg.kind == "rotate") & (seg.heading0 == seg.heading1)
+                 & (seg.t1 - seg.t0 > 1e-9) & (seg.state != "U")]
+    # rotations of zero angle are pauses; split at nothing: whole pauses are single rows,
+    # except the one cut at t_max
+    pauses = pauses[pauses.t1 < 3000.0]
+    assert len(pauses) > 200
+    assert (pauses.area == "nest").all()
+    steps = (pauses.t1 - pauses.t0).to_numpy() / CFG.tau_c
+    assert np.abs(steps - np.round(steps)).max() < 1e-6  # whole control steps
+    k = np.round(steps)
+    assert k.min() >= 1
+    p = CFG.tau_c / mean
+    # mean of a geometric law: 1 / p steps, within three standard errors
+    se = math.sqrt((1 - p) / p**2 / len(k))
+    assert abs(k.mean() - 1 / p) < 3 * se
+    # reads of committed robots happen when a pause ends
+    committed_reads = msg[msg.reader_state != "U"]
+    ends = set(np.round(pauses.t1, 9))
+    assert len(committed_reads) > 20
+    assert np.isin(np.round(committed_reads.t, 9), list(ends)).mean() > 0.9
+    # and without the option there are no pauses at all
+    plain = recorded_run(14, t_max=3000.0)["segments"]
+    still = plain[(plain.kind == "rotate") & (plain.heading0 == plain.heading1)
+                  & (plain.t1 - plain.t0 > 1e-9)]
+    assert len(still) < 0.02 * len(pauses)

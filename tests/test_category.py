@@ -187,3 +187,37 @@ def test_the_overlap_variant_matches_categories_overlapping_the_speakers_disc():
     sim2, g2 = game_scene([1, 1])  # docs/model.md: the centre is not inside: a new category
     give(g2, 1, A_X + 0.5, 0.0, [1])
     assert g2.hear(1, (1, A_X, 0.0, R0), 0, T) == (1, "created")
+
+
+def test_r0disc_matches_every_category_overlapping_the_disc_of_radius_r0_around_the_centre():
+    """Option category_match: r0disc (docs/model.md §12.4), every case: no overlap, one,
+    several (merged), tangency (no overlap), and the speaker's radius plays no part."""
+    # none: the nearest category is just beyond r0 + r of the received centre
+    sim, g = game_scene([1, 1], category_match="r0disc")
+    give(g, 1, A_X + 2 * R0 + 0.01, 0.0, [7])
+    assert g.hear(1, (5, A_X, 0.0, R0), 0, T) == (5, "created")
+    # tangent discs (distance exactly r0 + r) do not overlap
+    sim, g = game_scene([1, 1], category_match="r0disc")
+    give(g, 1, A_X + 2 * R0, 0.0, [7])
+    assert g.hear(1, (5, A_X, 0.0, R0), 0, T) == (5, "created")
+    # one: a category whose disc does not contain the centre but overlaps the r0 disc
+    sim, g = game_scene([1, 1], category_match="r0disc")
+    near = give(g, 1, A_X + 0.5, 0.0, [7])
+    assert g.hear(1, (7, A_X, 0.0, 0.01), 0, T) == (7, "success")  # tiny sent radius ignored
+    assert near.words == {7} and len(g.cats[1]) == 1
+    assert g.hear(1, (8, A_X, 0.0, 5.0), 0, T) == (8, "failure")  # huge one too
+    assert near.words == {7, 8} and len(g.cats[1]) == 1
+    # several: both overlapping categories merge, the far one stays
+    sim, g = game_scene([1, 1], category_match="r0disc")
+    c1 = give(g, 1, A_X - 0.5, 0.0, [1])
+    c2 = give(g, 1, A_X + 0.5, 0.0, [2])
+    far = give(g, 1, A_X, 1.0, [3])  # 1.0 > r0 + r = 0.6 away
+    expected = enclosing_disc(c1.disc, c2.disc)
+    assert g.hear(1, (2, A_X, 0.0, R0), 0, T) == (2, "merge_success")
+    merged = [c for c in g.cats[1] if c is not far]
+    assert len(merged) == 1 and merged[0].disc == pytest.approx(expected)
+    assert merged[0].words == {2} and far.words == {3}
+    # under the literal rule (centre) none of these would match
+    sim, g = game_scene([1, 1])
+    give(g, 1, A_X + 0.5, 0.0, [7])
+    assert g.hear(1, (7, A_X, 0.0, R0), 0, T) == (7, "created")

@@ -166,3 +166,41 @@ def test_sql_agrees_with_the_in_run_classification_on_real_runs(tmp_path):
         assert compare_sql_with_runs(store, runs) == len(runs)
         classes = set(runs["class"].dropna())
         assert len(classes) >= 2
+
+
+def test_the_second_letter_reads_t2_or_t_conv_as_the_option_says():
+    """docs/model.md §12.3 on a hand-made history: the vocabulary is {0, 1} from t = 30 (t2)
+    to t = 50, when word 1 (source B) vanishes; B is selected at t2, A at convergence."""
+    events = [(1, 0, "created", 0, 1), (2, 1, "created", 0, 2), (30, 2, "created", 0, 3),
+              (31, 2, "extinct", 1, 2), (50, 1, "extinct", 2, 1)]
+    sources, keys = {0: A, 1: B, 2: A}, {0: .1, 1: .2, 2: .3}
+    commitments = [(5, 0, B), (40, 0, A), (41, 0, A)]  # B leads at t2 = 31, A at t* = 60
+    at_t2 = classify(events, sources, keys, commitments, 60.0, second_letter_at="t2")
+    at_conv = classify(events, sources, keys, commitments, 60.0, second_letter_at="t_conv")
+    assert (at_t2.t2, at_t2.selected_at_t2, at_t2.selected_at_conv) == (31, "B", "A")
+    assert at_t2.label == "OO"  # w_e (B) matches the source selected at t2 (B)
+    assert at_conv.label == "OX"  # ... but not the one selected at convergence (A)
+    # each keeps the other's weights, so one run serves both readings
+    assert at_t2.weights_t_conv == at_conv.weights and at_conv.columns()["w_ox_t_conv"] == 1.0
+    # a tie at t_conv: with both letters read there, the both-tied rule applies
+    tied = [(5, 0, B), (40, 0, A)]  # one A, one B at t*; B alone at t2
+    cross = classify(events, sources, keys, tied, 60.0, second_letter_at="t_conv")
+    assert cross.weights == {"OO": 0.0, "OX": 0.5, "XO": 0.5, "XX": 0.0}  # a cross pair
+    assert classify(events, sources, keys, tied, 60.0).weights["XO"] == 0.5  # t2: B is O
+
+
+def test_sql_follows_each_runs_second_letter_rule(tmp_path):
+    db = tmp_path / "t_conv.duckdb"
+    exp = build_experiment({"experiment": "tconv", "game": "spatial", "p_s": 0.002,
+                            "p_sigma": 0.1, "grid": {"second_letter_at": ["t2", "t_conv"]}},
+                           "tconv", seeds=5)
+    sweep(exp.run_specs(), db, workers=2, progress=False)
+    with Store(db, read_only=True) as store:
+        runs = store.query("SELECT * FROM runs WHERE converged AND w_e IS NOT NULL")
+        assert len(runs) >= 6 and set(runs.second_letter_at) == {"t2", "t_conv"}
+        assert compare_sql_with_runs(store, runs) == len(runs)
+        # the same seed gives the same run under both rules: only the class may differ
+        pairs = runs.pivot(index="seed", columns="second_letter_at", values="t_conv").dropna()
+        assert len(pairs) >= 3 and (pairs.t2 == pairs.t_conv).all()
+        tc = runs[runs.second_letter_at == "t_conv"]
+        assert (tc.w_oo == tc.w_oo_t_conv).all()

@@ -81,3 +81,20 @@ def test_message_rates_estimate_the_recruitment_and_cross_inhibition_probabiliti
         assert row.p_inhibited_lo < row.p_inhibited < row.p_inhibited_hi
         assert row.p_recruited_hi - row.p_recruited_lo < 0.12
         assert row.p_inhibited_hi - row.p_inhibited_lo < 0.15
+
+
+@pytest.mark.parametrize("scheme", ["per_visit", "per_step"])
+def test_sender_anywhere_lets_a_reader_in_the_nest_read_robots_outside_it(scheme):
+    """Option sender_anywhere (docs/model.md §12): the reader is in the nest, the sender
+    anywhere within d_comm; by default both are inside."""
+    rec = recorded_run(15, interaction=scheme, t_max=1500.0, sender_anywhere=True)
+    seg, msg = rec["segments"], rec["messages"]
+    outside = msg[~msg.sender_in_nest]
+    assert msg.reader_in_nest.all() and len(outside) > 5
+    for row in outside.head(20).itertuples():
+        xr, yr = positions_of(seg, row.reader, [row.t])
+        xs, ys = positions_of(seg, row.sender, [row.t])
+        assert np.hypot(xr[0], yr[0]) < CFG.area_radius <= np.hypot(xs[0], ys[0])
+        assert np.hypot(xr[0] - xs[0], yr[0] - ys[0]) < CFG.d_comm
+    default = recorded_run(15, interaction=scheme, t_max=1500.0)["messages"]
+    assert default.sender_in_nest.all()

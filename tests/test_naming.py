@@ -236,3 +236,25 @@ def test_well_mixed_swarm_reaches_consensus_in_the_engine():
     cfg = default_config().replace(game="classic", d_comm=100.0, p_s=0.002, t_max=3000.0)
     s = run(cfg, 0).summary
     assert s["converged"] and s["t_conv"] < 1000.0
+
+
+@pytest.mark.parametrize("mode", ["hear", "none"])
+def test_uncommitted_play_silences_uncommitted_speakers_and_hearers(mode):
+    """Option uncommitted_play (docs/model.md §12.2): `hear`: uncommitted robots never
+    speak (nor create words by speaking); `none`: they neither speak nor hear."""
+    from abm.simulation import run
+
+    cfg = default_config().replace(game="classic", p_s=0.002, t_max=3000.0,
+                                   uncommitted_play=mode, stop_at_convergence=False)
+    tables = {k: v.to_pandas() for k, v in run(cfg, 4).tables.items()}
+    games, words = tables["games"], tables["words"]
+    assert len(games) > 200
+    assert (games.speaker_state != "U").all()
+    assert (words.creator_state != "U").all()
+    if mode == "none":
+        assert (games.hearer_state != "U").all()
+    else:
+        assert (games.hearer_state == "U").sum() > 20
+    # the default lets them do both
+    plain = run(default_config().replace(game="classic", p_s=0.002, t_max=3000.0), 4)
+    assert (plain.tables["games"].to_pandas().speaker_state == "U").sum() > 20

@@ -7,9 +7,11 @@ its categories (a committed robot: one of those of its own source, else it is si
 uncommitted robot: any) and broadcasts a word of it with the prototype centre. The
 hearer's categories containing that centre decide: none, it creates one there holding the
 word; one, it plays the naming game on that category's inventory; several, it merges them
-two by two (smallest disc enclosing both, union of the inventories), then plays. (Option
-``category_match: overlap``, a variant: the speaker also sends its category's radius and
-the hearer's categories overlapping that disc match.)
+two by two (smallest disc enclosing both, union of the inventories), then plays. Option
+``category_match`` (docs/model.md §12.4): ``overlap``, the speaker also sends its
+category's radius and the hearer's categories overlapping that disc match; ``r0disc``,
+the hearer's categories overlapping the disc of radius r0 around the received centre
+match (the message stays word and centre; the radius travels only for ``overlap``).
 
 Counts are kept incrementally so that both convergences are known at every instant:
 categories per robot and source, categories holding more than one word, and for each
@@ -66,7 +68,7 @@ class CategoryGame(LanguageGame):
         n = ctx.config.n_robots
         self.n = n
         self.r0 = ctx.config.r0
-        self.match_overlap = ctx.config.category_match == "overlap"
+        self.match = ctx.config.category_match
         self.u = Uniforms(ctx.streams.game)
         self.cats: list[list[Category]] = [[] for _ in range(n)]
         self.next_category = 0
@@ -223,9 +225,13 @@ class CategoryGame(LanguageGame):
     def hear(self, hearer: int, message: tuple[int, float, float, float], speaker: int,
              t: float) -> tuple[int, str]:
         word, x, y, r = message
-        if self.match_overlap:  # variant: categories overlapping the speaker's disc
+        if self.match == "overlap":  # the hearer's categories overlapping the speaker's disc
             matches = [c for c in self.cats[hearer]
                        if (x - c.x) ** 2 + (y - c.y) ** 2 < (r + c.r) ** 2]
+        elif self.match == "r0disc":  # ... overlapping the disc of radius r0 around x
+            r0 = self.r0
+            matches = [c for c in self.cats[hearer]
+                       if (x - c.x) ** 2 + (y - c.y) ** 2 < (r0 + c.r) ** 2]
         else:  # docs/model.md §9: categories containing the received prototype centre
             matches = [c for c in self.cats[hearer]
                        if (x - c.x) ** 2 + (y - c.y) ** 2 <= c.r * c.r + 1e-12]

@@ -12,8 +12,9 @@ the convergence instant), so the same numbers can be recomputed from the store b
   ``direct_drop`` is set.
 - The selected source at an instant counts every commitment change up to and including it.
 - Class: first letter O if ``w_f``'s source is selected at ``t_conv``, second letter O if
-  ``w_e``'s source is selected at ``t2``; a letter read at a tied instant counts half O,
-  half X; both tied: a same-source pair is half OO, half XX, a cross pair half OX, half XO.
+  ``w_e``'s source is selected at ``t2`` (option ``second_letter_at: t_conv``: at
+  ``t_conv`` too); a letter read at a tied instant counts half O, half X; both tied: a
+  same-source pair is half OO, half XX, a cross pair half OX, half XO.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ class LastTwoWords:
     selected_at_conv: str | None = None
     selected_at_t2: str | None = None
     weights: dict[str, float] = field(default_factory=dict)
+    weights_t_conv: dict[str, float] = field(default_factory=dict)  # both letters at t_conv
     split_at_conv: float | None = None
 
     @property
@@ -64,6 +66,9 @@ class LastTwoWords:
         }
         for c in CLASSES:
             out[f"w_{c.lower()}"] = self.weights.get(c) if self.weights else None
+        for c in CLASSES:
+            out[f"w_{c.lower()}_t_conv"] = (self.weights_t_conv.get(c) if self.weights_t_conv
+                                            else None)
         return out
 
 
@@ -95,8 +100,12 @@ def class_weights(source_f: str, sel_conv: str, source_e: str, sel_t2: str) -> d
 
 
 def classify(word_events: list[tuple], word_source: dict[int, int], word_key: dict[int, float],
-             commitments: list[tuple[float, int, int]], t_conv: float | None) -> LastTwoWords:
-    """The run's last two words and class from its records (see the module docstring)."""
+             commitments: list[tuple[float, int, int]], t_conv: float | None,
+             second_letter_at: str = "t2") -> LastTwoWords:
+    """The run's last two words and class from its records (see the module docstring).
+
+    ``second_letter_at`` (docs/model.md §12.3): ``t2`` reads the second letter at t2,
+    ``t_conv`` at convergence; the weights of the other rule are kept too."""
     if t_conv is None:
         return LastTwoWords(converged=False)
     extinct = {w: (t, holders) for t, w, kind, holders, _ in word_events
@@ -125,6 +134,9 @@ def classify(word_events: list[tuple], word_source: dict[int, int], word_key: di
         t2, direct = t_e, True
     out.w_e, out.w_e_source, out.t2, out.direct_drop = w_e, _SOURCE[word_source[w_e]], t2, direct
     out.selected_at_t2 = selected(committed_counts(commitments, t2))
-    out.weights = class_weights(out.w_f_source, out.selected_at_conv, out.w_e_source,
-                                out.selected_at_t2)
+    at_t2 = class_weights(out.w_f_source, out.selected_at_conv, out.w_e_source,
+                          out.selected_at_t2)
+    out.weights_t_conv = class_weights(out.w_f_source, out.selected_at_conv, out.w_e_source,
+                                       out.selected_at_conv)
+    out.weights = out.weights_t_conv if second_letter_at == "t_conv" else at_t2
     return out

@@ -181,6 +181,7 @@ class NamingGame(LanguageGame):
             word_key={w[0]: w[6] for w in self.words},
             commitments=[(e.t, e.old, e.new) for e in self.history.events],
             t_conv=self.t_converged,
+            second_letter_at=self.config.second_letter_at,
         )
         return {"n_words_created": len(self.words), **result.columns()}
 
