@@ -186,6 +186,30 @@ def cmd_render(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------- abm view
+def cmd_view(args) -> int:
+    from abm.store import Store
+    from analysis.view import ViewError, write_view
+
+    with Store(args.db, read_only=True) as store:
+        try:
+            path = write_view(store.con, args.run, args.out, contacts=not args.no_contacts)
+        except ViewError as exc:
+            raise UsageError(str(exc)) from None
+    print(path)
+    return 0
+
+
+def _view_commands(sub) -> None:
+    q = sub.add_parser("view", help="one self-contained HTML page that replays a recorded run")
+    q.add_argument("db")
+    q.add_argument("--run", help="run id (default: the first run with trajectories)")
+    q.add_argument("--out", default="results/run.html", help="output .html file")
+    q.add_argument("--no-contacts", action="store_true",
+                   help="leave the contacts table out of the page (smaller file)")
+    q.set_defaults(fn=cmd_view)
+
+
 # ---------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="abm", description=__doc__.splitlines()[0])
@@ -259,6 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--fps", type=int, default=20, help="frames per second of the animation")
     q.add_argument("--range", action="store_true", help="draw each robot's communication range")
     q.set_defaults(fn=cmd_render)
+    _view_commands(sub)
     return p
 
 
