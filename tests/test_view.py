@@ -253,13 +253,21 @@ def test_nest_and_sources_are_drawn_where_the_transform_puts_them(browser, pages
     open_page(browser, pages["sp"])
     run = runs["sp"]["run"]
     browser.execute_script("window.abmView.setTime(0);")  # robots start around the nest
+    tr = browser.execute_script("return window.abmView.transform;")
+    radius = run.area_radius * tr["scale"]
     for x, colour in ((-run.source_distance, STATE_RGB["A"]), (run.source_distance,
                                                                STATE_RGB["B"])):
         px, py = browser.execute_script("return window.abmView.toPixel(arguments[0], 0);", x)
-        rgb = canvas_pixel(browser, px, py)
-        # a light tint of the source's colour (alpha 0.16 over white)
+        assert px == pytest.approx(tr["width"] / 2 + x * tr["scale"])
+        assert py == pytest.approx(tr["height"] / 2)
+        # a light tint of the source's colour (alpha 0.16 over white) up to its edge
         tint = tuple(round(255 + 0.16 * (c - 255)) for c in colour)
-        assert max(abs(a - b) for a, b in zip(rgb, tint, strict=True)) <= 6, (x, rgb, tint)
+        for dx, dy in ((0, 0), (radius - 3, 0), (-radius + 3, 0), (0, radius - 3),
+                       (0, -radius + 3)):
+            rgb = canvas_pixel(browser, px + dx, py + dy)
+            assert max(abs(a - b) for a, b in zip(rgb, tint, strict=True)) <= 6, (x, dx, dy)
+        for dx, dy in ((radius + 3, 0), (-radius - 3, 0), (0, -radius - 3)):
+            assert canvas_pixel(browser, px + dx, py + dy) == (255, 255, 255), (x, dx, dy)
 
 
 def test_uncompressed_chunks_decode_the_same(browser, pages, runs):
