@@ -186,7 +186,7 @@ def cmd_render(args) -> int:
     return 0
 
 
-# ------------------------------------------------------------- abm view
+# ------------------------------------------------------------- abm view, abm serve
 def cmd_view(args) -> int:
     from abm.store import Store
     from analysis.view import ViewError, write_view
@@ -200,6 +200,15 @@ def cmd_view(args) -> int:
     return 0
 
 
+def cmd_serve(args) -> int:
+    from analysis.serve import ServeError, serve
+
+    try:
+        return serve(args.db, host=args.host, port=args.port)
+    except ServeError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _view_commands(sub) -> None:
     q = sub.add_parser("view", help="one self-contained HTML page that replays a recorded run")
     q.add_argument("db")
@@ -208,6 +217,13 @@ def _view_commands(sub) -> None:
     q.add_argument("--no-contacts", action="store_true",
                    help="leave the contacts table out of the page (smaller file)")
     q.set_defaults(fn=cmd_view)
+
+    q = sub.add_parser("serve", help="a local web page of a database's runs, with their views")
+    q.add_argument("db")
+    q.add_argument("--port", type=int, default=8765, help="TCP port (default 8765; 0: any free)")
+    q.add_argument("--host", default="127.0.0.1",
+                   help="address to bind (default 127.0.0.1, this machine only)")
+    q.set_defaults(fn=cmd_serve)
 
 
 # ---------------------------------------------------------------------------------------

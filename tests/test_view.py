@@ -374,18 +374,17 @@ def test_contacts_and_games_of_the_moment(browser, pages, runs):
 
 
 def test_the_page_makes_no_network_request(browser, pages):
-    browser.get_log("performance")  # drop earlier entries
+    from analysis.view.browser import requests_made
+
+    requests_made(browser)  # drop earlier entries
     url = pages["sp"].as_uri()
     open_page(browser, pages["sp"])
+    browser.find_element("id", "show-contacts").click()
+    browser.find_element("id", "show-range").click()
     browser.execute_script("window.abmView.play();")
     time.sleep(0.5)
     browser.execute_script("window.abmView.pause();")
-    requests = []
-    for entry in browser.get_log("performance"):
-        message = json.loads(entry["message"])["message"]
-        if message["method"] == "Network.requestWillBeSent":
-            requests.append(message["params"]["request"]["url"])
-    assert requests == [url]
+    assert requests_made(browser) == [url]
     assert browser.execute_script(
         "return performance.getEntriesByType('resource').length;") == 0
 

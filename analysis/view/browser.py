@@ -66,6 +66,7 @@ def chromium(width: int = 1200, height: int = 1000, performance_log: bool = Fals
         shutil.rmtree(profile, ignore_errors=True)
         raise BrowserMissingError(f"chromium did not start: {str(exc).splitlines()[0]}") from None
     try:
+        driver.get("about:blank")  # off the new-tab page before anything is measured
         yield driver
     finally:
         driver.quit()
@@ -87,3 +88,22 @@ def wait_ready(driver: Any, timeout: float = 20.0) -> None:
             return
         time.sleep(0.02)
     raise TimeoutError("the view did not draw its first frame in time")
+
+
+INTERNAL_SCHEMES = ("chrome://", "chrome-untrusted://", "devtools://", "data:")
+
+
+def requests_made(driver: Any) -> list[str]:
+    """URLs of the requests in the performance log since the last call (the driver must
+    be started with ``performance_log``), less the browser's own pages (chrome://: its
+    new-tab page loading at start-up) and data: URLs, which never leave the machine."""
+    import json
+
+    urls = []
+    for entry in driver.get_log("performance"):
+        message = json.loads(entry["message"])["message"]
+        if message["method"] == "Network.requestWillBeSent":
+            url = message["params"]["request"]["url"]
+            if not url.startswith(INTERNAL_SCHEMES):
+                urls.append(url)
+    return urls
