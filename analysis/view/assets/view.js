@@ -368,6 +368,13 @@
   // ------------------------------------------------------------------ the view
   function $(id) { return document.getElementById(id); }
 
+  // text of an element, touched only when it changes (no layout work in steady frames)
+  var shownText = {};
+  function setText(id, value) {
+    value = String(value);
+    if (shownText[id] !== value) { shownText[id] = value; $(id).textContent = value; }
+  }
+
   function fmt(x, digits) {
     if (x === null || x === undefined) return "-";
     return typeof x === "number" ? (Number.isInteger(x) ? String(x) : x.toFixed(digits)) : String(x);
@@ -589,7 +596,7 @@
       this.fpsCount = (this.fpsCount || 0) + 1;
       if (!this.fpsSince) this.fpsSince = now;
       if (now - this.fpsSince >= 1000) {
-        $("fps").textContent = Math.round(this.fpsCount * 1000 / (now - this.fpsSince)) + " fps";
+        setText("fps", Math.round(this.fpsCount * 1000 / (now - this.fpsSince)) + " fps");
         this.fpsCount = 0;
         this.fpsSince = now;
       }
@@ -768,15 +775,18 @@
     }
     this.drawChart();
     // counters and the record of this frame
-    $("n-u").textContent = counts[0];
-    $("n-a").textContent = counts[1];
-    $("n-b").textContent = counts[2];
-    $("n-words").textContent = this.replay ? this.replay.present : "-";
-    if (this.replay instanceof CategoryReplay) $("n-cats").textContent = this.replay.count;
-    $("n-out").textContent = outside;
-    $("clock").textContent = "t = " + t.toFixed(1) + " s";
-    var slider = $("slider");
-    if (Number(slider.value) !== t) slider.value = String(t);
+    setText("n-u", counts[0]);
+    setText("n-a", counts[1]);
+    setText("n-b", counts[2]);
+    setText("n-words", this.replay ? this.replay.present : "-");
+    if (this.replay instanceof CategoryReplay) setText("n-cats", this.replay.count);
+    setText("n-out", outside);
+    setText("clock", "t = " + t.toFixed(1) + " s");
+    var notch = Math.round(t / Math.max(m.tEnd, 1e-9) * 4000); // the thumb moves visibly
+    if (notch !== this.sliderNotch || this.sliderNotch === undefined) {
+      this.sliderNotch = notch;
+      $("slider").value = String(t);
+    }
     this.counts = { t: t, n_u: counts[0], n_a: counts[1], n_b: counts[2],
       n_words: this.replay ? this.replay.present : null,
       n_categories: this.replay instanceof CategoryReplay ? this.replay.count : null,
@@ -788,8 +798,8 @@
   };
 
   View.prototype.details = function () {
-    var r = this.selected, el = $("details");
-    if (r < 0) { el.textContent = ""; return; }
+    var r = this.selected;
+    if (r < 0) { setText("details", ""); return; }
     var text = "robot " + r + ": " + STATE_NAMES[this.st[r]] + " at (" + this.wx[r].toFixed(3) +
       ", " + this.wy[r].toFixed(3) + ") m";
     if (this.replay instanceof NamingReplay) {
@@ -803,7 +813,7 @@
           c.r.toFixed(2) + " {" + Array.from(c.words).join(", ") + "}";
       }).join("; ");
     }
-    el.textContent = text;
+    setText("details", text);
   };
 
   /** Time series of the snapshots under the arena, with the current instant. */
@@ -863,10 +873,13 @@
       }
       this.chartCache = off;
     }
+    var xc = Math.round(2 * (g.left + (this.t - g.t0) / (g.t1 - g.t0) * g.w)) / 2;
+    if (xc === this.chartCursor && this.chartDrawn === this.chartCache) return;
+    this.chartCursor = xc;
+    this.chartDrawn = this.chartCache;
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     ctx.drawImage(this.chartCache, 0, 0);
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    var xc = g.left + (this.t - g.t0) / (g.t1 - g.t0) * g.w;
     ctx.strokeStyle = "#000";
     ctx.lineWidth = 1;
     ctx.beginPath();
