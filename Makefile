@@ -6,7 +6,8 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test bench lint paper fig-nss fig-cv fig-topology fig-cat variants clean
+.PHONY: help demo test bench lint paper fig-nss fig-cv fig-topology fig-cat variants clean \
+        view-bench view-screenshot
 
 help:  ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_.-]+:.*## / {printf "  make %-13s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -33,6 +34,12 @@ test: $(STAMP)  ## run the test suite
 
 bench: $(STAMP)  ## benchmark the engine (numbers in the README)
 	$(BIN)/python -m abm.bench
+
+view-bench: $(STAMP)  ## the view of a 12000 s run in headless Chromium: HTML size, first frame, fps
+	$(BIN)/python -m analysis.view --bench
+
+view-screenshot: $(STAMP)  ## docs/view.png: the view of the demo's replay run, in headless Chromium
+	$(BIN)/python -m analysis.view --screenshot docs/view.png
 
 lint: $(STAMP)  ## ruff
 	$(BIN)/ruff check abm analysis tests
