@@ -40,8 +40,11 @@ def db(tmp_path_factory):
     category = build_experiment({"experiment": "cat", "game": "category", "r0": 0.4,
                                  "p_s": 0.002, "p_sigma": 0.0, "t_max": 2000.0,
                                  "record_trajectories": True}, "cat", seeds=1)
+    forage = build_experiment({"experiment": "fo", "t_max": 1500.0, "record_trajectories": True},
+                              "fo", seeds=1)
     bare = build_experiment({"experiment": "bare", "t_max": 300.0}, "bare", seeds=1)
-    sweep(spatial.run_specs() + category.run_specs() + bare.run_specs(), path, progress=False)
+    sweep(spatial.run_specs() + category.run_specs() + forage.run_specs() + bare.run_specs(),
+          path, progress=False)
     return path
 
 
@@ -115,7 +118,7 @@ def test_abm_view_writes_one_self_contained_page(db, runs, tmp_path, capsys):
     # the default run is the first one with trajectories
     default = tmp_path / "default.html"
     assert cli.main(["view", str(db), "--out", str(default)]) == 0
-    first = min(runs["sp"]["run"].run_id, runs["cat"]["run"].run_id)
+    first = min(runs[name]["run"].run_id for name in ("sp", "cat", "fo"))
     assert f'"run_id":"{first}"' in default.read_text()
 
 
@@ -174,7 +177,7 @@ def pages(db, runs, tmp_path_factory):
     folder = tmp_path_factory.mktemp("pages")
     out = {}
     with Store(db, read_only=True) as store:
-        for name in ("sp", "cat"):
+        for name in ("sp", "cat", "fo"):
             path = folder / f"{name}.html"
             path.write_text(page_html(run_chunk(store.con, runs[name]["run"].run_id)))
             out[name] = path
@@ -208,7 +211,13 @@ def canvas_pixel(driver, px: float, py: float) -> tuple[int, int, int]:
 
 
 def check_frame(driver, seg, t, tolerance_px=1.0):
+    """The last drawn frame shows time t (a button's change is drawn at the next animation
+    frame: wait for it) with every robot where the segments put it."""
+    deadline = time.monotonic() + 3
     frame = driver.execute_script("return window.abmView.lastFrame;")
+    while abs(frame["t"] - t) > 1e-9 and time.monotonic() < deadline:
+        time.sleep(0.01)
+        frame = driver.execute_script("return window.abmView.lastFrame;")
     tr = driver.execute_script("return window.abmView.transform;")
     assert frame["t"] == pytest.approx(t, abs=1e-9)
     expected = expected_pixels(seg, t, tr)
@@ -326,7 +335,7 @@ def quiet_snapshots(r, margin=0.01):
     return keep
 
 
-@pytest.mark.parametrize("name", ["sp", "cat"])
+@pytest.mark.parametrize("name", ["sp", "cat", "fo"])
 def test_counters_equal_the_snapshots(browser, pages, runs, name):
     open_page(browser, pages[name])
     rows = quiet_snapshots(runs[name])
@@ -336,8 +345,17 @@ def test_counters_equal_the_snapshots(browser, pages, runs, name):
         browser.execute_script("window.abmView.setTime(arguments[0]);", row.t)
         counts = browser.execute_script("return window.abmView.counts;")
         assert (counts["n_a"], counts["n_b"], counts["n_u"]) == (row.n_a, row.n_b, row.n_u), row
+        if name == "fo":  # no language game: no words, no word switches
+            assert counts["n_words"] is None
+            continue
         assert counts["n_words"] == row.n_words, row
         words_seen.add(row.n_words)
+    if name == "fo":
+        for box in ("show-labels", "show-games", "show-categories", "show-contacts"):
+            assert not browser.find_element("id", box).is_displayed()
+        browser.execute_script("window.abmView.setTime(arguments[0]);", rows[-1].t)
+        check_frame(browser, runs[name]["seg"], rows[-1].t)
+        return
     assert len(words_seen) > 1  # the vocabulary changed along the run
     if name == "cat":
         assert browser.find_element("id", "n-cats").text != "-"
@@ -415,3 +433,31 @@ def test_headings_turn_during_rotations(browser, pages, runs):
     expected = rot.heading0 + 0.5 * (rot.heading1 - rot.heading0)
     assert math.cos(robot["heading"] - expected) > math.cos(0.01)
     assert (robot["x"], robot["y"]) == pytest.approx((rot.x0, rot.y0), abs=1e-3)
+
+
+def test_appended_chunks_continue_the_run(browser, db, runs, tmp_path):
+    """The page's model takes a run piece by piece (the format of a later live mode)."""
+    run = runs["sp"]["run"]
+    with Store(db, read_only=True) as store:
+        first = run_chunk(store.con, run.run_id, window=(0.0, 1000.0))
+        rest = run_chunk(store.con, run.run_id, window=(1000.0, math.inf))
+    first["meta"]["t_end"] = 1000.0
+    del rest["meta"]
+    page = tmp_path / "first.html"
+    page.write_text(page_html(first))
+    open_page(browser, page)
+    assert 1000 <= float(browser.find_element("id", "slider").get_attribute("max")) < 1100
+    browser.execute_script("window.abmView.setTime(900.5);")
+    check_frame(browser, runs["sp"]["seg"], 900.5)
+    browser.execute_async_script(
+        "var done = arguments[arguments.length - 1];"
+        "window.abmView.append(arguments[0]).then(function () { done(true); });", rest)
+    assert float(browser.find_element("id", "slider").get_attribute("max")) == run.t_end
+    for t in (1000.0, 1500.5, 1999.0):
+        browser.execute_script("window.abmView.setTime(arguments[0]);", t)
+        check_frame(browser, runs["sp"]["seg"], t)
+    for row in [r for r in quiet_snapshots(runs["sp"]) if r.t > 1000][::10]:
+        browser.execute_script("window.abmView.setTime(arguments[0]);", row.t)
+        counts = browser.execute_script("return window.abmView.counts;")
+        assert (counts["n_a"], counts["n_b"], counts["n_u"], counts["n_words"]) == (
+            row.n_a, row.n_b, row.n_u, row.n_words), row

@@ -66,8 +66,20 @@ def first_run_with_trajectories(con: duckdb.DuckDBPyConnection) -> str:
     return str(row[0])
 
 
-def _df(con: duckdb.DuckDBPyConnection, sql: str, run_id: str) -> pd.DataFrame:
-    return con.execute(sql, [run_id]).df()
+class _Reader:
+    """One run's rows, optionally those of a time window [t_from, t_to) only."""
+
+    def __init__(self, con: duckdb.DuckDBPyConnection, run_id: str,
+                 window: tuple[float, float] | None) -> None:
+        self.con, self.run_id, self.window = con, run_id, window
+
+    def df(self, sql: str, time_column: str | None = None) -> pd.DataFrame:
+        """``sql`` has one parameter, the run id; rows outside the window are dropped."""
+        out = self.con.execute(sql, [self.run_id]).df()
+        if self.window is not None and time_column is not None:
+            t = out[time_column]
+            out = out[(t >= self.window[0]) & (t < self.window[1])].reset_index(drop=True)
+        return out
 
 
 def _meta(run: pd.Series) -> dict[str, Any]:
@@ -86,35 +98,39 @@ def _meta(run: pd.Series) -> dict[str, Any]:
 
 
 def run_chunk(con: duckdb.DuckDBPyConnection, run_id: str, compress: bool = True,
-              contacts: bool = True) -> dict[str, Any]:
-    """The whole recorded run ``run_id`` as one chunk (a JSON-ready dict)."""
-    runs = _df(con, "SELECT * FROM runs WHERE run_id = ?", run_id)
+              contacts: bool = True, window: tuple[float, float] | None = None
+              ) -> dict[str, Any]:
+    """The recorded run ``run_id`` as one chunk (a JSON-ready dict): the whole run, or
+    with ``window`` the segments and events starting in [t_from, t_to), a piece that the
+    page appends to what it holds (the live mode's format)."""
+    r = _Reader(con, run_id, window)
+    runs = r.df("SELECT * FROM runs WHERE run_id = ?")
     if runs.empty:
         raise ViewError(f"--run: no run {run_id!r} in the database")
     run = runs.iloc[0]
-    seg = _df(con, "SELECT robot, t0, t1, x0, y0, heading0, heading1, kind, state "
-                   "FROM segments WHERE run_id = ? ORDER BY robot, t0", run_id)
-    if seg.empty:
+    seg = r.df("SELECT robot, t0, t1, x0, y0, heading0, heading1, kind, state "
+               "FROM segments WHERE run_id = ? ORDER BY robot, t0", "t0")
+    if seg.empty and window is None:
         raise ViewError(f"run {run_id} has no recorded trajectories: rerun it with "
                         "record_trajectories: true (--set record_trajectories=true)")
     meta = _meta(run)
     n = int(run.n_robots)
     w = ChunkWriter(compress=compress)
     ends = _segments(w, seg, n)
-    words = _words(con, run_id)
-    _events(w, con, run_id, words)
+    words = _words(r)
+    _events(w, r, words)
     if run.game == "category":
-        _categories(w, con, run_id, words)
-    _commitments(w, con, run_id)
+        _categories(w, r, words)
+    _commitments(w, r)
     if contacts and has_table(con, "contacts"):
-        _contacts(w, con, run_id)
-    _snapshots(w, con, run_id)
+        _contacts(w, r)
+    _snapshots(w, r)
     word_list = [[int(r.word), r.source, int(r.creator), float(r.t_created)]
                  for r in words.itertuples()]
     return w.finish(meta=meta, ends=ends, words=word_list)
 
 
-def _segments(w: ChunkWriter, seg: pd.DataFrame, n: int) -> list[float]:
+def _segments(w: ChunkWriter, seg: pd.DataFrame, n: int) -> list[float | None]:
     robot = seg.robot.to_numpy()
     t0, t1 = seg.t0.to_numpy(), seg.t1.to_numpy()
     same = robot[1:] == robot[:-1]
@@ -134,20 +150,19 @@ def _segments(w: ChunkWriter, seg: pd.DataFrame, n: int) -> list[float]:
     w.column("seg", "dh", dh, scale=HEADING_SCALE)
     w.column("seg", "ks", ks)
     last = seg.groupby("robot").t1.max()
-    return [float(last.get(r, 0.0)) for r in range(n)]
+    return [float(last[r]) if r in last.index else None for r in range(n)]
 
 
-def _words(con: duckdb.DuckDBPyConnection, run_id: str) -> pd.DataFrame:
-    return _df(con, "SELECT word, t_created, creator, source FROM words WHERE run_id = ? "
-                    "ORDER BY t_created, word", run_id)
+def _words(r: _Reader) -> pd.DataFrame:
+    return r.df("SELECT word, t_created, creator, source FROM words WHERE run_id = ? "
+                "ORDER BY t_created, word", "t_created")
 
 
-def _events(w: ChunkWriter, con: duckdb.DuckDBPyConnection, run_id: str,
-            words: pd.DataFrame) -> None:
+def _events(w: ChunkWriter, r: _Reader, words: pd.DataFrame) -> None:
     """Word creations and games, merged in the game's order: at equal times a creation
     (made when the speaker or entrant acts) comes before the games of that instant."""
-    games = _df(con, "SELECT t, speaker, hearer, word, outcome FROM games WHERE run_id = ? "
-                     "ORDER BY t", run_id)
+    games = r.df("SELECT t, speaker, hearer, word, outcome FROM games WHERE run_id = ? "
+                 "ORDER BY t", "t")
     created = pd.DataFrame({"t": words.t_created, "speaker": -1, "hearer": words.creator,
                             "word": words.word, "op": EV_OPS["created_word"], "order": 0})
     played = pd.DataFrame({"t": games.t, "speaker": games.speaker, "hearer": games.hearer,
@@ -163,15 +178,15 @@ def _events(w: ChunkWriter, con: duckdb.DuckDBPyConnection, run_id: str,
     w.column("ev", "op", ev.op)
 
 
-def _categories(w: ChunkWriter, con: duckdb.DuckDBPyConnection, run_id: str,
-                words: pd.DataFrame) -> None:
+def _categories(w: ChunkWriter, r: _Reader, words: pd.DataFrame) -> None:
     """Category events with their word: a creation on source entry carries the word
     created with it; a heard creation, an added word or a collapse the game's word."""
-    cats = con.execute("SELECT t, robot, category, event, x, y, radius, source "
-                       "FROM categories WHERE run_id = ?", [run_id]).df()
-    cats = cats.reset_index(names="seq")  # the game's order (DuckDB keeps insertion order)
-    games = _df(con, "SELECT t, hearer AS robot, word AS game_word FROM games "
-                     "WHERE run_id = ?", run_id)
+    # no ORDER BY: the rows in the order the game logged them (DuckDB keeps insertion order)
+    cats = r.df("SELECT t, robot, category, event, x, y, radius, source "
+                "FROM categories WHERE run_id = ?", "t")
+    cats = cats.reset_index(names="seq")
+    games = r.df("SELECT t, hearer AS robot, word AS game_word FROM games WHERE run_id = ?",
+                 "t")
     made = words.rename(columns={"t_created": "t", "creator": "robot", "word": "new_word"})
     cats = cats.merge(games.drop_duplicates(["t", "robot"]), on=["t", "robot"], how="left")
     cats = cats.merge(made[["t", "robot", "new_word"]].drop_duplicates(["t", "robot"]),
@@ -191,9 +206,9 @@ def _categories(w: ChunkWriter, con: duckdb.DuckDBPyConnection, run_id: str,
     w.column("cat", "w", word, null=-1)
 
 
-def _commitments(w: ChunkWriter, con: duckdb.DuckDBPyConnection, run_id: str) -> None:
-    com = _df(con, "SELECT t, robot, new_state, cause FROM commitment_events "
-                   "WHERE run_id = ? ORDER BY t", run_id)
+def _commitments(w: ChunkWriter, r: _Reader) -> None:
+    com = r.df("SELECT t, robot, new_state, cause FROM commitment_events "
+               "WHERE run_id = ? ORDER BY t", "t")
     w.table("com", len(com))
     w.column("com", "t", com.t, scale=1e-3, delta=True)
     w.column("com", "robot", com.robot)
@@ -201,9 +216,9 @@ def _commitments(w: ChunkWriter, con: duckdb.DuckDBPyConnection, run_id: str) ->
     w.column("com", "cause", com.cause.map(CAUSES).fillna(0))
 
 
-def _contacts(w: ChunkWriter, con: duckdb.DuckDBPyConnection, run_id: str) -> None:
-    c = _df(con, "SELECT robot_i, robot_j, t_start, t_end FROM contacts WHERE run_id = ? "
-                 "ORDER BY t_start", run_id)
+def _contacts(w: ChunkWriter, r: _Reader) -> None:
+    c = r.df("SELECT robot_i, robot_j, t_start, t_end FROM contacts WHERE run_id = ? "
+             "ORDER BY t_start", "t_start")
     if c.empty:
         return
     start = np.rint(c.t_start.to_numpy() * 1e3)
@@ -215,9 +230,9 @@ def _contacts(w: ChunkWriter, con: duckdb.DuckDBPyConnection, run_id: str) -> No
     w.column("con", "j", c.robot_j)
 
 
-def _snapshots(w: ChunkWriter, con: duckdb.DuckDBPyConnection, run_id: str) -> None:
-    s = _df(con, "SELECT t, n_a, n_b, n_u, n_words, n_categories_mean FROM snapshots "
-                 "WHERE run_id = ? ORDER BY t", run_id)
+def _snapshots(w: ChunkWriter, r: _Reader) -> None:
+    s = r.df("SELECT t, n_a, n_b, n_u, n_words, n_categories_mean FROM snapshots "
+             "WHERE run_id = ? ORDER BY t", "t")
     w.table("snap", len(s))
     w.column("snap", "t", s.t, scale=1e-3, delta=True)
     for name in ("n_a", "n_b", "n_u", "n_words"):

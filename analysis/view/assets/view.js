@@ -233,6 +233,7 @@
         }
       }
       (chunk.ends || []).forEach(function (t, r) {
+        if (t === null) return; // no segment of this robot in the chunk
         var tr = self.tracks[r];
         self.ends[r] = t;
         if (tr.n && tr.t1[tr.n - 1] === Infinity) tr.t1[tr.n - 1] = Math.max(t, tr.t0[tr.n - 1]);
@@ -247,6 +248,7 @@
       }
       var tEnd = self.meta.t_end || 0;
       self.ends.forEach(function (t) { if (t > tEnd) tEnd = t; });
+      if (chunk.t_end !== undefined && chunk.t_end > tEnd) tEnd = chunk.t_end;
       self.tEnd = tEnd;
       self.listeners.forEach(function (f) { f(self); });
       return self;
@@ -449,8 +451,18 @@
     } else if (meta.game === "category") {
       legend += " &nbsp; labels: number of categories; discs: categories (click a robot)";
     }
+    if (meta.game === "none") legend = legend.split(" &nbsp; lines:")[0];
     $("legend").innerHTML = legend;
-    if (meta.game !== "category") $("cat-counter").style.display = "none";
+    // only the switches and counters that this run has something for
+    var hide = function (id) { $(id).style.display = "none"; };
+    if (meta.game !== "category") hide("cat-counter");
+    if (meta.game !== "category") $("show-categories").parentNode.style.display = "none";
+    if (meta.game === "none") {
+      $("show-games").parentNode.style.display = "none";
+      $("show-labels").parentNode.style.display = "none";
+      $("n-words").parentNode.style.display = "none";
+    }
+    if (!this.m.hasContacts) $("show-contacts").parentNode.style.display = "none";
   };
 
   View.prototype.bind = function () {
