@@ -300,3 +300,44 @@ def test_listing_opens_a_run_in_the_browser(server, db):
             assert f"{server.url}run/{sp}" in urls
     except BrowserMissingError as exc:
         pytest.skip(f"headless Chromium unavailable: {exc}")
+
+
+def test_the_listing_page_follows_a_sweep(db, tmp_path):
+    from analysis.view.browser import BrowserMissingError, chromium
+
+    copy = tmp_path / "followed.duckdb"
+    copy.write_bytes(Path(db).read_bytes())
+    srv, thread = serve.start(copy, port=0)
+    try:
+        with chromium() as driver:
+            from selenium.webdriver.common.by import By
+
+            def text(element_id):
+                return driver.find_element(By.ID, element_id).text
+
+            def wait_for(check, seconds=20.0):
+                deadline = time.monotonic() + seconds
+                while time.monotonic() < deadline and not check():
+                    time.sleep(0.1)
+                return check()
+
+            driver.get(srv.url)
+            assert wait_for(lambda: text("shown") == "4 runs")
+            assert "no sweep_progress table" in text("progress")
+            writer = subprocess.Popen([sys.executable, "-c", WRITER, str(copy), "10"],
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+            # the page refreshes by itself while the sweep writes, and catches up at the end
+            assert wait_for(lambda: "runs done" in text("progress"))
+            assert writer.wait(60) == 0
+            assert wait_for(lambda: "10 / 10 runs done" in text("progress")), text("progress")
+            assert "finished" in text("progress") and "runs/min" in text("progress")
+            assert wait_for(lambda: text("shown") == "14 runs"), text("shown")
+            rows = driver.find_elements(By.CSS_SELECTOR, "#summary tbody tr")
+            bare = [r.text for r in rows if r.text.startswith("bare")]
+            assert bare and " 12 " in f" {bare[0]} ", bare  # 2 + 10 runs of 'bare', 1 failed
+    except BrowserMissingError as exc:
+        pytest.skip(f"headless Chromium unavailable: {exc}")
+    finally:
+        srv.shutdown()
+        srv.server_close()
+        thread.join(5)
