@@ -29,7 +29,16 @@ import simpy
 
 from abm import motion
 from abm.commitments import Commitments
-from abm.context import Avoid, CommitmentChanged, CommitmentEvent, ReplanCause, RunContext
+from abm.context import (
+    Avoid,
+    CommitmentChanged,
+    CommitmentEvent,
+    Failed,
+    ReplanCause,
+    RunContext,
+    SourcesChanged,
+)
+from abm.environment import Sources
 from abm.games.base import LanguageGame
 from abm.interactions import NestCommunication
 from abm.motion import KIND, NEST, SOURCE_A, SOURCE_B, T0, T1, VX, VY, X0, Y0
@@ -48,6 +57,7 @@ class Decision(IntEnum):
     ABANDON = 5       # a committed robot abandons its source
     START_LOOP = 6    # locked committed: the loop starts after warm-up
     RESUME = 7        # end of an avoidance manoeuvre
+    SOURCE_VISIT = 8  # a committed robot reaches its source point (sources that change)
 
 
 # what a robot is doing, so that it can resume after a collision-avoidance manoeuvre
@@ -56,6 +66,7 @@ WALK_BATCH = 48  # random-walk steps drawn at once (96 segments; a plan holds 12
 MAX_PLAN_ROWS = 124  # a chained loop plan stays below PLAN_SLOTS (4 or 5 rows per round)
 
 DecisionPoint = tuple[float, Decision, object]
+_KEEPS_PLAN = frozenset({Decision.SOURCE_ENTRY, Decision.SOURCE_VISIT})  # may go on
 
 
 @dataclass
@@ -72,7 +83,7 @@ class Foraging:
 
     def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: Swarm,
                  commitments: Commitments, nest: NestCommunication,
-                 game: LanguageGame) -> None:
+                 game: LanguageGame, sources: Sources) -> None:
         cfg = ctx.config
         self.ctx = ctx
         self.cfg = cfg
@@ -81,7 +92,9 @@ class Foraging:
         self.commitments = commitments
         self.nest = nest
         self.game = game
+        self.sources = sources
         self.arena = ctx.arena
+        self.noise = cfg.area_detection_noise
         self.clock = ctx.clock
         self.v = cfg.v
         self.omega = cfg.omega
@@ -93,10 +106,9 @@ class Foraging:
         self.abandonment_u = streams.abandonment
         self.avoidance_u = streams.avoidance
         self.dwell_u = streams.dwell
+        self.sensing_u = streams.sensing
         # per-step probability that a pause at the nest point ends (0: no pause)
         self.dwell_p = min(1.0, cfg.tau_c / cfg.nest_dwell_s) if cfg.nest_dwell_s > 0 else 0.0
-        self.centre_xy = [tuple(c) for c in ctx.arena.centres.tolist()]
-        self.sources = (SOURCE_A, SOURCE_B)
         n = cfg.n_robots
         self.t_home = np.full(n, np.inf)      # when an explorer starts homing
         self.t_abandon = np.full(n, np.inf)   # when a committed robot abandons
@@ -118,8 +130,10 @@ class Foraging:
             Decision.NEST_ARRIVAL: self._on_nest_arrival,
             Decision.ABANDON: self._on_abandon,
             Decision.RESUME: self._on_resume,
+            Decision.SOURCE_VISIT: self._on_source_visit,
         }
         commitments.subscribe(self._on_commitment)
+        sources.listeners.append(self._on_sources_changed)
 
     # ------------------------------------------------------------------ processes
     def start(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> None:
@@ -148,8 +162,14 @@ class Foraging:
             except simpy.Interrupt as interrupt:
                 self._release_unused(r, env.now)
                 cause = interrupt.cause
+                if isinstance(cause, Failed):
+                    self._stop(r, env.now)
+                    return
                 if isinstance(cause, Avoid):
                     plan, i = self.avoid(r, cause.other), 0
+                elif isinstance(cause, SourcesChanged):
+                    plan, i = self._install(r, self.resume(r, env.now, *self.swarm.pose(
+                        r, env.now)), env.now), 0
                 else:
                     plan, i = self.replan_after_change(r), 0
                 continue
@@ -161,8 +181,28 @@ class Foraging:
                 plan, i = new_plan, 0
 
     def replan(self, robot: int, cause: ReplanCause) -> None:
-        """A change from outside robot ``robot``'s process: re-plan it now."""
-        self.processes[robot].interrupt(cause)
+        """A change from outside robot ``robot``'s process: re-plan it now (a failed
+        robot, whose process has ended, has nothing to re-plan)."""
+        process = self.processes[robot]
+        if process.is_alive:
+            process.interrupt(cause)
+
+    def _on_sources_changed(self, t: float) -> None:
+        """A source appeared, moved or vanished: explorers re-plan, so that what they may
+        discover is the new arena (committed robots find out at their next source visit)."""
+        for r in np.flatnonzero((self.swarm.state == UNCOMMITTED) & self.swarm.working):
+            self.replan(int(r), SourcesChanged())
+
+    def fail(self, r: int, t: float) -> None:
+        """Robot ``r`` stops for good (docs/model.md §16.4)."""
+        if self.swarm.state[r] != UNCOMMITTED:
+            self.commitments.change(r, UNCOMMITTED, t, "failure")
+        self.swarm.working[r] = False
+        self.replan(r, Failed())
+
+    def _stop(self, r: int, t: float) -> None:
+        """A failed robot's last plan: it stands where it is, for ever."""
+        self.swarm.set_plan(r, motion.hold(t, *self.swarm.pose(r, t)), t)
 
     def _on_commitment(self, event: CommitmentEvent, replan: bool) -> None:
         """Reset the per-state clocks of a robot whose commitment changed."""
@@ -192,28 +232,51 @@ class Foraging:
               before: float = math.inf) -> tuple[float, float, float] | None:
         """Where and when straight segment ``run`` enters ``source`` in (after, before):
         (t, x, y), or None."""
-        cx, cy = self.centre_xy[source]
-        te = motion.segment_entry(run, cx, cy, self.arena.radius, after=after)
+        cx, cy = self.arena.centres[source]
+        te = motion.segment_entry(run, cx, cy, self.arena.radii[source], after=after)
         if not te < before:
             return None
         s = te - run[T0]
         return te, float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
 
-    def _discovery(self, run: np.ndarray, decision: DecisionPoint) -> DecisionPoint:
-        """The first discovery on straight segment ``run`` before ``decision``, if any."""
+    def _discovery(self, r: int, run: np.ndarray, decision: DecisionPoint) -> DecisionPoint:
+        """Robot ``r``'s first discovery on straight segment ``run`` before ``decision``."""
         if not self.discovery_allowed:
             return decision
-        for source in self.sources:
+        if self.noise > 0.0:
+            return self._noisy_discovery(r, run, decision)
+        for source in self.arena.sources():
             hit = self.entry(run, source, after=self.cfg.t_warmup, before=decision[0])
             if hit is not None:
                 decision = (hit[0], Decision.DISCOVERY, (source, hit[1], hit[2]))
         return decision
 
+    def _noisy_discovery(self, r: int, run: np.ndarray,
+                         decision: DecisionPoint) -> DecisionPoint:
+        """Option area_detection_noise: entries in time order, each missed with its
+        probability; the first one seen is the discovery."""
+        hits = []
+        for source in self.arena.sources():
+            hit = self.entry(run, source, after=self.cfg.t_warmup, before=decision[0])
+            if hit is not None:
+                hits.append((hit[0], source, hit[1], hit[2]))
+        for te, source, ex, ey in sorted(hits):
+            if self.sees(r):
+                return (te, Decision.DISCOVERY, (source, ex, ey))
+        return decision
+
+    def sees(self, r: int) -> bool:
+        """Whether robot ``r`` detects a source it enters (option area_detection_noise)."""
+        return self.noise == 0.0 or self.sensing_u[r].next() >= self.noise
+
     def _watched_entry(self, r: int, run: np.ndarray, source: int,
                        before: float) -> DecisionPoint | None:
-        """A committed robot's entry into its source on ``run``, if the game cares."""
+        """A committed robot's entry into its source on ``run``, if the game cares (and
+        the robot sees it, option area_detection_noise)."""
         hit = self.entry(run, source, before=before)
         if hit is None or not self.game.watches_entry(r, source, hit[1], hit[2]):
+            return None
+        if not self.sees(r):
             return None
         return (hit[0], Decision.SOURCE_ENTRY, (source, hit[1], hit[2]))
 
@@ -240,10 +303,16 @@ class Foraging:
                         Decision.HOMING if uncommitted else Decision.START_LOOP, None)
         if (self.discovery_allowed and self.swarm.state[r] == UNCOMMITTED
                 and decision[0] > cfg.t_warmup):
-            entry = motion.first_entry(seg, self.arena, self.sources,
-                                       after=cfg.t_warmup, before=decision[0])
-            if entry is not None and entry[0] < decision[0]:
-                decision = (entry[0], Decision.DISCOVERY, entry[1:])
+            after = cfg.t_warmup
+            while True:
+                entry = motion.first_entry(seg, self.arena, self.arena.sources(),
+                                           after=after, before=decision[0])
+                if entry is None or not entry[0] < decision[0]:
+                    break
+                if self.sees(r):  # (option area_detection_noise: missed, look further)
+                    decision = (entry[0], Decision.DISCOVERY, entry[1:])
+                    break
+                after = entry[0]
         decision = self._cap_abandonment(r, decision)
         if decision[0] < t_end:
             seg = motion.cut(seg, decision[0])
@@ -258,7 +327,7 @@ class Foraging:
         run = seg[1]
         arrival = float(run[T1])
         decision = self._discovery(
-            run, (arrival, Decision.NEST_ARRIVAL, self.nest.will_read(r, arrival)))
+            r, run, (arrival, Decision.NEST_ARRIVAL, self.nest.will_read(r, arrival)))
         if decision[0] < run[T1]:
             seg = motion.cut(seg, decision[0])
         self.activity[r] = HOMING_TRIP
@@ -295,6 +364,11 @@ class Foraging:
                 entry = self._watched_entry(r, run, source, before=run[T1])
                 if entry is not None:
                     decisions.append(entry)
+        if self.sources.checked:  # each source visit finds the source there, or not
+            for k, run in enumerate(seg[1::per_round]):
+                decisions.append((float(run[T1]), Decision.SOURCE_VISIT,
+                                  (source, *points[2 * k])))
+            decisions.sort(key=lambda d: d[0])
         arrival = self._cap_abandonment(r, (float(seg[-1, T1]), Decision.NEST_ARRIVAL, reads))
         decisions = [d for d in decisions if d[0] < arrival[0]]
         decisions.append(arrival)
@@ -343,7 +417,7 @@ class Foraging:
             if entry is not None:
                 decisions.append(entry)
         if state == UNCOMMITTED:
-            decision = self._discovery(run, decision)
+            decision = self._discovery(r, run, decision)
         if decision[0] < seg[-1, T1]:
             seg = motion.cut(seg, decision[0])
         return self._install(r, Plan(seg, [*decisions, decision]), t)
@@ -374,8 +448,8 @@ class Foraging:
 
     def target_point(self, r: int, area: int, x: float, y: float) -> tuple[float, float]:
         """A target point in ``area`` (docs/model.md §4.5, option ``visit``)."""
-        cx, cy = self.centre_xy[area]
-        radius = self.arena.radius
+        cx, cy = self.arena.centres[area]
+        radius = self.arena.radii[area]
         if self.cfg.visit == "depth":
             dist = math.hypot(x - cx, y - cy)
             if dist >= radius * (1.0 - 1e-9):
@@ -389,7 +463,7 @@ class Foraging:
     # ------------------------------------------------------------------ decisions
     def decide(self, r: int, kind: Decision, t: float, data: object) -> Plan | None:
         """Handle a decision of robot ``r`` at time ``t``; returns its new plan, if any."""
-        if kind is not Decision.SOURCE_ENTRY:  # every other decision replaces the plan
+        if kind not in _KEEPS_PLAN:  # every other decision replaces the plan
             self._release_unused(r, t)
         x, y, h = self.swarm.pose(r, t)
         return self.handlers[kind](r, t, x, y, h, data)
@@ -431,8 +505,19 @@ class Foraging:
 
     def _on_source_entry(self, r, t, x, y, h, data) -> None:
         source, ex, ey = data
-        self.source_entry_hook(r, t, source, ex, ey)
+        if self.arena.present[source]:  # (a source may vanish while a robot plans on)
+            self.source_entry_hook(r, t, source, ex, ey)
         return None
+
+    def _on_source_visit(self, r, t, x, y, h, data) -> Plan | None:
+        """A committed robot at its source point takes a unit, or finds the source empty
+        or gone and abandons it: it explores from there (docs/model.md §16.2)."""
+        source, sx, sy = data
+        if self.sources.take(source, t, sx, sy):
+            return None
+        self._release_unused(r, t)
+        self.commitments.change(r, UNCOMMITTED, t, "depletion")
+        return self._install(r, self.start_exploring(r, t, x, y, h), t)
 
     def _on_nest_arrival(self, r, t, x, y, h, data) -> Plan:
         self.nest.visit_end(r, t, data)

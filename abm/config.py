@@ -113,6 +113,86 @@ def _open_interval(low: float, high: float, high_closed: bool = False):
     return check
 
 
+def _optional(check, none_means: str):
+    """``check``, or null (YAML ``null`` / ``~``) meaning ``none_means``."""
+
+    def optional(key: str, value: Any) -> Any:
+        if value is None:
+            return None
+        try:
+            return check(key, value)
+        except ConfigError as exc:
+            raise ConfigError(f"{exc} (or null: {none_means})") from None
+
+    return optional
+
+
+def _sources(key: str, value: Any) -> tuple[tuple[float, float, float], ...]:
+    """A list of 1 to MAX_SOURCES sources, each [x, y, radius] (m)."""
+    from abm.motion import MAX_SOURCES
+
+    allowed = f"a list of 1 to {MAX_SOURCES} sources [x, y, radius]"
+    if not isinstance(value, list | tuple) or not 1 <= len(value) <= MAX_SOURCES:
+        raise ConfigError(f"{key}: expected {allowed}, got {value!r}")
+    out = []
+    for i, item in enumerate(value):
+        if not isinstance(item, list | tuple) or len(item) != 3:
+            raise ConfigError(f"{key}[{i}]: expected [x, y, radius], got {item!r}")
+        x, y, r = (_as_float(f"{key}[{i}]", v, "numbers [x, y, radius]") for v in item)
+        if r <= 0:
+            raise ConfigError(f"{key}[{i}]: expected a radius > 0, got {item[2]!r}")
+        out.append((x, y, r))
+    return tuple(out)
+
+
+_EVENT_ACTIONS = ("add", "move", "remove")
+
+
+def _source_events(key: str, value: Any) -> tuple[dict[str, Any], ...]:
+    """Changes of the sources during a run: a list of {t, action: add | move | remove,
+    source (a letter, for move and remove), x, y, radius (for add and move)}."""
+    from abm.motion import SOURCE_NAMES
+
+    if not isinstance(value, list | tuple) or not value:
+        raise ConfigError(f"{key}: expected a non-empty list of events {{t, action, ...}}, "
+                          f"got {value!r}")
+    out = []
+    for i, event in enumerate(value):
+        where = f"{key}[{i}]"
+        if not isinstance(event, dict):
+            raise ConfigError(f"{where}: expected a mapping {{t, action, ...}}, got {event!r}")
+        action = event.get("action")
+        if action not in _EVENT_ACTIONS:
+            raise ConfigError(f"{where}.action: expected one of {', '.join(_EVENT_ACTIONS)}; "
+                              f"got {action!r}")
+        needs = {"add": ("t", "x", "y", "radius"), "move": ("t", "source", "x", "y", "radius"),
+                 "remove": ("t", "source")}[action]
+        extra = sorted(set(event) - set(needs) - {"action"})
+        if extra:
+            raise ConfigError(f"{where}: unknown field {extra[0]!r} for action {action} "
+                              f"(allowed: {', '.join(needs)})")
+        clean: dict[str, Any] = {"action": action}
+        for field_name in needs:
+            if field_name not in event:
+                raise ConfigError(f"{where}.{field_name}: missing (action {action} needs "
+                                  f"{', '.join(needs)})")
+            v = event[field_name]
+            if field_name == "source":
+                if v not in SOURCE_NAMES:
+                    raise ConfigError(f"{where}.source: expected a source letter "
+                                      f"(A, B, ...), got {v!r}")
+                clean[field_name] = v
+            elif field_name in ("t", "radius"):
+                clean[field_name] = _positive(f"{where}.{field_name}", v)
+            else:
+                clean[field_name] = _as_float(f"{where}.{field_name}", v, "a number (m)")
+        out.append(clean)
+    times = [e["t"] for e in out]
+    if times != sorted(times):
+        raise ConfigError(f"{key}: expected events in time order, got times {times}")
+    return tuple(out)
+
+
 def _registered(registry):
     """A check accepting the names of a plug-in registry (abm.registry)."""
 
@@ -189,6 +269,28 @@ class Config:
     r0: float = _key(_positive, "category game: initial category radius (m)")
     category_match: str = _key(_choice("centre", "overlap", "r0disc"),
                                "category game: which hearer categories match a message")
+    # environments that change and robots that fail (docs/model.md §16)
+    sources: tuple | None = _key(_optional(_sources, "the paper's two sources"),
+                                 "sources [x, y, radius] (null: A and B at -/+ source_distance)",
+                                 neutral=None)
+    source_capacity: float | None = _key(
+        _optional(_positive, "unlimited"), "units per source; a source visit takes one "
+        "(null: unlimited)", neutral=None)
+    source_regrowth: float = _key(_nonnegative, "units a source regains per second, up to "
+                                  "its capacity", neutral=0.0)
+    source_events: tuple | None = _key(_optional(_source_events, "no change"),
+                                       "sources added, moved or removed during the run",
+                                       neutral=None)
+    message_loss: float = _key(_probability, "probability that a broadcast or nest message "
+                               "is not received", neutral=0.0)
+    area_detection_noise: float = _key(_probability, "probability that a robot misses a "
+                                       "source entry", neutral=0.0)
+    failure_fraction: float = _key(_probability, "fraction of robots that stop for good at "
+                                   "failure_at", neutral=0.0)
+    failure_at: float = _key(_nonnegative, "when the failure_fraction robots stop (s)",
+                             neutral=0.0)
+    failure_rate: float = _key(_nonnegative, "per robot and second: rate at which working "
+                               "robots stop for good", neutral=0.0)
     # locked populations
     locked: str = _key(_choice("none", "committed", "exploring"), "locked populations")
     locked_p: int = _key(_int_at_least(0), "locked committed: |P_A| = locked_p")
@@ -244,6 +346,46 @@ def _check_consistency(values: Mapping[str, Any]) -> None:
         raise ConfigError(
             f"t_warmup: expected a time <= t_max={values['t_max']:g}, got {values['t_warmup']!r}"
         )
+    _check_sources(values)
+
+
+def _check_sources(values: Mapping[str, Any]) -> None:
+    """Sources never overlap the nest or each other, at the start or after any event; an
+    event's source exists when it acts; at most MAX_SOURCES sources in all."""
+    from abm.motion import MAX_SOURCES, SOURCE_NAMES
+
+    if values["sources"]:
+        discs = {SOURCE_NAMES[i]: s for i, s in enumerate(values["sources"])}
+    else:
+        d, r = values["source_distance"], values["area_radius"]
+        discs = {"A": (-d, 0.0, r), "B": (d, 0.0, r)}
+    slots = len(discs)
+
+    def check_apart(where: str) -> None:
+        items = [("nest", (0.0, 0.0, values["area_radius"]))] + sorted(discs.items())
+        for i, (a, (xa, ya, ra)) in enumerate(items):
+            for b, (xb, yb, rb) in items[i + 1:]:
+                if math.hypot(xa - xb, ya - yb) < ra + rb:
+                    raise ConfigError(f"{where}: areas {a} and {b} overlap (centres "
+                                      f"{math.hypot(xa - xb, ya - yb):g} m apart, radii "
+                                      f"{ra:g} + {rb:g}); areas must be disjoint discs")
+
+    check_apart("sources" if values["sources"] else "area_radius")
+    for i, event in enumerate(values["source_events"] or ()):
+        where = f"source_events[{i}]"
+        if event["action"] == "add":
+            if slots == MAX_SOURCES:
+                raise ConfigError(f"{where}: at most {MAX_SOURCES} sources in a run")
+            discs[SOURCE_NAMES[slots]] = (event["x"], event["y"], event["radius"])
+            slots += 1
+        elif event["source"] not in discs:
+            raise ConfigError(f"{where}.source: no source {event['source']!r} at "
+                              f"t = {event['t']:g} (present: {', '.join(sorted(discs))})")
+        elif event["action"] == "move":
+            discs[event["source"]] = (event["x"], event["y"], event["radius"])
+        else:
+            del discs[event["source"]]
+        check_apart(where)
 
 
 def make_config(values: Mapping[str, Any]) -> Config:
@@ -289,6 +431,8 @@ def default_config() -> Config:
 # experiments: overrides + grid + seeds
 # ---------------------------------------------------------------------------------------
 META_KEYS = ("experiment", "description", "seeds", "grid")
+# keys whose one value is a list: `--set sources=[[...]]` sets them, a grid sweeps them
+STRUCTURED_KEYS = frozenset({"sources", "source_events"})
 
 
 def parse_seeds(value: Any, key: str = "seeds") -> tuple[int, ...]:
@@ -413,7 +557,7 @@ def build_experiment(
             continue
         values[key] = check_value(key, value)
     for key, value in overrides:
-        if isinstance(value, list):
+        if isinstance(value, list) and key not in STRUCTURED_KEYS:
             if key not in _CHECKS:
                 raise _unknown_key(key)
             if not value:

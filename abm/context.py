@@ -96,17 +96,28 @@ class Avoid:
     other: int
 
 
-ReplanCause = CommitmentChanged | Avoid
+@dataclass(frozen=True)
+class SourcesChanged:
+    """A source appeared, moved or vanished: plans made against the old arena are stale."""
+
+
+@dataclass(frozen=True)
+class Failed:
+    """The robot stops for good."""
+
+
+ReplanCause = CommitmentChanged | Avoid | SourcesChanged | Failed
 
 
 # ---------------------------------------------------------------------------------------
 # protocols
 # ---------------------------------------------------------------------------------------
 class SwarmView(Protocol):
-    """Read access to the swarm: commitment states and poses at an instant."""
+    """Read access to the swarm: commitment states, which robots work, poses at an instant."""
 
     n: int
     state: np.ndarray
+    working: np.ndarray
 
     def positions(self, t: float) -> tuple[np.ndarray, np.ndarray]: ...
 

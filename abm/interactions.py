@@ -43,6 +43,8 @@ class NestCommunication:
         self.nest_x, self.nest_y = ctx.arena.centres[0]
         self.d2 = cfg.d_comm**2
         self.reads = 0
+        self.loss = cfg.message_loss  # docs/model.md §16.5
+        self.failures = cfg.failure_fraction > 0 or cfg.failure_rate > 0
 
     def start(self) -> None:
         if self.active and self.cfg.interaction == "per_step":
@@ -57,6 +59,8 @@ class NestCommunication:
             dx = x - self.nest_x
             dy = y - self.nest_y
             near &= dx * dx + dy * dy < self.r_nest2
+        if self.failures:
+            near &= self.swarm.working  # a failed robot sends nothing
         near[r] = False
         return np.flatnonzero(near)
 
@@ -83,6 +87,8 @@ class NestCommunication:
         if len(senders) == 0:
             return
         sender = int(senders[self.nest_u[r].index(len(senders))])
+        if self.loss > 0.0 and self.nest_u[r].next() < self.loss:
+            return  # option message_loss: the message never arrives
         state = self.swarm.state
         self.read(r, sender, int(state[r]), int(state[sender]), t, replan=False,
                   sender_in_nest=self._in_nest(float(x[sender]), float(y[sender])))
@@ -125,11 +131,14 @@ class NestCommunication:
             dx = x - self.nest_x
             dy = y - self.nest_y
             is_in = dx * dx + dy * dy < self.r_nest2
+            if self.failures:
+                is_in &= swarm.working
             inside = np.flatnonzero(is_in)
             if len(inside) < (1 if self.cfg.sender_anywhere else 2):
                 continue
             # readers: robots inside the nest; senders: inside too, or anywhere in range
-            senders = np.arange(len(x)) if self.cfg.sender_anywhere else inside
+            senders = (np.flatnonzero(swarm.working) if self.failures else np.arange(len(x))) \
+                if self.cfg.sender_anywhere else inside
             px, py = x[inside], y[inside]
             close = (px[:, None] - x[senders]) ** 2 + (py[:, None] - y[senders]) ** 2 < self.d2
             close[np.arange(len(inside)), np.searchsorted(senders, inside)] = False
@@ -139,6 +148,8 @@ class NestCommunication:
                 reader = int(inside[a])
                 choices = np.flatnonzero(close[a])
                 b = int(choices[self.nest_u[reader].index(len(choices))])
+                if self.loss > 0.0 and self.nest_u[reader].next() < self.loss:
+                    continue
                 self.read(reader, int(senders[b]), int(reader_states[a]),
                           int(sender_states[b]), t, replan=True,
                           sender_in_nest=bool(is_in[senders[b]]))

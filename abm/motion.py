@@ -28,7 +28,9 @@ KIND_NAMES = ("rotate", "straight")
 
 NO_AREA = -1
 NEST, SOURCE_A, SOURCE_B = 0, 1, 2
-AREA_NAMES = ("nest", "A", "B")
+MAX_SOURCES = 12  # A to L: no clash with U (uncommitted) nor with the classes O, X
+SOURCE_NAMES = tuple(chr(ord("A") + i) for i in range(MAX_SOURCES))  # source k is letter k
+AREA_NAMES = ("nest", *SOURCE_NAMES)
 
 # a crossing closer than this to a segment's start is the point the robot stands on
 # (the previous segment ended on the edge), not a new crossing
@@ -45,17 +47,44 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % TWO_PI - math.pi
 
 
-@dataclass(frozen=True)
 class Arena:
-    """Nest at the origin, sources A and B on the x axis (docs/model.md §1)."""
+    """The nest (area 0) and the sources (areas 1..K) as discs (docs/model.md §1): by
+    default source A at (-d, 0) and B at (+d, 0); option ``sources`` places any number.
+    Sources can appear, move or vanish during a run (option ``source_events``): an absent
+    source keeps its index (commitments and words refer to it) but is no area."""
 
-    centres: np.ndarray  # shape (3, 2): nest, A, B
-    radius: float
+    def __init__(self, centres, radii, present=None) -> None:
+        self.centres = np.array(centres, dtype=float).reshape(-1, 2)
+        self.radii = np.array(radii, dtype=float).reshape(-1)
+        self.present = (np.ones(len(self.radii), bool) if present is None
+                        else np.array(present, dtype=bool))
+        self.version = 0  # bumped at every change of the sources
 
     @classmethod
     def from_config(cls, cfg) -> Arena:
-        d = cfg.source_distance
-        return cls(np.array([[0.0, 0.0], [-d, 0.0], [d, 0.0]]), cfg.area_radius)
+        """The arena at the start of a run; sources added later by ``source_events`` have
+        their slots from the start, absent until they appear."""
+        sources = source_list(cfg)
+        added = [e for e in getattr(cfg, "source_events", None) or () if e["action"] == "add"]
+        centres = [(0.0, 0.0), *[(x, y) for x, y, _ in sources],
+                   *[(e["x"], e["y"]) for e in added]]
+        radii = [cfg.area_radius, *[r for *_, r in sources], *[e["radius"] for e in added]]
+        present = [True] * (1 + len(sources)) + [False] * len(added)
+        return cls(centres, radii, present)
+
+    @property
+    def radius(self) -> float:
+        """The nest's radius."""
+        return float(self.radii[0])
+
+    @property
+    def n_sources(self) -> int:
+        """Source slots, present or not: sources are 1..n_sources."""
+        return len(self.radii) - 1
+
+    def sources(self) -> tuple[int, ...]:
+        """The sources present now."""
+        return tuple(int(i) for i in np.flatnonzero(self.present[1:]) + 1)
 
     def area_of(self, x, y):
         """Index of the area containing each point (NO_AREA outside all)."""
@@ -63,16 +92,51 @@ class Arena:
         y = np.asarray(y, dtype=float)
         dx = x[..., None] - self.centres[:, 0]
         dy = y[..., None] - self.centres[:, 1]
-        inside = dx * dx + dy * dy < self.radius * self.radius
+        inside = (dx * dx + dy * dy < self.radii * self.radii) & self.present
         return np.where(inside.any(axis=-1), inside.argmax(axis=-1), NO_AREA)
 
+    def nearest_sources(self, x: float, y: float) -> list[int]:
+        """The present sources whose centre is closest to (x, y) (several on exact ties)."""
+        best, tied = math.inf, []
+        for s in self.sources():
+            d = math.hypot(x - self.centres[s, 0], y - self.centres[s, 1])
+            if d < best:
+                best, tied = d, [s]
+            elif d == best:
+                tied.append(s)
+        return tied
+
     def nearest_source(self, x: float, y: float) -> int:
-        """SOURCE_A or SOURCE_B, whichever centre is closer (exact ties: -1)."""
-        da = math.hypot(x - self.centres[1, 0], y - self.centres[1, 1])
-        db = math.hypot(x - self.centres[2, 0], y - self.centres[2, 1])
-        if da == db:
-            return -1
-        return SOURCE_A if da < db else SOURCE_B
+        """The present source whose centre is closest (exact ties: -1)."""
+        tied = self.nearest_sources(x, y)
+        return tied[0] if len(tied) == 1 else -1
+
+    # -------------------------------------------------------------- changes (events)
+    def place(self, source: int, x: float, y: float, radius: float) -> None:
+        """Source ``source`` is (now) at (x, y) with ``radius``."""
+        self.centres[source] = (x, y)
+        self.radii[source] = radius
+        self.present[source] = True
+        self.version += 1
+
+    def remove(self, source: int) -> None:
+        self.present[source] = False
+        self.version += 1
+
+    def copy(self) -> Arena:
+        out = Arena(self.centres.copy(), self.radii.copy(), self.present.copy())
+        out.version = self.version
+        return out
+
+
+def source_list(cfg) -> list[tuple[float, float, float]]:
+    """The sources at the start of a run, (x, y, radius) each: the option ``sources``, or
+    the paper's two, A at (-d, 0) and B at (+d, 0), of radius ``area_radius``."""
+    sources = getattr(cfg, "sources", None)
+    if sources:
+        return [tuple(float(v) for v in s) for s in sources]
+    d, r = cfg.source_distance, cfg.area_radius
+    return [(-d, 0.0, r), (d, 0.0, r)]
 
 
 # ---------------------------------------------------------------------------------------
@@ -194,6 +258,11 @@ def _turn_run_rows(t, x, y, h, turn, duration, v, omega):
     ]
 
 
+def hold(t: float, x: float, y: float, h: float) -> np.ndarray:
+    """Stand still at (x, y) from ``t`` on, for ever (a rotation of zero angle)."""
+    return np.array([(t, math.inf, x, y, h, 0.0, 0.0, 0.0, ROTATE)])
+
+
 def go_via(t: float, x: float, y: float, h: float, points: list[tuple[float, float]],
            v: float, omega: float, pauses: list[float] | None = None) -> np.ndarray:
     """For each waypoint in turn: rotate in place (shortest way) to face it, go straight to
@@ -247,18 +316,19 @@ def first_entry(seg: np.ndarray, arena: Arena, areas: tuple[int, ...], after: fl
                 before: float = math.inf) -> tuple[float, int, float, float] | None:
     """First entry into one of ``areas`` in (after, before]: (t, area, x, y)."""
     rows = seg[(seg[:, KIND] == STRAIGHT) & (seg[:, T1] > after) & (seg[:, T0] < before)]
-    if len(rows) == 0:
+    if len(rows) == 0 or not areas:
         return None
     idx = list(areas)
     cx = arena.centres[idx, 0]
     cy = arena.centres[idx, 1]
+    r2 = arena.radii[idx] ** 2
     vx = rows[:, VX, None]
     vy = rows[:, VY, None]
     dx = rows[:, X0, None] - cx
     dy = rows[:, Y0, None] - cy
     b = dx * vx + dy * vy
     a = vx * vx + vy * vy
-    disc = b * b - a * (dx * dx + dy * dy - arena.radius * arena.radius)
+    disc = b * b - a * (dx * dx + dy * dy - r2)
     cand = (disc > 0.0) & (b < 0.0)
     if not cand.any():
         return None
@@ -273,6 +343,28 @@ def first_entry(seg: np.ndarray, arena: Arena, areas: tuple[int, ...], after: fl
     si = s[i, j]
     x = float(rows[i, X0] + vx[i, 0] * si)
     return float(t[i, j]), idx[j], x, float(rows[i, Y0] + vy[i, 0] * si)
+
+
+def cut_at(seg: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Split every segment that spans one of ``times`` there: the new array and, for each
+    of its rows, the row of ``seg`` it comes from (in order)."""
+    times = np.sort(np.asarray(times, dtype=float))
+    inside = (times[None, :] > seg[:, T0, None]) & (times[None, :] < seg[:, T1, None])
+    rows, which = np.nonzero(inside)
+    n = len(seg)
+    parent = np.concatenate((np.arange(n), rows))
+    offset = np.concatenate((np.zeros(n), times[which] - seg[rows, T0]))
+    order = np.lexsort((offset, parent))
+    parent, offset = parent[order], offset[order]
+    out = seg[parent].copy()
+    out[:, T0] += offset
+    out[:, X0] += out[:, VX] * offset
+    out[:, Y0] += out[:, VY] * offset
+    out[:, H0] += out[:, W] * offset
+    same_next = np.zeros(len(parent), bool)
+    same_next[:-1] = parent[1:] == parent[:-1]
+    out[same_next, T1] = out[np.flatnonzero(same_next) + 1, T0]
+    return out, parent
 
 
 @dataclass(frozen=True)
@@ -297,7 +389,7 @@ def split_at_crossings(seg: np.ndarray, arena: Arena) -> tuple[np.ndarray, np.nd
     concatenation of segment arrays (rows need not be one robot's or in time order).
     """
     straight = np.flatnonzero(seg[:, KIND] == STRAIGHT)
-    r2 = arena.radius * arena.radius
+    r2 = np.where(arena.present, arena.radii * arena.radii, -1.0)  # absent: never crossed
     vx = seg[straight, VX, None]
     vy = seg[straight, VY, None]
     dx = seg[straight, X0, None] - arena.centres[:, 0]

@@ -27,6 +27,7 @@ from abm.motion import (
     Y0,
     Arena,
     W,
+    cut_at,
     split_at_crossings,
     wrap_angle,
 )
@@ -72,14 +73,16 @@ class RunRecords:
         self.tables_extra[name] = columns
 
     # ------------------------------------------------------------------ at the end
-    def tables(self, run_id: str, run_row: dict[str, Any], arena: Arena,
+    def tables(self, run_id: str, run_row: dict[str, Any], arenas: list[tuple[float, Arena]],
                commitments: list[CommitmentEvent]) -> dict[str, pa.Table]:
+        """Every table of the run; ``arenas``: (from when, the arena) for every epoch of a
+        run whose sources change, one pair otherwise."""
         out = {"runs": runs_table([run_row])}
         out["commitment_events"] = _commitment_table(run_id, commitments)
         out["messages"] = _message_table(run_id, self.messages)
         out["snapshots"] = self._snapshot_table(run_id)
         if self.trajectory_log is not None and self.write_segments:
-            out["segments"] = segments_table(run_id, self.trajectory_log, arena)
+            out["segments"] = segments_table(run_id, self.trajectory_log, arenas)
         for name, columns in self.tables_extra.items():
             out[name] = with_run_id(run_id, pa.table(columns))
         return out
@@ -132,11 +135,16 @@ def with_run_id(run_id: str, table: pa.Table) -> pa.Table:
     return table.add_column(0, "run_id", column)
 
 
-def segments_table(run_id: str, log: list[tuple[int, int, np.ndarray]], arena: Arena) -> pa.Table:
-    """The executed segments of every robot, cut at every area crossing.
+def segments_table(run_id: str, log: list[tuple[int, int, np.ndarray]],
+                   arenas: Arena | list[tuple[float, Arena]]) -> pa.Table:
+    """The executed segments of every robot, cut at every area crossing (and, when the
+    sources change during the run, at every change, each piece classed by the arena of
+    its time).
 
     Zero-length segments are dropped; rows are ordered by robot, then time.
     """
+    if isinstance(arenas, Arena):
+        arenas = [(0.0, arenas)]
     if log:
         seg = np.concatenate([s for _, _, s in log])
         lengths = [len(s) for _, _, s in log]
@@ -147,10 +155,26 @@ def segments_table(run_id: str, log: list[tuple[int, int, np.ndarray]], arena: A
         robots = states = np.empty(0, np.int64)
     keep = seg[:, T1] > seg[:, T0]
     seg, robots, states = seg[keep], robots[keep], states[keep]
+    if len(arenas) > 1:
+        seg, index = cut_at(seg, np.array([t for t, _ in arenas[1:]]))
+        robots, states = robots[index], states[index]
     order = np.lexsort((seg[:, T0], robots))
     seg, robots, states = seg[order], robots[order], states[order]
-    split, areas, crossings = split_at_crossings(seg, arena)
-    parent = _parents(len(seg), crossings.segment)
+    if len(arenas) == 1:
+        split, areas, crossings = split_at_crossings(seg, arenas[0][1])
+        parent = _parents(len(seg), crossings.segment)
+    else:
+        epoch = np.searchsorted([t for t, _ in arenas], seg[:, T0], side="right") - 1
+        parts = []
+        for k, (_, arena) in enumerate(arenas):
+            rows = np.flatnonzero(epoch == k)
+            piece, piece_areas, crossings = split_at_crossings(seg[rows], arena)
+            parts.append((piece, piece_areas, rows[_parents(len(rows), crossings.segment)]))
+        split = np.concatenate([p[0] for p in parts])
+        areas = np.concatenate([p[1] for p in parts])
+        parent = np.concatenate([p[2] for p in parts])
+        order = np.lexsort((split[:, T0], robots[parent]))
+        split, areas, parent = split[order], areas[order], parent[order]
     dt = split[:, T1] - split[:, T0]
     h0 = wrap_angle(split[:, H0])
     return with_run_id(run_id, pa.table({
@@ -183,6 +207,8 @@ def runs_table(rows: list[dict[str, Any]]) -> pa.Table:
         row = dict(row)
         config = row.pop("config")
         row["config_json"] = json.dumps(config, sort_keys=True)
-        row.update(config)
+        # structured keys (lists of sources or events) as JSON text columns
+        row.update({k: json.dumps(v) if isinstance(v, list | tuple | dict) else v
+                    for k, v in config.items()})
         flat.append(row)
     return pa.Table.from_pylist(flat)

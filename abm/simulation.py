@@ -16,6 +16,7 @@ from abm.commitments import Commitments
 from abm.config import Config
 from abm.contacts import contacts_table
 from abm.context import RunContext, StepClock
+from abm.environment import Failures, Sources
 from abm.interactions import NestCommunication
 from abm.motion import Arena
 from abm.provenance import provenance, started_now
@@ -60,8 +61,13 @@ class Simulation:
         self.game = GAMES.get(config.game)(self.ctx, self.swarm, self.commitments, self)
         self.nest = NestCommunication(self.ctx, self.env, self.swarm, self.commitments,
                                       self.records.message)
+        self.sources = Sources(self.ctx, self.env)
         self.behaviour = BEHAVIOURS.get(config.behaviour)(
-            self.ctx, self.env, self.swarm, self.commitments, self.nest, self.game)
+            self.ctx, self.env, self.swarm, self.commitments, self.nest, self.game,
+            self.sources)
+        self.sources.listeners.append(self.game.on_sources_changed)
+        self.failures = Failures(self.ctx, self.env, config.n_robots)
+        self.failures.listeners += [self.behaviour.fail, self.game.on_robot_failure]
         self.speaking = Speaking(self.ctx, self.env, self.swarm, self.game, self)
         self.avoidance = Avoidance(self.ctx, self.env, self.swarm, self.behaviour)
         self.stopped = self.env.event()
@@ -120,7 +126,16 @@ class Simulation:
             k += 1
 
     def take_snapshot(self, t: float) -> None:
-        self.records.snapshot(t, self.swarm.counts(), self.game.snapshot(t))
+        extra = self.game.snapshot(t)
+        n_sources = self.arena.n_sources
+        if n_sources > 2 or self.sources.changes:  # docs/model.md §16: per-source columns
+            extra["n_by_source"] = self.swarm.counts_by_state(n_sources)[1:].tolist()
+            extra["present_sources"] = [bool(p) for p in self.arena.present[1:]]
+        if self.sources.capacity != math.inf:
+            extra["stock_by_source"] = self.sources.levels(t)
+        if self.failures.active:
+            extra["n_failed"] = int((~self.swarm.working).sum())
+        self.records.snapshot(t, self.swarm.counts(), extra)
 
     def start(self) -> None:
         """Place the robots and start every process (once)."""
@@ -134,6 +149,8 @@ class Simulation:
         self.nest.start()
         self.speaking.start()
         self.avoidance.start()
+        self.sources.start()
+        self.failures.start()
         self.env.process(self._timer())
         self.env.process(self._snapshots())
 
@@ -169,7 +186,7 @@ class Simulation:
             records.add_table("contacts", contacts_table(
                 records.trajectory_log, self.commitments.events, cfg.n_robots, self.t_end,
                 cfg.d_comm, cfg.v, cfg.area_radius, self.initial_state))
-        return records.tables(run_id, summary, self.arena, self.commitments.events)
+        return records.tables(run_id, summary, self.sources.history, self.commitments.events)
 
     def _finish(self) -> None:
         t_end = self.env.now

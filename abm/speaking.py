@@ -41,6 +41,9 @@ class Speaking:
         # option uncommitted_play (docs/model.md §12.2): what uncommitted robots play
         self.uncommitted_speak = cfg.uncommitted_play == "speak_hear"
         self.uncommitted_hear = cfg.uncommitted_play != "none"
+        self.loss = cfg.message_loss  # docs/model.md §16.5
+        self.loss_rng = ctx.streams.loss
+        self.failures = cfg.failure_fraction > 0 or cfg.failure_rate > 0
         self.p = cfg.p_s
         self.n = cfg.n_robots
         self.d2 = cfg.d_comm**2
@@ -91,6 +94,9 @@ class Speaking:
         if self.uncommitted_speak is False:  # option uncommitted_play: hear or none
             state = self.swarm.state
             speakers = [s for s in speakers if state[s] != UNCOMMITTED]
+        if self.failures:  # a failed robot says nothing
+            working = self.swarm.working
+            speakers = [s for s in speakers if working[s]]
         for s in speakers:
             message = game.message(s, t)
             if message is not None:
@@ -110,6 +116,10 @@ class Speaking:
             reach[s] = False
             if not self.uncommitted_hear:
                 reach &= self.swarm.state != UNCOMMITTED
+            if self.failures:
+                reach &= self.swarm.working
+            if self.loss > 0.0:  # option message_loss: each reception lost independently
+                reach &= self.loss_rng.random(len(reach)) >= self.loss
             hearers = reach.nonzero()[0].tolist()
             choice = None
         else:
@@ -120,6 +130,10 @@ class Speaking:
                 reach2[:, who] = False
             if not self.uncommitted_hear:
                 reach2[:, self.swarm.state == UNCOMMITTED] = False
+            if self.failures:
+                reach2[:, ~self.swarm.working] = False
+            if self.loss > 0.0:
+                reach2 &= self.loss_rng.random(reach2.shape) >= self.loss
             hearers = np.flatnonzero(reach2.any(axis=0)).tolist()
             choice = reach2
         if not hearers:

@@ -17,10 +17,11 @@ import numpy as np
 # homing (the p_return clock; key 3 served every decision before the streams were split),
 # visit_point (uniform points in an area), abandonment (the p_alpha clock), nest (whether
 # a nest visit reads, whom it reads, and the response), avoidance (the manoeuvre's turn),
-# dwell (the pauses of committed robots at their nest points, option nest_dwell_s).
-# Swarm-level: placement, speaking, game.
+# dwell (the pauses of committed robots at their nest points, option nest_dwell_s),
+# sensing (missed source entries, option area_detection_noise).
+# Swarm-level: placement, speaking, game, failures (who fails when), loss (broadcasts lost).
 STREAM_NAMES = ("placement", "walk", "target", "homing", "speaking", "game", "avoidance",
-                "visit_point", "abandonment", "nest", "dwell")
+                "visit_point", "abandonment", "nest", "dwell", "failures", "sensing", "loss")
 _BLOCK = 256
 
 
@@ -152,5 +153,8 @@ class Streams:
         self.nest = per_robot("nest", Uniforms)
         self.avoidance = per_robot("avoidance", Uniforms)
         self.dwell = per_robot("dwell", Uniforms)
+        self.sensing = per_robot("sensing", Uniforms)
         self.speaking = generator(seed, key["speaking"])
         self.game = generator(seed, key["game"])
+        self.failures = generator(seed, key["failures"])
+        self.loss = generator(seed, key["loss"])

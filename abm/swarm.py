@@ -14,10 +14,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from abm.motion import H0, N_COLUMNS, ROTATE, T0, T1, VX, VY, X0, Y0, W, cut
+from abm.motion import H0, N_COLUMNS, ROTATE, SOURCE_NAMES, T0, T1, VX, VY, X0, Y0, W, cut
 
 UNCOMMITTED, COMMITTED_A, COMMITTED_B = 0, 1, 2
-STATE_NAMES = ("U", "A", "B")
+STATE_NAMES = ("U", *SOURCE_NAMES)  # 0: uncommitted, k: committed to source k
 PLAN_SLOTS = 128  # K: at most K - 1 segments per plan, one slot holds the final pose
 
 
@@ -35,6 +35,7 @@ class Swarm:
         self.plans: list[np.ndarray | None] = [None] * n
         self.plan_state = np.zeros(n, dtype=np.int8)
         self.state = np.zeros(n, dtype=np.int8)
+        self.working = np.ones(n, dtype=bool)  # False: failed for good (docs/model.md §16)
         self.generation = np.zeros(n, dtype=np.int64)  # plans installed so far, per robot
         self.trajectory_log = trajectory_log  # None: do not keep executed segments
         self.plan_listeners: list[Callable[[int, float], None]] = []  # (robot, now)
@@ -118,6 +119,10 @@ class Swarm:
         return x0 + vx * dt, y0 + vy * dt, h0 + w * dt
 
     def counts(self) -> tuple[int, int, int]:
-        """(|P_U|, |P_A|, |P_B|) now."""
+        """(|P_U|, |P_A|, |P_B|) now (failed robots are in none of them)."""
         c = np.bincount(self.state, minlength=3)
-        return int(c[0]), int(c[1]), int(c[2])
+        return int(c[0]) - int((~self.working).sum()), int(c[1]), int(c[2])
+
+    def counts_by_state(self, n_sources: int) -> np.ndarray:
+        """(|P_U|, |P_1|, ..., |P_K|) now."""
+        return np.bincount(self.state, minlength=n_sources + 1)

@@ -55,6 +55,17 @@ category_match: centre  # [choice] centre: a hearer's categories containing the 
                         # the speaker's category disc (radius sent too); r0disc: those
                         # overlapping the disc of radius r0 around the received centre
 
+# --- environments that change, robots and channels that fail (docs/model.md §16) ---
+sources: null           # list of [x, y, radius]; null: A at (-source_distance, 0), B at (+, 0)
+source_capacity: null   # units per source, a source visit takes one; null: unlimited
+source_regrowth: 0.0    # units a source regains per second, up to its capacity
+source_events: null     # list of {t, action: add|move|remove, source, x, y, radius}
+message_loss: 0.0       # probability that a broadcast or a nest message is not received
+area_detection_noise: 0.0  # probability that a robot misses a source entry
+failure_fraction: 0.0   # fraction of robots that stop for good at failure_at
+failure_at: 0.0         # (s)
+failure_rate: 0.0       # per robot and second: working robots stop for good at this rate
+
 # --- locked populations (docs/model.md §8) ---
 locked: none            # none | committed | exploring
 locked_p: 25            # locked: committed -> |P_A| = locked_p, |P_B| = N - locked_p

@@ -88,6 +88,15 @@ CREATE TABLE IF NOT EXISTS runs (
     stop_at_convergence BOOLEAN,
     r0 DOUBLE,
     category_match VARCHAR,
+    sources VARCHAR,                -- JSON [[x, y, radius], ...]; NULL: the paper's two
+    source_capacity DOUBLE,
+    source_regrowth DOUBLE,
+    source_events VARCHAR,          -- JSON list of events; NULL: none
+    message_loss DOUBLE,
+    area_detection_noise DOUBLE,
+    failure_fraction DOUBLE,
+    failure_at DOUBLE,
+    failure_rate DOUBLE,
     locked VARCHAR,
     locked_p INTEGER,
     snapshot_every_s DOUBLE,
@@ -144,7 +153,13 @@ CREATE TABLE IF NOT EXISTS snapshots (
     n_categories_mean DOUBLE,       -- mean number of categories per robot
     n_categories_max INTEGER,       -- largest number of categories of one robot
     position_error DOUBLE,          -- mean |prototype - associated source centre|
-    radius_mean DOUBLE              -- mean category radius
+    radius_mean DOUBLE,             -- mean category radius
+    -- with more than two sources, or sources that change (docs/model.md §16); else NULL
+    n_words_by_source INTEGER[],    -- words present per source (A, B, C, ...)
+    n_by_source INTEGER[],          -- committed robots per source
+    present_sources BOOLEAN[],      -- whether each source is there
+    stock_by_source DOUBLE[],       -- units each source holds (source_capacity set)
+    n_failed INTEGER                -- robots stopped for good (failures configured)
 );
 
 -- Every motion segment (record_trajectories on). Position at t in [t0, t1]:

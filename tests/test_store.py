@@ -21,8 +21,11 @@ def test_records_write_exactly_the_columns_of_the_schema(tmp_path):
     together the games and options write every column of every table."""
     schema = schema_columns()
     base = default_config().replace(t_max=600.0, record_trajectories=True, record_contacts=True)
+    changing = dict(sources=[[-2.5, 0.0, 0.3], [2.5, 0.0, 0.3], [0.0, 2.5, 0.3]],
+                    source_capacity=50.0, failure_fraction=0.1, failure_at=300.0)
     results = [run(base, 0), run(base.replace(game="spatial", p_s=0.002), 0),
-               run(base.replace(game="category", p_s=0.002, p_sigma=0.0), 0)]
+               run(base.replace(game="category", p_s=0.002, p_sigma=0.0), 0),
+               run(base.replace(game="spatial", p_s=0.002, **changing), 0)]
     written: dict[str, set[str]] = {}
     for result in results:
         for name, table in result.tables.items():

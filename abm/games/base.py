@@ -16,10 +16,18 @@ from typing import Any
 import numpy as np
 
 from abm.context import CommitmentHistory, RunContext, RunControl, SwarmView
+from abm.motion import SOURCE_NAMES
 from abm.registry import GAMES
 from abm.swarm import STATE_NAMES
 
-SOURCES = ("", "A", "B")  # source codes as the tables spell them
+SOURCES = ("", *SOURCE_NAMES)  # source codes as the tables spell them
+
+
+def nearest_source(arena, u, x: float, y: float) -> int:
+    """The present source nearest (x, y); exact ties broken uniformly with a draw of ``u``
+    (a fair coin between two)."""
+    tied = arena.nearest_sources(x, y)
+    return tied[0] if len(tied) == 1 else tied[u.index(len(tied))]
 
 
 def words_table(rows: list[tuple]) -> dict[str, Any]:
@@ -64,6 +72,13 @@ class LanguageGame:
 
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
         """Robot ``robot`` crossed into ``source`` at ``(x, y)`` at time ``t``."""
+
+    def on_sources_changed(self, t: float) -> None:
+        """A source appeared, moved or vanished at ``t`` (``self.arena`` shows the new
+        arena; docs/model.md §16.3)."""
+
+    def on_robot_failure(self, robot: int, t: float) -> None:
+        """Robot ``robot`` stopped for good at ``t``: it plays no more (docs/model.md §16.4)."""
 
     # speaking (called by abm.speaking when ``speaks``): one control step at a time
     def begin_step(self, t: float) -> None:

@@ -27,9 +27,8 @@ from typing import Any
 import numpy as np
 
 from abm.context import CommitmentHistory, RunContext, RunControl, SwarmView
-from abm.games.base import SOURCES, LanguageGame, words_table
+from abm.games.base import SOURCES, LanguageGame, nearest_source, words_table
 from abm.geometry import Disc, enclosing_disc
-from abm.motion import SOURCE_A, SOURCE_B
 from abm.registry import GAMES
 from abm.streams import Uniforms
 from abm.swarm import UNCOMMITTED
@@ -75,10 +74,12 @@ class CategoryGame(LanguageGame):
         self.word_rows: list[tuple] = []     # (word, t, creator, source, state, how, key)
         self.events: list[tuple] = []        # (t, robot, category, event, x, y, r, source, n)
         self.holders: Counter[int] = Counter()  # word -> categories holding it
-        self.per_source = np.zeros((n, 3), dtype=np.int64)  # categories per robot, source
+        slots = ctx.arena.n_sources + 1
+        self.per_source = np.zeros((n, slots), dtype=np.int64)  # categories per robot, source
+        self.present = np.array(ctx.arena.sources())  # the sources convergence is about
         self.ok_robots = 0                   # robots with exactly one category per source
         self.multi = 0                       # categories with more than one word
-        self.source_words = [Counter(), Counter(), Counter()]  # source -> word -> categories
+        self.source_words = [Counter() for _ in range(slots)]  # source -> word -> categories
         self.t_cat_conv: float | None = None
         self.t_word_conv: float | None = None
         # running sums over all categories, for the snapshots (docs/model.md §9)
@@ -89,14 +90,10 @@ class CategoryGame(LanguageGame):
 
     # ------------------------------------------------------------------ bookkeeping
     def _nearest_source(self, x: float, y: float) -> int:
-        source = self.arena.nearest_source(x, y)
-        if source < 0:  # equidistant: a fair coin
-            source = SOURCE_A if self.u.next() < 0.5 else SOURCE_B
-        return source
+        return nearest_source(self.arena, self.u, x, y)
 
     def _ok(self, robot: int) -> int:
-        row = self.per_source[robot]
-        return int(row[SOURCE_A] == 1 and row[SOURCE_B] == 1)
+        return int((self.per_source[robot, self.present] == 1).all())
 
     def _count(self, cat: Category, sign: int) -> None:
         """Add (+1) or remove (-1) a category from every count."""
@@ -189,8 +186,7 @@ class CategoryGame(LanguageGame):
         if self.t_cat_conv is None:
             self.t_cat_conv = t
         if (self.t_word_conv is None and self.multi == 0
-                and len(self.source_words[SOURCE_A]) == 1
-                and len(self.source_words[SOURCE_B]) == 1):
+                and all(len(self.source_words[s]) == 1 for s in self.present)):
             self.t_word_conv = t
             self.control.on_converged(t)
 
@@ -247,6 +243,25 @@ class CategoryGame(LanguageGame):
         return word, prefix + ("success" if self._play(cat, word, t) else "failure")
 
     def end_step(self, t: float) -> None:
+        self._check_convergence(t)
+
+    def on_sources_changed(self, t: float) -> None:
+        """Convergence is about the sources present now; errors about where they are."""
+        self.present = np.array(self.arena.sources())
+        self.centres = [tuple(c) for c in self.arena.centres.tolist()]
+        cats = [c for robot in self.cats for c in robot]
+        self.sum_error = sum(math.hypot(c.x - self.centres[c.source][0],
+                                        c.y - self.centres[c.source][1]) for c in cats)
+        self.ok_robots = sum(self._ok(r) for r in range(len(self.cats)) if self.swarm.working[r])
+        self._check_convergence(t)
+
+    def on_robot_failure(self, robot: int, t: float) -> None:
+        """A failed robot's categories leave the counts; convergence is about the working
+        robots (docs/model.md §16.4)."""
+        for cat in list(self.cats[robot]):
+            self._count(cat, -1)
+        self.cats[robot] = []
+        self.n -= 1
         self._check_convergence(t)
 
     @property

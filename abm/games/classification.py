@@ -21,8 +21,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from abm.games.base import SOURCES
+
 CLASSES = ("OO", "OX", "XO", "XX")
-_SOURCE = {1: "A", 2: "B"}
+_SOURCE = dict(enumerate(SOURCES)) # source code -> letter: 1 A, 2 B, ...
 
 
 @dataclass
@@ -72,40 +74,65 @@ class LastTwoWords:
         return out
 
 
-def committed_counts(commitments: list[tuple[float, int, int]], t: float) -> tuple[int, int]:
-    """(|P_A|, |P_B|) after every commitment change at times <= t."""
-    n_a = n_b = 0
+def committed_counts(commitments: list[tuple[float, int, int]], t: float,
+                     n_sources: int = 2) -> tuple[int, ...]:
+    """(|P_1|, ..., |P_K|), by default (|P_A|, |P_B|), after every commitment change at
+    times <= t."""
+    counts = [0] * (n_sources + 1)
     for t_ev, old, new in commitments:
         if t_ev > t:
             continue
-        n_a += (new == 1) - (old == 1)
-        n_b += (new == 2) - (old == 2)
-    return n_a, n_b
+        counts[new] += 1
+        counts[old] -= 1
+    return tuple(counts[1:])
 
 
-def selected(counts: tuple[int, int]) -> str:
-    n_a, n_b = counts
-    return "A" if n_a > n_b else "B" if n_b > n_a else "tie"
+def leaders(counts: tuple[int, ...]) -> tuple[str, ...]:
+    """The sources with the most committed robots (several on a tie)."""
+    best = max(counts)
+    return tuple(_SOURCE[i + 1] for i, c in enumerate(counts) if c == best)
 
 
-def class_weights(source_f: str, sel_conv: str, source_e: str, sel_t2: str) -> dict[str, float]:
-    """docs/model.md §7's class of a (w_f, w_e) pair, with the tie rules."""
-    if sel_conv == "tie" and sel_t2 == "tie":
-        if source_f == source_e:
-            return {"OO": 0.5, "OX": 0.0, "XO": 0.0, "XX": 0.5}
-        return {"OO": 0.0, "OX": 0.5, "XO": 0.5, "XX": 0.0}
-    p1 = 0.5 if sel_conv == "tie" else float(source_f == sel_conv)
-    p2 = 0.5 if sel_t2 == "tie" else float(source_e == sel_t2)
+def selected(counts: tuple[int, ...]) -> str:
+    """The selected source, 'tie' when several lead (docs/model.md §4.9)."""
+    top = leaders(counts)
+    return top[0] if len(top) == 1 else "tie"
+
+
+def _tied(sel: str | tuple[str, ...]) -> tuple[str, ...]:
+    """The sources a selection reading stands for: one, or the tied ones ('tie': A, B)."""
+    if isinstance(sel, tuple):
+        return sel
+    return ("A", "B") if sel == "tie" else (sel,)
+
+
+def class_weights(source_f: str, sel_conv: str | tuple[str, ...], source_e: str,
+                  sel_t2: str | tuple[str, ...]) -> dict[str, float]:
+    """docs/model.md §7's class of a (w_f, w_e) pair, with the tie rules: a letter read at
+    a tie among m sources is O with probability 1/m if its word's source is one of them;
+    when both letters are read at the same tie, one selected source is drawn for both
+    (two sources: a same-source pair is half OO, half XX, a cross pair half OX, half XO)."""
+    conv, second = _tied(sel_conv), _tied(sel_t2)
+    if len(conv) > 1 and set(conv) == set(second):
+        m = len(conv)
+        oo = float(source_f == source_e and source_f in conv) / m
+        ox = float(source_f in conv and source_e != source_f) / m
+        xo = float(source_e in conv and source_e != source_f) / m
+        return {"OO": oo, "OX": ox, "XO": xo, "XX": 1.0 - oo - ox - xo}
+    p1 = float(source_f in conv) / len(conv)
+    p2 = float(source_e in second) / len(second)
     return {"OO": p1 * p2, "OX": p1 * (1 - p2), "XO": (1 - p1) * p2, "XX": (1 - p1) * (1 - p2)}
 
 
 def classify(word_events: list[tuple], word_source: dict[int, int], word_key: dict[int, float],
              commitments: list[tuple[float, int, int]], t_conv: float | None,
-             second_letter_at: str = "t2") -> LastTwoWords:
+             second_letter_at: str = "t2", n_sources: int = 2) -> LastTwoWords:
     """The run's last two words and class from its records (see the module docstring).
 
     ``second_letter_at`` (docs/model.md §12.3): ``t2`` reads the second letter at t2,
-    ``t_conv`` at convergence; the weights of the other rule are kept too."""
+    ``t_conv`` at convergence; the weights of the other rule are kept too. With more than
+    two sources (§16.1), O is the selected source among all ``n_sources`` and X any
+    other; a letter read at a tie among m sources counts 1/m O."""
     if t_conv is None:
         return LastTwoWords(converged=False)
     extinct = {w: (t, holders) for t, w, kind, holders, _ in word_events
@@ -115,13 +142,14 @@ def classify(word_events: list[tuple], word_source: dict[int, int], word_key: di
     if len(survivors) != 1:
         raise ValueError(f"a converged run must keep exactly one word, found {survivors}")
     w_f = survivors[0]
-    counts_conv = committed_counts(commitments, t_conv)
-    n_a, n_b = counts_conv
+    counts_conv = committed_counts(commitments, t_conv, n_sources)
+    committed = sum(counts_conv)
     out = LastTwoWords(
         converged=True, t_conv=t_conv, w_f=w_f, w_f_source=_SOURCE[word_source[w_f]],
         selected_at_conv=selected(counts_conv),
-        split_at_conv=min(n_a, n_b) / (n_a + n_b) if n_a + n_b else None,
+        split_at_conv=(committed - max(counts_conv)) / committed if committed else None,
     )
+    tie_conv = leaders(counts_conv)
     if not extinct:
         return out  # only one word was ever created: no last-two-words class
     w_e = max(extinct, key=lambda w: (extinct[w][0], extinct[w][1], word_key[w]))
@@ -133,10 +161,9 @@ def classify(word_events: list[tuple], word_source: dict[int, int], word_key: di
     else:
         t2, direct = t_e, True
     out.w_e, out.w_e_source, out.t2, out.direct_drop = w_e, _SOURCE[word_source[w_e]], t2, direct
-    out.selected_at_t2 = selected(committed_counts(commitments, t2))
-    at_t2 = class_weights(out.w_f_source, out.selected_at_conv, out.w_e_source,
-                          out.selected_at_t2)
-    out.weights_t_conv = class_weights(out.w_f_source, out.selected_at_conv, out.w_e_source,
-                                       out.selected_at_conv)
+    counts_t2 = committed_counts(commitments, t2, n_sources)
+    out.selected_at_t2 = selected(counts_t2)
+    at_t2 = class_weights(out.w_f_source, tie_conv, out.w_e_source, leaders(counts_t2))
+    out.weights_t_conv = class_weights(out.w_f_source, tie_conv, out.w_e_source, tie_conv)
     out.weights = out.weights_t_conv if second_letter_at == "t_conv" else at_t2
     return out

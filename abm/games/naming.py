@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from abm.context import CommitmentHistory, RunContext, RunControl, SwarmView
-from abm.games.base import LanguageGame, words_table
+from abm.games.base import LanguageGame, nearest_source, words_table
 from abm.games.classification import classify
 from abm.motion import SOURCE_A, SOURCE_B
 from abm.registry import GAMES
@@ -44,11 +44,11 @@ class NamingGame(LanguageGame):
         self.word_source: list[int] = []
         self.holders: list[int] = []
         self.words: list[tuple] = []       # (word, t, creator, source, creator_state, how, key)
-        # per robot: how many A and B words it holds
-        self.n_a_words = np.zeros(n, dtype=np.int64)
-        self.n_b_words = np.zeros(n, dtype=np.int64)
+        # per robot and source: how many words of that source it holds
+        n_sources = ctx.arena.n_sources
+        self.words_of = np.zeros((n, n_sources + 1), dtype=np.int64)
         self.alive = 0                     # distinct words present
-        self.alive_by_source = [0, 0, 0]
+        self.alive_by_source = [0] * (n_sources + 1)
         self.n_empty = n
         self.first_words: list[tuple] = []  # (robot, t, word, origin, state)
         self.word_events: list[tuple] = []  # (t, word, event, holders_before, vocab_size)
@@ -58,9 +58,7 @@ class NamingGame(LanguageGame):
     def create_word(self, robot: int, t: float, how: str, x: float, y: float) -> int:
         """A new word in ``robot``'s empty inventory, associated with the nearest source."""
         word = len(self.word_source)
-        source = self.arena.nearest_source(x, y)
-        if source < 0:  # equidistant: a fair coin
-            source = SOURCE_A if self.u.next() < 0.5 else SOURCE_B
+        source = nearest_source(self.arena, self.u, x, y)
         self.word_source.append(source)
         self.holders.append(0)
         state = int(self.swarm.state[robot])
@@ -79,10 +77,7 @@ class NamingGame(LanguageGame):
             self.first_words.append((robot, t, word, origin, state))
         inv.add(word)
         self.holders[word] += 1
-        if self.word_source[word] == SOURCE_A:
-            self.n_a_words[robot] += 1
-        else:
-            self.n_b_words[robot] += 1
+        self.words_of[robot, self.word_source[word]] += 1
 
     def _collapse(self, robot: int, word: int, t: float) -> None:
         inv = self.inventory[robot]
@@ -90,10 +85,7 @@ class NamingGame(LanguageGame):
             if other == word:
                 continue
             self.holders[other] -= 1
-            if self.word_source[other] == SOURCE_A:
-                self.n_a_words[robot] -= 1
-            else:
-                self.n_b_words[robot] -= 1
+            self.words_of[robot, self.word_source[other]] -= 1
             if self.holders[other] == 0:
                 self.alive -= 1
                 self.alive_by_source[self.word_source[other]] -= 1
@@ -138,40 +130,66 @@ class NamingGame(LanguageGame):
         if self.t_converged is None and self.alive == 1 and self.n_empty == 0:
             self.t_converged = t
 
+    def on_robot_failure(self, robot: int, t: float) -> None:
+        """A failed robot leaves the game: its words lose a holder (a word it alone held
+        goes extinct), and convergence is about the working robots (docs/model.md §16.4)."""
+        inv = self.inventory[robot]
+        if not inv:
+            self.n_empty -= 1
+        for word in sorted(inv):
+            self.holders[word] -= 1
+            self.words_of[robot, self.word_source[word]] -= 1
+            if self.holders[word] == 0:
+                self.alive -= 1
+                self.alive_by_source[self.word_source[word]] -= 1
+                self.word_events.append((t, word, "extinct", 1, self.alive))
+        inv.clear()
+        if self.t_converged is None and self.alive == 1 and self.n_empty == 0:
+            self.t_converged = t
+            self.control.on_converged(t)
+
     @property
     def converged(self) -> bool:
         return self.t_converged is not None
 
     # ------------------------------------------------------------------ observables
     def snapshot(self, t: float) -> dict[str, Any]:
-        """docs/model.md §6 at time ``t``: populations by vocabulary, polarisation, matching."""
+        """docs/model.md §6 at time ``t``: populations by vocabulary, polarisation, matching
+        and completeness, over any number of sources (§16.1)."""
         state = self.swarm.state
-        has_a = self.n_a_words > 0
-        has_b = self.n_b_words > 0
-        in_a = state == SOURCE_A
-        in_b = state == SOURCE_B
-        n_a, n_b = int(in_a.sum()), int(in_b.sum())
-        p_s = int(((in_a & has_b) | (in_b & has_a)).sum())
-        w_a, w_b = self.alive_by_source[SOURCE_A], self.alive_by_source[SOURCE_B]
-        if n_a == n_b:
+        has = self.words_of > 0  # (robot, source): holds a word of that source
+        committed = state != UNCOMMITTED
+        own = has[np.arange(len(state)), state] & committed
+        p_m = int(own.sum())
+        p_s = int((committed & (has[:, 1:].sum(axis=1) > own)).sum())
+        w = self.alive_by_source
+        present = self.arena.sources()
+        counts = np.bincount(state, minlength=len(w))
+        best = max(counts[s] for s in present) if present else 0
+        leaders = [s for s in present if counts[s] == best]
+        if len(leaders) != 1:
             matching = complete = None  # no selected source: O and X undefined
         else:
-            w_o, w_x = (w_a, w_b) if n_a > n_b else (w_b, w_a)
+            w_o = w[leaders[0]]
+            w_x = sum(w) - w_o
             matching = w_x == 0 and w_o > 0
-            complete = w_o == 1 and w_x == 1
-        return {
+            complete = all(w[s] == 1 for s in present)  # one word for every source present
+        out = {
             "n_words": self.alive,
-            "n_words_a": w_a,
-            "n_words_b": w_b,
-            "n_pwa": int(has_a.sum()),
-            "n_pwb": int(has_b.sum()),
+            "n_words_a": w[SOURCE_A],
+            "n_words_b": w[SOURCE_B],
+            "n_pwa": int(has[:, SOURCE_A].sum()),
+            "n_pwb": int(has[:, SOURCE_B].sum()),
             "n_pw0": self.n_empty,
-            "n_pm": int(((has_a & in_a) | (has_b & in_b)).sum()),
+            "n_pm": p_m,
             "n_ps": p_s,
             "polarised": p_s == 0,
             "matching": matching,
             "complete": complete,
         }
+        if len(w) > 3:  # more than two sources: words present per source
+            out["n_words_by_source"] = w[1:]
+        return out
 
     def summary(self) -> dict[str, Any]:
         """The runs-table columns of docs/model.md §7 (convergence, last two words, class)."""
@@ -182,6 +200,7 @@ class NamingGame(LanguageGame):
             commitments=[(e.t, e.old, e.new) for e in self.history.events],
             t_conv=self.t_converged,
             second_letter_at=self.config.second_letter_at,
+            n_sources=self.arena.n_sources,
         )
         return {"n_words_created": len(self.words), **result.columns()}
 
