@@ -20,6 +20,7 @@ import pyarrow as pa
 
 from abm.context import CommitmentEvent
 from abm.motion import T0, T1, VX, VY, X0, Y0
+from abm.swarm import STATE_NAMES
 
 _MERGE_EPS = 1e-9
 
@@ -266,7 +267,7 @@ def contacts_table(log: list, commitments: list[CommitmentEvent], n_robots: int,
     xj, yj = data.positions(j, start)
     state_i = np.where(initial_state[i] > 0, initial_state[i], states_at(commitments, i, start))
     state_j = np.where(initial_state[j] > 0, initial_state[j], states_at(commitments, j, start))
-    names = pa.array(["U", "A", "B"])
+    names = pa.array(list(STATE_NAMES))
     r2 = nest_radius * nest_radius
     return {
         "robot_i": i.astype(np.int32),
