@@ -38,7 +38,7 @@ def test_records_write_exactly_the_columns_of_the_schema(tmp_path):
     with Store(tmp_path / "s.duckdb") as store:
         for result in results:
             store.write_run(result.tables)
-        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 3
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 4
         n_seg = store.query("SELECT count(*) AS n FROM segments").n[0]
         assert n_seg == sum(r.tables["segments"].num_rows for r in results)
 
