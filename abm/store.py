@@ -1,17 +1,31 @@
 """The DuckDB store: tables from sql/schema.sql, one transaction per run, one writer.
 
-DuckDB holds an exclusive lock on a database file opened for writing, so a second sweep
-pointed at the same file fails at once with ``StoreBusyError`` instead of corrupting it. A run
-is written in bulk (Arrow tables) inside one transaction: after a crash or a kill the
-file holds every finished run whole and no partial one.
+Only files that identify as this project's databases are ever changed: a file records its
+schema version in the ``abm_schema`` table; a file without it whose ``runs`` table has the
+project's identity columns is a legacy project file, migrated (in one transaction) the
+first time it is opened for writing. Any other DuckDB file is refused.
+
+DuckDB lets one process hold a file for writing and nobody else read it meanwhile, so
+connections are short-lived: a sweep's writer opens the file, writes the finished runs
+(each in its own transaction) and closes it again; a read-only ``Store`` opens the file
+for one query or one ``with`` block. Both retry for a bounded time when the other side
+holds the file. A run is written in bulk (Arrow tables) inside one transaction: after a
+crash or a kill the file holds every finished run whole and no partial one.
 """
 
 from __future__ import annotations
 
 import contextlib
 import functools
+import importlib.resources
+import os
 import re
-from collections.abc import Mapping
+import signal
+import threading
+import time
+from collections.abc import Iterator, Mapping
+from datetime import UTC, datetime
+from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any
 
@@ -19,8 +33,44 @@ import duckdb
 import pandas as pd
 import pyarrow as pa
 
-SQL_DIR = Path(__file__).resolve().parent.parent / "sql"
-SCHEMA_PATH = SQL_DIR / "schema.sql"
+from abm import __version__
+
+SCHEMA_VERSION = 2  # 1: the files written before abm_schema existed (legacy)
+IDENTITY_COLUMNS = ("run_id", "experiment", "seed", "status", "config_json")
+META_SQL = """
+CREATE TABLE IF NOT EXISTS abm_schema (
+    version INTEGER NOT NULL,       -- the schema version of this file (abm.store.SCHEMA_VERSION)
+    created_by VARCHAR NOT NULL,    -- program and version that created or migrated the file
+    created_at TIMESTAMP NOT NULL,
+    migrated_at TIMESTAMP
+);
+CREATE TABLE IF NOT EXISTS sweep_progress (
+    sweep_id VARCHAR PRIMARY KEY,   -- one row per invocation of a sweep
+    label VARCHAR,                  -- the experiment(s) it runs
+    total INTEGER NOT NULL,         -- runs of the invocation
+    skipped INTEGER NOT NULL,       -- already in the database when it started
+    done INTEGER NOT NULL,          -- written by it so far (status ok)
+    failed INTEGER NOT NULL,        -- written by it so far (status failed)
+    status VARCHAR NOT NULL,        -- running | done | interrupted
+    pid INTEGER,
+    host VARCHAR,
+    started_at TIMESTAMP NOT NULL,
+    updated_at TIMESTAMP NOT NULL
+);
+"""
+
+
+def busy_wait_s() -> float:
+    """How long a connection waits for a file another process holds (ABM_BUSY_WAIT_S)."""
+    try:
+        return max(0.0, float(os.environ.get("ABM_BUSY_WAIT_S", "30")))
+    except ValueError:
+        return 30.0
+
+
+def sql_files() -> Traversable:
+    """The project's packaged queries (``sql/`` in the repository, ``abm.sql`` installed)."""
+    return importlib.resources.files("abm.sql")
 
 
 class StoreBusyError(RuntimeError):
@@ -32,7 +82,7 @@ class StoreError(RuntimeError):
 
 
 def schema_sql() -> str:
-    return SCHEMA_PATH.read_text()
+    return (sql_files() / "schema.sql").read_text()
 
 
 @functools.cache
@@ -53,134 +103,322 @@ def schema_columns() -> dict[str, list[tuple[str, str]]]:
     return out
 
 
-class Store:
-    """A DuckDB file with the project's schema."""
+def _now() -> datetime:
+    return datetime.now(UTC).replace(tzinfo=None)
 
-    def __init__(self, path: str | Path, read_only: bool = False) -> None:
-        self.path = Path(path)
-        if read_only and not self.path.exists():
-            raise StoreError(f"{self.path}: no such database")
-        if not read_only:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.con = self._connect(read_only)
-        if not read_only:
-            self._add_missing_columns()
-        elif self._missing_columns():
-            # a file written by an older version: bring it up to date once, then read
-            self.con.close()
-            self.con = self._connect(False)
-            self._add_missing_columns()
-            self.con.close()
-            self.con = self._connect(True)
 
-    def _connect(self, read_only: bool) -> duckdb.DuckDBPyConnection:
+# ---------------------------------------------------------------------------------------
+# signals: a transaction being written is never interrupted
+# ---------------------------------------------------------------------------------------
+_DEFERRING: list[bool] = []
+
+
+@contextlib.contextmanager
+def deferred_signals() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while the block runs (a commit), then act on them:
+    KeyboardInterrupt after the block. Only in the main thread (elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread() or _DEFERRING:
+        yield  # not ours to handle, or an enclosing block already defers them
+        return
+    caught: list[int] = []
+
+    def hold(signum, _frame):
+        caught.append(signum)
+
+    previous = {s: signal.signal(s, hold) for s in (signal.SIGINT, signal.SIGTERM)}
+    _DEFERRING.append(True)
+    try:
+        yield
+    finally:
+        _DEFERRING.pop()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if caught:
+        raise KeyboardInterrupt
+
+
+# ---------------------------------------------------------------------------------------
+# connections
+# ---------------------------------------------------------------------------------------
+def _holder(text: str) -> str:
+    pid = re.search(r"PID (\d+)", text)
+    return f" (process {pid.group(1)})" if pid else ""
+
+
+def _is_lock_error(exc: BaseException) -> bool:
+    return isinstance(exc, duckdb.IOException) and "lock" in str(exc).lower()
+
+
+def connect(path: Path, read_only: bool, wait_s: float | None = None) -> duckdb.DuckDBPyConnection:
+    """Open the file, retrying with backoff for up to ``wait_s`` seconds while another
+    process holds it; then ``StoreBusyError`` (one line)."""
+    wait_s = busy_wait_s() if wait_s is None else wait_s
+    deadline = time.monotonic() + wait_s
+    delay = 0.02
+    while True:
         try:
-            con = duckdb.connect(str(self.path), read_only=read_only)
-        except duckdb.IOException as exc:
+            con = duckdb.connect(str(path), read_only=read_only)
+            break
+        except duckdb.Error as exc:
             text = str(exc)
-            if "lock" in text.lower():
-                pid = re.search(r"PID (\d+)", text)
-                who = f" (process {pid.group(1)})" if pid else ""
+            if not _is_lock_error(exc):
+                first = text.splitlines()[0] if text else type(exc).__name__
+                raise StoreError(f"{path}: cannot open the database: {first}") from None
+            left = deadline - time.monotonic()
+            if left <= 0:
+                waited = f" after waiting {wait_s:g} s" if wait_s > 0 else ""
                 raise StoreBusyError(
-                    f"{self.path}: the database is in use by another process{who}; "
-                    "wait for it to finish or use another --db"
+                    f"{path}: the database is in use by another process{_holder(text)}"
+                    f"{waited}; try again later, or wait for it to finish, or use another --db"
                 ) from None
-            raise StoreError(f"{self.path}: cannot open the database: {text}") from None
-        # no progress bar in the middle of output (in Jupyter DuckDB refuses to change the
-        # setting without ipywidgets: its default is kept there)
-        with contextlib.suppress(duckdb.Error):
-            con.execute("SET enable_progress_bar = false")
-        return con
+            time.sleep(min(delay, left))
+            delay = min(delay * 2, 0.5)
+    # no progress bar in the middle of output (in Jupyter DuckDB refuses to change the
+    # setting without ipywidgets: its default is kept there)
+    with contextlib.suppress(duckdb.Error):
+        con.execute("SET enable_progress_bar = false")
+    return con
 
-    def _missing_columns(self) -> list[tuple[str, str, str]]:
-        """(table, column, type) of the schema that the file lacks."""
-        have: dict[str, set[str]] = {}
-        for table, column in self.con.execute(
-                "SELECT table_name, column_name FROM duckdb_columns()").fetchall():
-            have.setdefault(table, set()).add(column)
-        return [(table, name, dtype) for table, columns in schema_columns().items()
-                if table in have for name, dtype in columns if name not in have[table]]
 
-    def _add_missing_columns(self) -> None:
-        """Bring an older file up to the current schema (columns are only ever added)."""
-        self.con.execute(schema_sql())  # tables added since
-        for table, name, dtype in self._missing_columns():
-            self.con.execute(f'ALTER TABLE {table} ADD COLUMN "{name}" {dtype}')
+def _columns(con: duckdb.DuckDBPyConnection) -> dict[str, set[str]]:
+    have: dict[str, set[str]] = {}
+    for table, column in con.execute(
+            "SELECT table_name, column_name FROM duckdb_columns() "
+            "WHERE database_name = current_database() AND schema_name = 'main'").fetchall():
+        have.setdefault(table, set()).add(column)
+    return have
+
+
+def identify(con: duckdb.DuckDBPyConnection, path: Path) -> int:
+    """The schema version of an open file: 0 for an empty file, 1 for a legacy project file,
+    else the version ``abm_schema`` records. ``StoreError`` for a file of another program."""
+    have = _columns(con)
+    if "abm_schema" in have:
+        row = con.execute("SELECT max(version) FROM abm_schema").fetchone()
+        if row is None or row[0] is None:
+            raise StoreError(f"{path}: its abm_schema table is empty; refusing to use it")
+        return int(row[0])
+    if not have:
+        return 0
+    if "runs" in have and set(IDENTITY_COLUMNS) <= have["runs"]:
+        return 1
+    raise StoreError(
+        f"{path}: not a database of this project (no abm_schema table, and no runs table with "
+        f"the columns {', '.join(IDENTITY_COLUMNS)}); refusing to use it")
+
+
+def _missing_columns(have: dict[str, set[str]]) -> list[tuple[str, str, str]]:
+    """(table, column, type) of the schema that the file's existing tables lack."""
+    return [(table, name, dtype) for table, columns in schema_columns().items()
+            if table in have for name, dtype in columns if name not in have[table]]
+
+
+def prepare_for_writing(con: duckdb.DuckDBPyConnection, path: Path) -> None:
+    """Create the schema in an empty file or bring a project file of an older schema up to
+    date, in one transaction (columns and tables are only ever added)."""
+    version = identify(con, path)
+    if version > SCHEMA_VERSION:
+        raise StoreError(f"{path}: written by a newer version of abm (schema {version}, this "
+                         f"one knows {SCHEMA_VERSION}); refusing to change it")
+    have = _columns(con)
+    missing = _missing_columns(have)
+    if (version == SCHEMA_VERSION and not missing and set(schema_columns()) <= set(have)
+            and "sweep_progress" in have):
+        return
+    con.begin()
+    try:
+        con.execute(schema_sql())  # tables added since
+        con.execute(META_SQL)
+        for table, name, dtype in missing:
+            con.execute(f'ALTER TABLE {table} ADD COLUMN "{name}" {dtype}')
+        if version == 0 or version == 1 and not con.execute(
+                "SELECT count(*) FROM abm_schema").fetchone()[0]:
+            con.execute("INSERT INTO abm_schema VALUES (?, ?, ?, ?)",
+                        [SCHEMA_VERSION, f"abm {__version__}", _now(),
+                         _now() if version else None])
+        else:
+            con.execute("UPDATE abm_schema SET version = ?, migrated_at = ?",
+                        [SCHEMA_VERSION, _now()])
+        con.commit()
+    except duckdb.Error as exc:
+        con.rollback()
+        raise StoreError(f"{path}: cannot bring the database up to date, left unchanged: "
+                         f"{str(exc).splitlines()[0]}") from None
+    except BaseException:
+        con.rollback()
+        raise
+
+
+# ---------------------------------------------------------------------------------------
+class Store:
+    """A DuckDB file with the project's schema.
+
+    Writable (``read_only=False``): opened at once (created, or migrated when it is a
+    project file of an older schema) and held until ``close``. Read-only: never written
+    to, never migrated; the file is opened for each query, or once for a ``with`` block.
+    """
+
+    def __init__(self, path: str | Path, read_only: bool = False,
+                 wait_s: float | None = None) -> None:
+        self.path = Path(path)
+        self.read_only = read_only
+        self.wait_s = wait_s
+        self.con: duckdb.DuckDBPyConnection | None = None
+        self._depth = 0
+        if self.path.is_dir():
+            raise StoreError(f"{self.path}: is a folder, not a database file")
+        if read_only:
+            if not self.path.exists():
+                raise StoreError(f"{self.path}: no such database")
+            with self._reading():  # check now that it is one of ours
+                pass
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.con = connect(self.path, False, wait_s)
+        try:
+            prepare_for_writing(self.con, self.path)
+        except BaseException:
+            self.con.close()
+            self.con = None
+            raise
+
+    @contextlib.contextmanager
+    def _reading(self) -> Iterator[duckdb.DuckDBPyConnection]:
+        if self.con is not None:
+            yield self.con
+            return
+        con = connect(self.path, True, self.wait_s)
+        try:
+            identify(con, self.path)
+            self.con = con
+            yield con
+        finally:
+            self.con = None
+            con.close()
 
     def close(self) -> None:
-        self.con.close()
+        if self.con is not None:
+            self.con.close()
+            self.con = None
 
     def __enter__(self) -> Store:
+        if self.read_only:
+            if self._depth == 0:
+                self._block = self._reading()
+                self._block.__enter__()
+            self._depth += 1
         return self
 
     def __exit__(self, *exc) -> None:
-        self.close()
+        if self.read_only:
+            self._depth -= 1
+            if self._depth == 0:
+                self._block.__exit__(None, None, None)
+        else:
+            self.close()
+
+    def _writer(self) -> duckdb.DuckDBPyConnection:
+        if self.read_only or self.con is None:
+            raise StoreError(f"{self.path}: opened read-only (or closed): cannot write")
+        return self.con
 
     # ------------------------------------------------------------------ writing
     def finished_run_ids(self) -> set[str]:
-        rows = self.con.execute("SELECT run_id FROM runs WHERE status = 'ok'").fetchall()
-        return {r[0] for r in rows}
+        rows = self.query("SELECT run_id FROM runs WHERE status = 'ok'")
+        return set(rows.run_id)
 
     def write_run(self, tables: Mapping[str, pa.Table]) -> None:
-        """Write one run's tables in one transaction (replacing a failed earlier attempt)."""
+        """Write one run's tables in one transaction (replacing a failed earlier attempt).
+        SIGINT and SIGTERM wait until the transaction is committed or rolled back."""
         run_ids = tables["runs"].column("run_id").to_pylist()
-        con = self.con
+        con = self._writer()
+        with deferred_signals():
+            self._transaction(con, lambda: self._insert(con, tables, run_ids))
+
+    @staticmethod
+    def _transaction(con: duckdb.DuckDBPyConnection, body) -> None:
         con.begin()
+        committed = False
         try:
-            earlier = con.execute(
-                "SELECT count(*) FROM runs WHERE run_id IN (SELECT unnest(?))", [run_ids]
-            ).fetchall()[0][0]
-            if earlier:
-                for table in self._run_tables():
-                    con.execute(f"DELETE FROM {table} WHERE run_id IN (SELECT unnest(?))",
-                                [run_ids])
-            for name, table in tables.items():
-                con.register("_incoming", table)
-                con.execute(f"INSERT INTO {name} BY NAME SELECT * FROM _incoming")
-                con.unregister("_incoming")
+            body()
             con.commit()
-        except BaseException:
-            con.rollback()
-            raise
+            committed = True
+        finally:
+            if not committed:
+                with contextlib.suppress(duckdb.Error):
+                    con.rollback()
 
-    def stale_run_ids(self, experiments: set[str], current: set[str],
-                      code_version: str) -> list[str]:
-        """Runs of these experiments that the current configurations no longer produce, or
-        that another version of the engine made."""
-        rows = self.con.execute(
-            "SELECT run_id, code_version FROM runs WHERE experiment IN (SELECT unnest(?))",
-            [sorted(experiments)],
-        ).fetchall()
-        return sorted(r for r, code in rows if r not in current or code != code_version)
-
-    def delete_runs(self, run_ids: list[str]) -> None:
-        """Remove runs from every table, in one transaction."""
-        con = self.con
-        con.begin()
-        try:
+    def _insert(self, con, tables: Mapping[str, pa.Table], run_ids: list[str]) -> None:
+        earlier = con.execute(
+            "SELECT count(*) FROM runs WHERE run_id IN (SELECT unnest(?))", [run_ids]
+        ).fetchall()[0][0]
+        if earlier:
             for table in self._run_tables():
                 con.execute(f"DELETE FROM {table} WHERE run_id IN (SELECT unnest(?))",
                             [run_ids])
-            con.commit()
-        except BaseException:
-            con.rollback()
-            raise
+        for name, table in tables.items():
+            con.register("_incoming", table)
+            try:
+                con.execute(f"INSERT INTO {name} BY NAME SELECT * FROM _incoming")
+            finally:
+                con.unregister("_incoming")
+
+    def stored_runs(self, experiments: set[str]) -> pd.DataFrame:
+        """run_id, experiment, seed, status, code_version, config_json of these experiments."""
+        with self._reading() as con:
+            have = _columns(con).get("runs", set())
+            code = "code_version" if "code_version" in have else "NULL AS code_version"
+            return con.execute(
+                f"SELECT run_id, experiment, seed, status, {code}, config_json FROM runs "
+                "WHERE experiment IN (SELECT unnest(?))", [sorted(experiments)]).df()
+
+    def delete_runs(self, run_ids: list[str]) -> None:
+        """Remove runs from every table, in one transaction."""
+        con = self._writer()
+
+        def body():
+            for table in self._run_tables():
+                con.execute(f"DELETE FROM {table} WHERE run_id IN (SELECT unnest(?))",
+                            [run_ids])
+
+        with deferred_signals():
+            self._transaction(con, body)
+
+    def record_progress(self, row: Mapping[str, Any]) -> None:
+        """Insert or update one sweep's row of ``sweep_progress`` (its own transaction)."""
+        con = self._writer()
+        values = {**row, "updated_at": _now()}
+        columns = ", ".join(values)
+        marks = ", ".join("?" for _ in values)
+        updates = ", ".join(f"{k} = excluded.{k}" for k in values if k != "sweep_id")
+        with deferred_signals():
+            con.execute(f"INSERT INTO sweep_progress ({columns}) VALUES ({marks}) "
+                        f"ON CONFLICT (sweep_id) DO UPDATE SET {updates}", list(values.values()))
 
     def _run_tables(self) -> list[str]:
-        return [r[0] for r in self.con.execute(
-            "SELECT table_name FROM duckdb_columns() WHERE column_name = 'run_id'"
+        return [r[0] for r in self._writer().execute(
+            "SELECT DISTINCT table_name FROM duckdb_columns() WHERE column_name = 'run_id' "
+            "AND database_name = current_database() AND schema_name = 'main'"
         ).fetchall()]
 
     # ------------------------------------------------------------------ reading
     def query(self, sql: str, params: Mapping[str, Any] | list | None = None) -> pd.DataFrame:
-        return self.con.execute(sql, params or []).df()
+        with self._reading() as con:
+            return con.execute(sql, params or []).df()
 
 
 def read_sql_file(name: str) -> str:
-    """A query of the project's sql/ folder, by file name."""
+    """A query by file name: a file of the working folder, else one of the packaged
+    ``sql/`` queries."""
     path = Path(name)
-    if not path.is_file():
-        path = SQL_DIR / name
-    if not path.is_file():
-        raise StoreError(f"{name}: no such SQL file (looked in the working folder and {SQL_DIR})")
-    return path.read_text()
+    if path.is_file():
+        try:
+            return path.read_text(encoding="utf-8")
+        except (UnicodeDecodeError, OSError) as exc:
+            raise StoreError(f"{name}: cannot read the SQL file: {exc}") from None
+    packaged = sql_files() / Path(name).name
+    if Path(name).name == name and packaged.is_file():
+        return packaged.read_text(encoding="utf-8")
+    known = sorted(p.name for p in sql_files().iterdir() if p.name.endswith(".sql"))
+    raise StoreError(f"{name}: no such SQL file (looked in the working folder and the "
+                     f"packaged queries: {', '.join(known)})")

@@ -54,7 +54,8 @@ def test_a_run_is_written_whole_or_not_at_all(tmp_path):
         assert store.finished_run_ids() == {result.run_id}
 
 
-def test_a_second_writer_gets_a_clear_error(tmp_path):
+def test_a_second_writer_gets_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("ABM_BUSY_WAIT_S", "1")  # how long a connection waits for the holder
     db = tmp_path / "busy.duckdb"
     holder = subprocess.Popen(
         [sys.executable, "-c",
@@ -64,8 +65,12 @@ def test_a_second_writer_gets_a_clear_error(tmp_path):
     )
     try:
         assert holder.stdout.readline().strip() == "ready"
-        with pytest.raises(StoreBusyError, match="in use by another process"):
+        started = time.monotonic()
+        with pytest.raises(StoreBusyError, match="in use by another process.*after waiting 1 s"):
             Store(db)
+        assert 0.9 < time.monotonic() - started < 5
+        with pytest.raises(StoreBusyError, match="in use by another process"):
+            Store(db, read_only=True).query("SELECT 1")
         code = cli.main(["run", "configs/demo.yaml", "--db", str(db), "--quiet",
                          "--seeds", "1", "--set", "t_max=300"])
         assert code == 2
@@ -79,10 +84,13 @@ def test_a_second_writer_gets_a_clear_error(tmp_path):
 
 def test_an_older_file_gains_the_new_columns(tmp_path):
     db = tmp_path / "old.duckdb"
-    con = duckdb.connect(str(db))
+    con = duckdb.connect(str(db))  # a legacy project file: its runs table identifies it
+    con.execute("CREATE TABLE runs (run_id VARCHAR, experiment VARCHAR, seed BIGINT, "
+                "status VARCHAR, config_json VARCHAR)")
     con.execute("CREATE TABLE snapshots (run_id VARCHAR, t DOUBLE)")
     con.close()
     with Store(db) as store:
         cols = set(store.query("SELECT column_name FROM duckdb_columns() "
                                "WHERE table_name = 'snapshots'").column_name)
+        assert store.query("SELECT version FROM abm_schema").version.tolist() == [2]
     assert {"n_a", "n_b", "n_u"} <= cols
