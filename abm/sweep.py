@@ -5,18 +5,35 @@ the database already holds and resumes what is missing. Workers (a local process
 with the ``spawn`` start method, or Dask distributed) return columnar records; only this
 driver writes to DuckDB, one transaction per run. A run that raises is recorded as
 failed, with its error, and does not stop the sweep.
+
+The driver holds the database file only while it commits: it opens the file, writes the
+finished runs that are waiting (each in its own transaction) and the sweep's progress
+row, and closes it, so that ``abm query``, ``abm summary`` and notebooks can read the file
+between commits. Runs that finish while a reader holds the file wait in memory and are
+written at the next opening (retried with backoff). A lock file beside the database
+(``DB.lock``) keeps a second sweep off the same file.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
+import contextlib
+import ctypes
+import json
 import multiprocessing
+import os
+import queue
+import re
+import signal
+import socket
 import sys
+import threading
 import time
 import traceback
-from collections.abc import Callable, Iterable, Iterator
+import uuid
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pyarrow as pa
 
@@ -24,6 +41,14 @@ from abm import CODE_VERSION
 from abm.config import RunSpec
 from abm.records import runs_table
 from abm.simulation import run
+
+FINAL_WAIT_S = float(os.environ.get("ABM_FINAL_WAIT_S", "600"))
+DASK_TIMEOUT_S = 10.0
+DASK_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)(:\d{1,5})?$")
+
+
+class ExecutorError(RuntimeError):
+    """The workers cannot be had as asked (one line, for the command line)."""
 
 
 def simulate(spec: RunSpec) -> dict[str, pa.Table]:
@@ -50,40 +75,130 @@ def failed_row(spec: RunSpec, exc: BaseException) -> dict:
 
 
 # ---------------------------------------------------------------------------------------
-# executors: one call, results in completion order, for every backend
+# workers die with their driver
+# ---------------------------------------------------------------------------------------
+def die_with_parent(parent: int, poll_s: float = 0.5) -> None:
+    """Make this process exit when ``parent`` dies (even by SIGKILL): PR_SET_PDEATHSIG on
+    Linux, and everywhere a daemon thread that watches ``os.getppid()``."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            time.sleep(poll_s)
+
+    if os.getppid() != parent:
+        os._exit(1)
+    threading.Thread(target=watch, name="abm-parent-watch", daemon=True).start()
+
+
+def _worker_init(parent: int) -> None:
+    """Pool initializer: Ctrl-C is the driver's to handle; exit when the driver dies."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent)
+
+
+# ---------------------------------------------------------------------------------------
+# executors: submit everything, then take results in completion order
 # ---------------------------------------------------------------------------------------
 class InlineExecutor:
     """Runs each spec in this process, one after the other (``--workers 1``)."""
 
-    def map_unordered(self, fn: Callable, items: list) -> Iterator:
-        return (fn(item) for item in items)
+    def submit_all(self, fn: Callable, items: list) -> None:
+        self._items = iter(items)
+        self._fn = fn
 
-    def close(self) -> None:
+    def next_result(self, timeout: float | None = None) -> Any:
+        return self._fn(next(self._items))
+
+    def close(self, kill: bool = False) -> None:
         pass
 
 
-class PoolExecutor:
+class _QueueExecutor:
+    """Futures report into a queue as they finish."""
+
+    def _collect(self, futures: list) -> None:
+        self._done: queue.Queue = queue.Queue()
+        for future in futures:
+            future.add_done_callback(self._done.put)
+
+    def next_result(self, timeout: float | None = None) -> Any:
+        """The next finished result, or None when none finished within ``timeout``."""
+        try:
+            future = self._done.get(timeout=timeout)
+        except queue.Empty:
+            return None
+        return future.result()
+
+
+class PoolExecutor(_QueueExecutor):
     """A local process pool; workers are spawned (DuckDB is not fork-safe)."""
 
     def __init__(self, workers: int) -> None:
+        import concurrent.futures as cf
+
         self.pool = cf.ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context("spawn")
+            max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+            initializer=_worker_init, initargs=(os.getpid(),),
         )
 
-    def map_unordered(self, fn: Callable, items: list) -> Iterator:
-        futures = [self.pool.submit(fn, item) for item in items]
-        return (f.result() for f in cf.as_completed(futures))
+    def submit_all(self, fn: Callable, items: list) -> None:
+        self._collect([self.pool.submit(fn, item) for item in items])
 
-    def close(self) -> None:
-        self.pool.shutdown(wait=False, cancel_futures=True)
+    def close(self, kill: bool = False) -> None:
+        if kill:  # do not wait for runs in progress
+            for process in list((getattr(self.pool, "_processes", None) or {}).values()):
+                with contextlib.suppress(Exception):
+                    process.terminate()
+        self.pool.shutdown(wait=not kill, cancel_futures=True)
 
 
-class DaskExecutor:
+def check_dask_address(address: str) -> str:
+    """``local`` or ``tcp://HOST[:PORT]`` / ``tls://HOST[:PORT]``, else ExecutorError."""
+    if address == "local" or DASK_ADDRESS.match(address):
+        if not address.startswith("local"):
+            port = address.rsplit(":", 1)[-1]
+            if port.isdigit() and not 0 < int(port) < 65536:
+                raise ExecutorError(f"--dask: port {port} out of range 1..65535")
+        return address
+    raise ExecutorError(f"--dask: expected 'local', tcp://HOST:PORT or tls://HOST:PORT, "
+                        f"got {address!r}")
+
+
+def dask_security(address: str):
+    """The ``distributed.security.Security`` of Dask's own configuration (the
+    ``distributed.comm.tls.*`` keys, or DASK_DISTRIBUTED__COMM__TLS__* variables) for a
+    ``tls://`` address; None otherwise."""
+    if not address.startswith("tls://"):
+        return None
+    from distributed.security import Security
+
+    security = Security()
+    missing = [key for key, value in (("ca-file", security.tls_ca_file),
+                                      ("client.cert", security.tls_client_cert))
+               if not value]
+    if missing:
+        raise ExecutorError(
+            f"--dask {address}: TLS needs Dask's certificates: set distributed.comm.tls."
+            f"{', distributed.comm.tls.'.join(missing)} (and client.key) in the Dask config "
+            "or as DASK_DISTRIBUTED__COMM__TLS__CA_FILE, ..._CLIENT__CERT, ..._CLIENT__KEY")
+    return security
+
+
+class DaskExecutor(_QueueExecutor):
     """Dask distributed: a scheduler address, or ``local`` for a LocalCluster."""
 
-    def __init__(self, address: str, workers: int) -> None:
+    def __init__(self, address: str, workers: int, timeout: float = DASK_TIMEOUT_S) -> None:
+        import logging
+
         from dask.distributed import Client, LocalCluster
 
+        check_dask_address(address)
         self.cluster = None
         if address == "local":
             self.cluster = LocalCluster(
@@ -91,27 +206,86 @@ class DaskExecutor:
                 dashboard_address=None, silence_logs=40,
             )
             self.client = Client(self.cluster)
-        else:
-            self.client = Client(address)
+            return
+        security = dask_security(address)
+        quiet = logging.getLogger("distributed")
+        level = quiet.level
+        quiet.setLevel(logging.CRITICAL)  # its retries would print several lines
+        try:
+            self.client = Client(address, timeout=timeout, security=security)
+        except (OSError, TimeoutError) as exc:
+            raise ExecutorError(
+                f"--dask {address}: no Dask scheduler answered within {timeout:g} s "
+                f"({type(exc).__name__}); nothing was written (wait longer with "
+                "--dask-timeout or ABM_DASK_TIMEOUT)") from None
+        finally:
+            quiet.setLevel(level)
 
-    def map_unordered(self, fn: Callable, items: list) -> Iterator:
-        from dask.distributed import as_completed
+    def submit_all(self, fn: Callable, items: list) -> None:
+        self._collect([self.client.submit(fn, item, pure=False) for item in items])
 
-        futures = [self.client.submit(fn, item, pure=False) for item in items]
-        return (f.result() for f in as_completed(futures))
-
-    def close(self) -> None:
-        self.client.close()
+    def close(self, kill: bool = False) -> None:
+        with contextlib.suppress(Exception):
+            self.client.close()
         if self.cluster is not None:
-            self.cluster.close()
+            with contextlib.suppress(Exception):
+                self.cluster.close()
 
 
-def make_executor(workers: int = 1, dask: str | None = None):
+def make_executor(workers: int = 1, dask: str | None = None,
+                  dask_timeout: float = DASK_TIMEOUT_S):
     if dask:
-        return DaskExecutor(dask, max(workers, 1))
+        return DaskExecutor(dask, max(workers, 1), dask_timeout)
     if workers <= 1:
         return InlineExecutor()
     return PoolExecutor(workers)
+
+
+# ---------------------------------------------------------------------------------------
+# one sweep per database at a time
+# ---------------------------------------------------------------------------------------
+class SweepLock:
+    """An exclusive lock file ``DB.lock`` held for a whole sweep (released by the kernel if
+    the process dies); removed when the sweep ends."""
+
+    def __init__(self, db: Path) -> None:
+        self.path = db.with_name(db.name + ".lock")
+        self.fd: int | None = None
+
+    def __enter__(self) -> SweepLock:
+        from abm.store import StoreBusyError
+
+        try:
+            import fcntl
+        except ImportError:  # no advisory locks here: the DuckDB lock still protects the file
+            return self
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                holder = os.read(fd, 64).decode(errors="replace").strip()
+                os.close(fd)
+                who = f" (a sweep, process {holder})" if holder.isdigit() else " (a sweep)"
+                raise StoreBusyError(
+                    f"{self.path.with_suffix('')}: the database is in use by another "
+                    f"process{who}; wait for it to finish or use another --db") from None
+            # the file may have been removed by the sweep that held it: lock the current one
+            if os.path.exists(self.path) and os.stat(self.path).st_ino == os.fstat(fd).st_ino:
+                break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        self.fd = fd
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.fd is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(self.path)
+            os.close(self.fd)
+            self.fd = None
 
 
 # ---------------------------------------------------------------------------------------
@@ -126,52 +300,228 @@ class SweepReport:
     failed: int = 0
     wall_s: float = 0.0
     interrupted: bool = False
-    stale: int = 0
+    stale_config: int = 0  # runs of these experiments made with other configurations
+    stale_engine: int = 0  # ... made by another version of the engine
     replaced: bool = False
+    duplicates: int = 0
+    sweep_id: str = ""
+
+    @property
+    def stale(self) -> int:
+        return self.stale_config + self.stale_engine
+
+
+def _condition_key(config: dict) -> str:
+    return json.dumps(config, sort_keys=True, separators=(",", ":"))
+
+
+@dataclass
+class Plan:
+    """What a sweep would do, from a read-only look at the database."""
+
+    specs: list[RunSpec]
+    todo: list[RunSpec]
+    finished: set[str]
+    stale_config: list[str]
+    stale_engine: list[str]
+    duplicates: int
+
+    @property
+    def stale(self) -> list[str]:
+        return sorted(self.stale_config + self.stale_engine)
+
+
+def unique_specs(specs: Iterable[RunSpec]) -> tuple[list[RunSpec], int]:
+    """Specs in order without repeated run ids, and how many repeats were dropped."""
+    seen: set[str] = set()
+    out, dropped = [], 0
+    for spec in specs:
+        if spec.run_id in seen:
+            dropped += 1
+            continue
+        seen.add(spec.run_id)
+        out.append(spec)
+    return out, dropped
+
+
+def plan(specs: Iterable[RunSpec], db: str | Path, replace: bool = False, store=None) -> Plan:
+    """Which specs the database lacks, and which stored runs of the same experiments are
+    stale: a stored run is stale when its configuration (the seed aside) is none of the
+    current conditions of its experiment, or another version of the engine made it. A run
+    of a current condition with a seed outside this invocation's seeds is not stale."""
+    from abm.store import Store
+
+    unique, duplicates = unique_specs(specs)
+    db = Path(db)
+    if store is None and not db.exists():
+        return Plan(unique, unique, set(), [], [], duplicates)
+    conditions: dict[str, set[str]] = {}
+    for spec in unique:
+        conditions.setdefault(spec.experiment, set()).add(_condition_key(spec.config.to_dict()))
+    if store is not None:
+        stored = store.stored_runs(set(conditions))
+    else:
+        with Store(db, read_only=True) as reader:
+            stored = reader.stored_runs(set(conditions))
+    stale_config, stale_engine = [], []
+    for row in stored.itertuples(index=False):
+        if row.code_version != CODE_VERSION:
+            stale_engine.append(row.run_id)
+            continue
+        try:
+            key = _condition_key(json.loads(row.config_json))
+        except (TypeError, ValueError):
+            key = None
+        if key not in conditions[row.experiment]:
+            stale_config.append(row.run_id)
+    finished = set(stored.run_id[stored.status == "ok"])
+    if replace:
+        finished -= set(stale_config) | set(stale_engine)
+    todo = [s for s in unique if s.run_id not in finished]
+    return Plan(unique, todo, finished, sorted(stale_config), sorted(stale_engine), duplicates)
+
+
+class _Writer:
+    """Writes finished runs: opens the file, commits what is pending, closes it."""
+
+    def __init__(self, db: Path, report: SweepReport, label: str, bar) -> None:
+        self.db, self.report, self.label, self.bar = db, report, label, bar
+        self.pending: list[dict[str, pa.Table]] = []
+        self.next_try = 0.0
+        self.delay = 0.02
+        self.started = datetime_now()
+        self.status = "running"
+
+    def progress_row(self) -> dict:
+        r = self.report
+        return {"sweep_id": r.sweep_id, "label": self.label, "total": r.total,
+                "skipped": r.skipped, "done": r.done, "failed": r.failed,
+                "status": self.status, "pid": os.getpid(), "host": socket.gethostname(),
+                "started_at": self.started}
+
+    def flush(self, wait_s: float = 0.25, force: bool = False, final: bool = False) -> bool:
+        """Write the pending runs if the file can be had within ``wait_s``; False if a
+        reader holds it (they stay pending, retried after a backoff). ``final``: raise
+        StoreBusyError instead."""
+        from abm.store import Store, StoreBusyError, deferred_signals
+
+        if not self.pending and not force:
+            return True
+        try:
+            store = Store(self.db, wait_s=wait_s)
+        except StoreBusyError:
+            if final:
+                raise
+            self.next_try = time.monotonic() + self.delay
+            self.delay = min(self.delay * 2, 1.0)
+            return False
+        self.delay = 0.02
+        try:
+            with deferred_signals():  # KeyboardInterrupt only once everything is consistent
+                while self.pending:
+                    tables = self.pending[0]
+                    store.write_run(tables)
+                    self.pending.pop(0)
+                    if tables["runs"].column("status")[0].as_py() == "ok":
+                        self.report.done += 1
+                    else:
+                        self.report.failed += 1
+                    self.bar.set_postfix(failed=self.report.failed, refresh=False)
+                    self.bar.update(1)
+                store.record_progress(self.progress_row())
+        finally:
+            store.close()
+        return True
+
+
+def datetime_now():
+    from datetime import UTC, datetime
+
+    return datetime.now(UTC).replace(tzinfo=None)
 
 
 def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str | None = None,
-          progress: bool = True, desc: str = "runs", replace: bool = False) -> SweepReport:
+          progress: bool = True, desc: str = "runs", replace: bool = False,
+          dask_timeout: float = DASK_TIMEOUT_S) -> SweepReport:
     """Run every spec not yet finished in ``db``; write each result as it arrives.
 
-    Runs of the same experiments that the current configurations no longer produce (the
-    config file changed), or that another version of the engine made, are kept and counted
-    as ``stale`` (a finished run is never simulated twice), or deleted and simulated anew
-    with ``replace``.
+    Stored runs of the same experiments that are stale (see ``plan``) are kept and
+    counted (a finished run is never simulated twice), or with ``replace`` deleted and
+    simulated anew. Nothing is created before the workers are ready (a Dask scheduler that
+    does not answer leaves no file behind).
     """
     from tqdm import tqdm  # the driver's imports: workers never load DuckDB or pandas
 
-    from abm.store import Store
+    from abm.store import Store, StoreBusyError
 
-    specs = list(specs)
+    db = Path(db)
     started = time.perf_counter()
-    with Store(db) as store:
-        stale = store.stale_run_ids({s.experiment for s in specs}, {s.run_id for s in specs},
-                                    CODE_VERSION)
-        if stale and replace:
-            store.delete_runs(stale)
-        finished = store.finished_run_ids()
-        todo = [s for s in specs if s.run_id not in finished]
-        report = SweepReport(Path(db), len(specs), len(specs) - len(todo), stale=len(stale),
-                             replaced=replace and bool(stale))
-        if not todo:
-            return report
-        executor = make_executor(workers, dask)
-        bar = tqdm(total=len(todo), desc=desc, unit="run", disable=not progress,
-                   file=sys.stderr, dynamic_ncols=True)
-        try:
-            for tables in executor.map_unordered(simulate, todo):
-                store.write_run(tables)
-                if tables["runs"].column("status")[0].as_py() == "ok":
-                    report.done += 1
-                else:
-                    report.failed += 1
-                bar.set_postfix(failed=report.failed, refresh=False)
-                bar.update(1)
-        except KeyboardInterrupt:
-            report.interrupted = True
-        finally:
-            bar.close()
-            executor.close()
-        report.wall_s = time.perf_counter() - started
+    first = plan(specs, db, replace)
+    report = SweepReport(db, len(first.specs), len(first.specs) - len(first.todo),
+                         stale_config=len(first.stale_config),
+                         stale_engine=len(first.stale_engine),
+                         replaced=replace and bool(first.stale), duplicates=first.duplicates,
+                         sweep_id=uuid.uuid4().hex[:12])
+    if not first.todo and not report.replaced:
         return report
+    executor = make_executor(workers, dask, dask_timeout)
+    if dask and dask.startswith("tcp://"):
+        print(f"abm: warning: {dask}: the traffic to the Dask scheduler and its workers is "
+              "neither encrypted nor authenticated (use tls:// with Dask's TLS configuration)",
+              file=sys.stderr)
+    bar = None
+    try:
+        with SweepLock(db):
+            with Store(db) as store:  # the plan again, under the lock, then the deletions
+                now = plan(first.specs, db, replace, store=store)
+                if replace and now.stale:
+                    store.delete_runs(now.stale)
+            todo = now.todo
+            report.skipped = len(now.specs) - len(todo)
+            report.stale_config, report.stale_engine = len(now.stale_config), len(
+                now.stale_engine)
+            bar = tqdm(total=len(todo), desc=desc, unit="run", disable=not progress,
+                       file=sys.stderr, dynamic_ncols=True)
+            writer = _Writer(db, report, desc, bar)
+            writer.flush(wait_s=FINAL_WAIT_S, force=True, final=True)  # the progress row
+            received = 0
+            try:
+                if todo:
+                    executor.submit_all(simulate, todo)
+                while received < len(todo):
+                    timeout = (None if not writer.pending
+                               else max(0.0, writer.next_try - time.monotonic()))
+                    tables = executor.next_result(timeout)
+                    if tables is not None:
+                        writer.pending.append(tables)
+                        received += 1
+                    if writer.pending and time.monotonic() >= writer.next_try:
+                        writer.flush()
+                writer.status = "done"
+            except KeyboardInterrupt:
+                report.interrupted = True
+                writer.status = "interrupted"
+                executor.close(kill=True)
+            except Exception as exc:
+                import duckdb
+
+                if not isinstance(exc, duckdb.InterruptException):
+                    raise
+                report.interrupted = True  # DuckDB's own name for Ctrl-C
+                writer.status = "interrupted"
+                executor.close(kill=True)
+            # the finished runs still waiting, and the final progress row
+            try:
+                writer.flush(wait_s=FINAL_WAIT_S if not report.interrupted else 5.0,
+                             force=True, final=True)
+            except KeyboardInterrupt:
+                report.interrupted = True
+            except StoreBusyError:
+                if not report.interrupted:
+                    raise  # after Ctrl-C, runs a reader kept out are simulated on resume
+    finally:
+        if bar is not None:
+            bar.close()
+        executor.close(kill=report.interrupted)
+    report.wall_s = time.perf_counter() - started
+    return report
