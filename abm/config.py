@@ -2,14 +2,17 @@
 
 Defaults live once, in ``configs/defaults.yaml``; this module knows each key's type and
 allowed values, never its default. An experiment file overrides a few keys and may
-declare a ``grid`` (lists of values to sweep) and ``seeds``.
+declare a ``grid`` (lists of values to sweep) and ``seeds``. The ``configs/`` folder is
+package data (``abm.configs``): a packaged experiment can be named instead of a path.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import difflib
 import hashlib
+import importlib.resources
 import itertools
 import json
 import math
@@ -17,13 +20,30 @@ import os
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from importlib.resources.abc import Traversable
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-DEFAULTS_PATH = Path(os.environ.get("ABM_DEFAULTS", REPO_ROOT / "configs" / "defaults.yaml"))
+
+def config_files() -> Traversable:
+    """The packaged configurations (``configs/`` in the repository, ``abm.configs``
+    installed)."""
+    return importlib.resources.files("abm.configs")
+
+
+DEFAULTS_PATH: Traversable = (Path(os.environ["ABM_DEFAULTS"]) if os.environ.get("ABM_DEFAULTS")
+                              else config_files() / "defaults.yaml")
+
+# Limits past which a run would never finish in reasonable time or memory.
+MAX_T_MAX = 1e6          # simulated seconds of one run (the paper's longest: 40000)
+MAX_SNAPSHOTS = 1e6      # snapshot rows of one run: t_max / snapshot_every_s
+MAX_STEPS = 1e8          # control steps of one run: t_max / tau_c
+MAX_RUNS = 1_000_000     # runs of one experiment: conditions x seeds
+MAX_SEED = 2**63 - 1     # seeds are stored as BIGINT
+NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
+NAME_RULE = "letters, digits, '_', '.' and '-', not starting with '.', at most 100 characters"
 
 
 class ConfigError(ValueError):
@@ -111,6 +131,14 @@ def _open_interval(low: float, high: float, high_closed: bool = False):
     return check
 
 
+def _bounded_time(key: str, value: Any) -> float:
+    allowed = f"a number in (0, {MAX_T_MAX:g}] (seconds)"
+    x = _as_float(key, value, allowed)
+    if not 0 < x <= MAX_T_MAX:
+        raise ConfigError(f"{key}: expected {allowed}, got {value!r}")
+    return x
+
+
 def _key(check, doc: str):
     return field(metadata={"check": check, "doc": doc})
 
@@ -133,7 +161,7 @@ class Config:
     tau_c: float = _key(_positive, "control step (s)")
     start_square: float = _key(_nonnegative, "side of the starting square around the nest (m)")
     # time
-    t_max: float = _key(_positive, "end of a run (s)")
+    t_max: float = _key(_bounded_time, "end of a run (s)")
     t_warmup: float = _key(_nonnegative, "blind warm-up walk (s)")
     # exploration
     crw_rho: float = _key(_open_interval(-1.0, 1.0), "wrapped Cauchy concentration rho")
@@ -189,7 +217,9 @@ KEY_DOCS: dict[str, str] = {f.name: f.metadata["doc"] for f in dataclasses.field
 _CHECKS = {f.name: f.metadata["check"] for f in dataclasses.fields(Config)}
 
 
-def _unknown_key(key: str) -> ConfigError:
+def _unknown_key(key: Any) -> ConfigError:
+    if not isinstance(key, str):
+        return ConfigError(f"{key!r}: expected a key name (a string), got {type(key).__name__}")
     close = difflib.get_close_matches(key, CONFIG_KEYS, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     return ConfigError(f"{key}: unknown key{hint} (allowed keys: those of configs/defaults.yaml)")
@@ -208,10 +238,30 @@ def _check_consistency(values: Mapping[str, Any]) -> None:
             f"locked_p: expected an integer in [0, n_robots={values['n_robots']}], "
             f"got {values['locked_p']!r}"
         )
-    if values["t_warmup"] > values["t_max"]:
+    t_max = values["t_max"]
+    if values["t_warmup"] > t_max:
         raise ConfigError(
-            f"t_warmup: expected a time <= t_max={values['t_max']:g}, got {values['t_warmup']!r}"
+            f"t_warmup: expected a time <= t_max={t_max:g}, got {values['t_warmup']!r}"
         )
+    if values["tau_c"] > t_max:
+        raise ConfigError(
+            f"tau_c: expected a control step <= t_max={t_max:g}, got {values['tau_c']!r}")
+    if t_max / values["tau_c"] > MAX_STEPS:
+        raise ConfigError(
+            f"tau_c: t_max / tau_c = {t_max / values['tau_c']:.3g} control steps per run, at "
+            f"most {MAX_STEPS:g}: expected tau_c >= {t_max / MAX_STEPS:g}, "
+            f"got {values['tau_c']!r}")
+    if t_max / values["snapshot_every_s"] > MAX_SNAPSHOTS:
+        raise ConfigError(
+            f"snapshot_every_s: t_max / snapshot_every_s = "
+            f"{t_max / values['snapshot_every_s']:.3g} snapshots per run, at most "
+            f"{MAX_SNAPSHOTS:g}: expected snapshot_every_s >= {t_max / MAX_SNAPSHOTS:g}, "
+            f"got {values['snapshot_every_s']!r}")
+    if 2 * values["area_radius"] >= values["source_distance"]:
+        raise ConfigError(
+            f"area_radius: expected a radius < source_distance / 2 = "
+            f"{values['source_distance'] / 2:g} (nest and sources must not overlap), "
+            f"got {values['area_radius']!r}")
 
 
 def make_config(values: Mapping[str, Any]) -> Config:
@@ -224,25 +274,68 @@ def make_config(values: Mapping[str, Any]) -> Config:
     return Config(**checked)
 
 
-def _read_yaml(path: Path) -> dict[str, Any]:
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, except that a key given twice in one mapping is an error."""
+
+
+def _construct_unique_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False):
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            continue
+        key = loader.construct_object(key_node, deep=True)
+        try:
+            first = seen.get(key)
+        except TypeError:  # a list or mapping as a key
+            raise yaml.constructor.ConstructorError(
+                None, None, f"a key must be a name, got {key!r}", key_node.start_mark) from None
+        if first is not None:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r} (first given on line {first})",
+                key_node.start_mark)
+        seen[key] = key_node.start_mark.line + 1
+    return yaml.SafeLoader.construct_mapping(loader, node, deep)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                              _construct_unique_mapping)
+
+
+def _read_yaml(path: Path | Traversable) -> dict[str, Any]:
     if not path.is_file():
         raise ConfigError(f"{path}: no such config file")
     try:
-        data = yaml.safe_load(path.read_text())
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the config file: {exc.strerror}") from None
+    if b"\0" in raw:
+        raise ConfigError(f"{path}: not a text file (it holds NUL bytes): expected a YAML file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (invalid byte at offset {exc.start}): "
+                          "expected a YAML file in UTF-8") from None
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a safe loader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        problem = getattr(exc, "problem", None) or (str(exc).splitlines() or ["error"])[0]
         raise ConfigError(f"{path}: malformed YAML{where}: {problem}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: malformed YAML: nested too deeply") from None
     if data is None:
         return {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping of keys to values at top level")
+    for key in data:
+        if not isinstance(key, str):
+            raise ConfigError(f"{path}: {key!r}: expected a key name (a string)")
     return data
 
 
-def load_defaults(path: Path = DEFAULTS_PATH) -> dict[str, Any]:
-    data = _read_yaml(Path(path))
+def load_defaults(path: Path | Traversable = DEFAULTS_PATH) -> dict[str, Any]:
+    data = _read_yaml(path)
     for key in data:
         if key not in _CHECKS:
             raise _unknown_key(key)
@@ -261,28 +354,35 @@ META_KEYS = ("experiment", "description", "seeds", "grid")
 
 def parse_seeds(value: Any, key: str = "seeds") -> tuple[int, ...]:
     """Seeds as ``N`` (0..N-1), ``"A:B"`` (A..B-1) or a list of integers."""
-    allowed = "an integer N (seeds 0..N-1), 'A:B' (seeds A..B-1) or a list of integers >= 0"
+    allowed = ("an integer N (seeds 0..N-1), 'A:B' (seeds A..B-1) or a list of distinct "
+               f"integers in [0, 2^63), at most {MAX_RUNS} seeds")
     if isinstance(value, bool):
         raise ConfigError(f"{key}: expected {allowed}, got {value!r}")
     if isinstance(value, str) and value.strip().isdigit():
         value = int(value)
     if isinstance(value, str) and value.strip().startswith("["):
         try:
-            value = yaml.safe_load(value)
-        except yaml.YAMLError:
+            value = json.loads(value)
+        except ValueError:
             raise ConfigError(f"{key}: expected {allowed}, got {value!r}") from None
     if isinstance(value, int) and not isinstance(value, bool):
-        if value < 1:
+        if not 1 <= value <= MAX_RUNS:
             raise ConfigError(f"{key}: expected {allowed}, got {value!r}")
         return tuple(range(value))
     if isinstance(value, str):
         m = re.fullmatch(r"\s*(\d+)\s*:\s*(\d+)\s*", value)
-        if not m or int(m.group(1)) >= int(m.group(2)):
+        if (not m or int(m.group(1)) >= int(m.group(2)) or int(m.group(2)) > MAX_SEED + 1
+                or int(m.group(2)) - int(m.group(1)) > MAX_RUNS):
             raise ConfigError(f"{key}: expected {allowed}, got {value!r}")
         return tuple(range(int(m.group(1)), int(m.group(2))))
-    if isinstance(value, list) and value and all(
-        isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in value
+    if isinstance(value, list) and 0 < len(value) <= MAX_RUNS and all(
+        isinstance(s, int) and not isinstance(s, bool) and 0 <= s <= MAX_SEED for s in value
     ):
+        seen: set[int] = set()
+        for s in value:
+            if s in seen:
+                raise ConfigError(f"{key}: seed {s} is listed twice; each seed once")
+            seen.add(s)
         return tuple(value)
     raise ConfigError(f"{key}: expected {allowed}, got {value!r}")
 
@@ -338,17 +438,61 @@ class Experiment:
         ]
 
 
+_JSON_NUMBER = re.compile(r"-?(0|[1-9]\d*)(\.\d+)?([eE][+-]?\d+)?")
+
+
+def parse_value(raw: str, what: str, bare_lists: bool = False) -> Any:
+    """A command-line value, read strictly: a JSON number, list, "string", true, false or
+    null; anything else is the text itself (so 0012 stays '0012' and no stays 'no'). A
+    value that starts like a list but is not one is an error. With ``bare_lists``, a list
+    may also hold bare words: [classic, spatial]."""
+    text = raw.strip()
+    if text in ("true", "false", "null"):
+        return json.loads(text)
+    if _JSON_NUMBER.fullmatch(text):
+        number = json.loads(text)
+        return number if math.isfinite(number) else raw
+    if text.startswith('"'):
+        with contextlib.suppress(ValueError):
+            value = json.loads(text)
+            if isinstance(value, str):
+                return value
+    if text.startswith("["):
+        try:
+            return json.loads(text)
+        except (ValueError, RecursionError):
+            if bare_lists and text.endswith("]") and "[" not in text[1:-1]:
+                inner = text[1:-1].strip()
+                return [parse_value(p, what) for p in inner.split(",")] if inner else []
+            raise ConfigError(f"{what}: {raw!r} starts like a list but is not a valid JSON "
+                              "list, e.g. [0.7, 0.1]") from None
+    return raw
+
+
 def parse_override(text: str) -> tuple[str, Any]:
-    """``key=value`` from the command line; the value is read as YAML (0.5, true, [1, 2])."""
+    """``key=value`` from the command line, read by ``parse_value`` (0.5, true, [1, 2],
+    classic, [classic, spatial])."""
     if "=" not in text:
         raise ConfigError(f"--set {text}: expected key=value")
     key, raw = text.split("=", 1)
     key = key.strip()
-    try:
-        value = yaml.safe_load(raw) if raw.strip() else None
-    except yaml.YAMLError:
-        raise ConfigError(f"--set {key}: cannot read value {raw!r}") from None
-    return key, value
+    return key, parse_value(raw, f"--set {key}", bare_lists=True) if raw.strip() else None
+
+
+def check_name(value: Any, key: str = "experiment") -> str:
+    """An experiment name, safe as a file name: letters, digits, _ . - (no leading dot)."""
+    if not isinstance(value, str) or not NAME_RE.fullmatch(value):
+        raise ConfigError(f"{key}: expected a name of {NAME_RULE}, got {value!r}")
+    return value
+
+
+def _grid_values(key: str, options: list, where: str) -> tuple[Any, ...]:
+    values = tuple(check_value(key, o) for o in options)
+    for i, v in enumerate(values):
+        if v in values[:i]:
+            raise ConfigError(f"{where}: the value {options[i]!r} is listed twice; each value "
+                              "once (a duplicate would simulate the same runs twice)")
+    return values
 
 
 def build_experiment(
@@ -360,8 +504,15 @@ def build_experiment(
 ) -> Experiment:
     """Resolve an experiment mapping (as read from YAML) against the defaults."""
     values = dict(load_defaults() if defaults is None else defaults)
+    name = check_name(data["experiment"]) if "experiment" in data else check_name(
+        name, "experiment (from the file name; or give experiment: NAME)")
+    description = data.get("description")
+    if description is not None and not isinstance(description, str):
+        raise ConfigError(f"description: expected a text, got {description!r}")
     grid: dict[str, tuple[Any, ...]] = {}
-    raw_grid = data.get("grid") or {}
+    raw_grid = data.get("grid")
+    if raw_grid is None:
+        raw_grid = {}
     if not isinstance(raw_grid, dict):
         raise ConfigError("grid: expected a mapping of keys to lists of values")
     for key, options in raw_grid.items():
@@ -369,7 +520,7 @@ def build_experiment(
             raise _unknown_key(key)
         if not isinstance(options, list) or not options:
             raise ConfigError(f"grid.{key}: expected a non-empty list of values, got {options!r}")
-        grid[key] = tuple(check_value(key, o) for o in options)
+        grid[key] = _grid_values(key, options, f"grid.{key}")
     for key, value in data.items():
         if key in META_KEYS:
             continue
@@ -380,21 +531,74 @@ def build_experiment(
                 raise _unknown_key(key)
             if not value:
                 raise ConfigError(f"--set {key}: expected a non-empty list of values")
-            grid[key] = tuple(check_value(key, o) for o in value)
+            grid[key] = _grid_values(key, value, f"--set {key}")
         else:
             values[key] = check_value(key, value)
             grid.pop(key, None)
     base = make_config(values)
+    seed_value = seeds if seeds is not None else data.get("seeds", 1)
+    seed_list = parse_seeds(seed_value, "--seeds" if seeds is not None else "seeds")
+    n_conditions = math.prod(len(v) for v in grid.values())
+    if n_conditions * len(seed_list) > MAX_RUNS:
+        raise ConfigError(f"grid: {n_conditions} conditions x {len(seed_list)} seeds = "
+                          f"{n_conditions * len(seed_list)} runs; at most {MAX_RUNS}")
     for cfg_values in itertools.product(*grid.values()):  # validate every grid point now
         _check_consistency({**base.to_dict(), **dict(zip(grid, cfg_values, strict=True))})
-    seed_value = seeds if seeds is not None else data.get("seeds", 1)
     return Experiment(
-        name=str(data.get("experiment") or name),
+        name=name,
         base=base,
         grid=grid,
-        seeds=parse_seeds(seed_value, "--seeds" if seeds is not None else "seeds"),
-        description=str(data.get("description") or ""),
+        seeds=seed_list,
+        description=description or "",
     )
+
+
+def packaged_experiments() -> dict[str, list[str]]:
+    """Experiment name -> the packaged files of that name (paths relative to configs/)."""
+    found: dict[str, list[str]] = {}
+
+    def walk(folder: Traversable, prefix: str) -> None:
+        for entry in sorted(folder.iterdir(), key=lambda e: e.name):
+            if entry.is_dir() and not entry.name.startswith((".", "__")):
+                walk(entry, f"{prefix}{entry.name}/")
+            elif entry.name.endswith(".yaml") and f"{prefix}{entry.name}" != "defaults.yaml":
+                found.setdefault(entry.name[:-5], []).append(f"{prefix}{entry.name}")
+
+    walk(config_files(), "")
+    return found
+
+
+def packaged_config(relative: str) -> Traversable:
+    """One packaged file by its path relative to configs/ (e.g. 'paper/nss_end.yaml')."""
+    node = config_files()
+    for part in relative.split("/"):
+        node = node / part
+    return node
+
+
+def resolve_config(text: str | Path) -> Path | Traversable:
+    """A config file: an existing path wins; else a packaged experiment of that name
+    (``NAME`` or ``NAME.yaml``, looked up in every folder of configs/)."""
+    if not isinstance(text, str | Path) and hasattr(text, "read_bytes"):
+        return text  # already a packaged file
+    path = Path(text)
+    if path.exists():
+        return path
+    name = str(text)
+    if name.endswith(".yaml"):
+        name = name[:-5]
+    if "/" in name or os.sep in name or not name:
+        raise ConfigError(f"{text}: no such config file")
+    known = packaged_experiments()
+    if name in known:
+        if len(known[name]) > 1:
+            raise ConfigError(f"{text}: ambiguous experiment name, packaged as "
+                              f"{', '.join(known[name])}: give one of these paths")
+        return packaged_config(known[name][0])
+    close = difflib.get_close_matches(name, list(known), n=4, cutoff=0.5)
+    hint = f"; close names: {', '.join(close)}" if close else ""
+    raise ConfigError(f"{text}: no such config file or packaged experiment{hint} "
+                      "(abm config --list lists them)")
 
 
 def load_experiment(
@@ -402,10 +606,15 @@ def load_experiment(
     overrides: Iterable[tuple[str, Any]] = (),
     seeds: Any = None,
 ) -> Experiment:
-    """Read an experiment YAML file; every error is a ConfigError naming its key."""
-    path = Path(path)
-    data = _read_yaml(path)
+    """Read an experiment YAML file (a path, or the name of a packaged experiment); every
+    error is a ConfigError naming its key."""
+    source = resolve_config(path)
+    data = _read_yaml(source)
+    if not data:
+        raise ConfigError(f"{source}: empty config: expected at least 'experiment: NAME' "
+                          "(an empty file would silently run the whole default experiment)")
+    stem = source.name[:-5] if source.name.endswith(".yaml") else Path(source.name).stem
     try:
-        return build_experiment(data, path.stem, overrides, seeds)
+        return build_experiment(data, stem, overrides, seeds)
     except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+        raise ConfigError(f"{source}: {exc}") from None

@@ -63,7 +63,7 @@ BAD_INPUTS = [
     ("n_robots: 2.5\n", "n_robots: expected an integer >= 1, got 2.5"),
     ("p_rho: 1.5\n", "p_rho: expected a probability in [0, 1], got 1.5"),
     ("p_sigma: -0.1\n", "p_sigma: expected a probability in [0, 1], got -0.1"),
-    ("t_max: -5\n", "t_max: expected a number > 0, got -5"),
+    ("t_max: -5\n", "t_max: expected a number in (0, 1e+06] (seconds), got -5"),
     ("t_warmup: -1\n", "t_warmup: expected a number >= 0, got -1"),
     ("interaction: sometimes\n", "interaction: expected one of per_visit, per_step; got"),
     ("game: chess\n", "game: expected one of none, classic, spatial, category; got 'chess'"),
@@ -94,7 +94,7 @@ def test_bad_input_names_the_key_exits_2_and_writes_nothing(tmp_path, capsys, te
     (["--set", "nope=1"], "nope: unknown key"),
     (["--set", "p_read"], "--set p_read: expected key=value"),
     (["--seeds", "5:2"], "--seeds: expected an integer N"),
-    (["--workers", "0"], "--workers: expected an integer >= 1"),
+    (["--workers", "0"], "--workers: expected an integer in [1, 512], got 0"),
 ])
 def test_bad_command_line_overrides_exit_2(tmp_path, capsys, args, message):
     db = tmp_path / "x.duckdb"
