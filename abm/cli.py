@@ -6,6 +6,8 @@ Exit codes: 0 success, 2 bad input (config, SQL, database in use), 130 interrupt
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import re
 import sys
 from pathlib import Path
@@ -13,47 +15,121 @@ from pathlib import Path
 import duckdb
 import yaml
 
-from abm.config import ConfigError, load_experiment, parse_override
+from abm.config import (
+    NAME_RE,
+    ConfigError,
+    load_experiment,
+    packaged_experiments,
+    parse_override,
+    parse_value,
+    resolve_config,
+)
 
 RESULTS = Path("results")
+MAX_WORKERS = 512
 
 
 class UsageError(Exception):
     """A user-facing error: one line, exit code 2."""
 
 
-def _experiments(args):
+def _experiments(args) -> list:
     overrides = [parse_override(s) for s in args.set or []]
     return [load_experiment(path, overrides, seeds=args.seeds) for path in args.config]
 
 
-# ---------------------------------------------------------------------------------------
-def cmd_run(args) -> int:
-    from abm.sweep import sweep
+def _check_workers(workers: int) -> None:
+    if not 1 <= workers <= MAX_WORKERS:
+        raise UsageError(f"--workers: expected an integer in [1, {MAX_WORKERS}], got {workers}")
 
-    experiments = _experiments(args)
+
+def _finite(name: str, value: float | None, positive: bool = False) -> None:
+    if value is None:
+        return
+    if not math.isfinite(value) or (positive and value <= 0):
+        allowed = "a finite number > 0" if positive else "a finite number"
+        raise UsageError(f"{name}: expected {allowed}, got {value:g}")
+
+
+def _dask_args(args) -> None:
+    """Check --dask and --dask-timeout (the address's form only: nothing connects here)."""
+    from abm.sweep import ExecutorError, check_dask_address
+
+    if args.dask is not None:
+        try:
+            check_dask_address(args.dask)
+        except ExecutorError as exc:
+            raise UsageError(str(exc)) from None
+    if args.dask_timeout is None:
+        raw = os.environ.get("ABM_DASK_TIMEOUT", "10")
+        try:
+            args.dask_timeout = float(raw)
+        except ValueError:
+            raise UsageError(f"ABM_DASK_TIMEOUT: expected seconds > 0, got {raw!r}") from None
+    _finite("--dask-timeout", args.dask_timeout, positive=True)
+
+
+def _database(args, experiments: list) -> Path:
     names = [e.name for e in experiments]
-    if len(set(names)) < len(names):
-        raise ConfigError(f"experiment names must differ, got {names}")
-    if args.db:
+    if args.db is not None:
         db = Path(args.db)
     elif len(experiments) == 1:
         db = RESULTS / f"{names[0]}.duckdb"
     else:
-        db = RESULTS / f"{Path(args.config[0]).resolve().parent.name}.duckdb"
-    if args.workers < 1:
-        raise ConfigError(f"--workers: expected an integer >= 1, got {args.workers}")
+        folder = Path(str(resolve_config(args.config[0]))).parent.name
+        if not NAME_RE.fullmatch(folder):
+            raise UsageError(f"--db: needed for several experiments (the folder name {folder!r} "
+                             "is no database name)")
+        db = RESULTS / f"{folder}.duckdb"
+    if not str(args.db if args.db is not None else db).strip() or db.is_dir():
+        raise UsageError(f"--db: expected a database file, got the folder {str(db)!r}")
+    return db
+
+
+def _stale_message(report, db: Path) -> str | None:
+    parts = []
+    if report.stale_config:
+        parts.append(f"{report.stale_config} made with configurations that the current "
+                     "files no longer produce")
+    if report.stale_engine:
+        parts.append(f"{report.stale_engine} made by another version of the engine")
+    if not parts:
+        return None
+    what = " and ".join(parts)
+    if report.replaced:
+        return f"replaced {report.stale} runs of these experiments: {what}"
+    return (f"warning: {db} holds {report.stale} runs of these experiments: {what}; they are "
+            "kept: rerun with --replace to delete them and simulate the current ones")
+
+
+# ---------------------------------------------------------------------------------------
+def cmd_run(args) -> int:
+    from abm.sweep import plan, sweep
+
+    _check_workers(args.workers)
+    _dask_args(args)
+    experiments = _experiments(args)
+    names = [e.name for e in experiments]
+    if len(set(names)) < len(names):
+        raise ConfigError(f"experiment names must differ, got {names}")
+    db = _database(args, experiments)
     specs = [spec for e in experiments for spec in e.run_specs()]
     label = names[0] if len(names) == 1 else f"{len(names)} experiments"
+    if args.dry_run:
+        look = plan(specs, db, replace=args.replace)
+        simulated = sum(s.config.t_max for s in look.todo)
+        kept = "" if not look.stale else (
+            f", {len(look.stale)} stale runs " + ("to delete" if args.replace else "kept"))
+        print(f"dry run: {len(look.todo)} runs to simulate, {len(look.specs) - len(look.todo)} "
+              f"already in the database{kept} -> {db}")
+        print(f"estimate: at most {simulated:.0f} simulated seconds ({len(look.todo)} runs up to "
+              "their t_max; runs that stop at convergence take less); nothing was written")
+        return 0
     report = sweep(specs, db, workers=args.workers, dask=args.dask, progress=not args.quiet,
-                   desc=label, replace=args.replace)
-    if report.stale and report.replaced:
-        print(f"replaced {report.stale} runs of these experiments made with other "
-              "configurations or another version of the engine", file=sys.stderr)
-    elif report.stale:
-        print(f"warning: {db} holds {report.stale} runs of these experiments made with other "
-              "configurations or another version of the engine; they are kept: rerun with "
-              "--replace to delete them and simulate the current ones", file=sys.stderr)
+                   desc=label, replace=args.replace, dask_timeout=args.dask_timeout)
+    message = _stale_message(report, db)
+    if message:
+        print(message, file=sys.stderr)
     state = "interrupted" if report.interrupted else "done"
     print(
         f"{label}: {state}; {report.done} runs written, {report.skipped} already in the "
@@ -66,6 +142,15 @@ def cmd_run(args) -> int:
 
 
 def cmd_config(args) -> int:
+    if args.list:
+        for name, paths in sorted(packaged_experiments().items()):
+            for path in paths:
+                print(f"{name:24s} {path}" + ("  (ambiguous: give the path)"
+                                              if len(paths) > 1 else ""))
+        return 0
+    if not args.config:
+        raise UsageError("give at least one CONFIG (a file, or a packaged experiment name: "
+                         "abm config --list lists them)")
     for exp in _experiments(args):
         _print_experiment(exp)
     return 0
@@ -80,19 +165,77 @@ def _print_experiment(exp) -> None:
     print(yaml.safe_dump(exp.base.to_dict(), sort_keys=False).rstrip())
 
 
+_IDENT = re.compile(r"[A-Za-z_]\w*")
+_DOLLAR_QUOTE = re.compile(r"\$([A-Za-z_]\w*)?\$")
+
+
+def sql_parameter_names(sql: str) -> set[str]:
+    """The ``$name`` parameters of a SQL text, skipping '...' strings, "..." identifiers,
+    -- and /* */ comments and $$...$$ / $tag$...$tag$ strings."""
+    names: set[str] = set()
+    i, n = 0, len(sql)
+    while i < n:
+        c = sql[i]
+        if c in "'\"":
+            j = i + 1
+            while True:
+                j = sql.find(c, j)
+                if j < 0:
+                    j = n
+                    break
+                if sql.startswith(c * 2, j):  # a doubled quote is part of the text
+                    j += 2
+                    continue
+                break
+            i = j + 1
+        elif sql.startswith("--", i):
+            j = sql.find("\n", i)
+            i = n if j < 0 else j + 1
+        elif sql.startswith("/*", i):
+            j = sql.find("*/", i + 2)
+            i = n if j < 0 else j + 2
+        elif c == "$" and not (i and (sql[i - 1].isalnum() or sql[i - 1] == "_")):
+            quote = _DOLLAR_QUOTE.match(sql, i)
+            name = _IDENT.match(sql, i + 1)
+            if quote:
+                j = sql.find(quote.group(0), quote.end())
+                i = n if j < 0 else j + len(quote.group(0))
+            elif name:
+                names.add(name.group(0))
+                i = name.end()
+            else:
+                i += 1
+        elif c.isalnum() or c == "_":  # an identifier or number: a $ inside it is no parameter
+            j = i
+            while j < n and (sql[j].isalnum() or sql[j] in "_$"):
+                j += 1
+            i = j
+        else:
+            i += 1
+    return names
+
+
 def _sql_params(sql: str, pairs: list[str]) -> dict:
     params = {}
     for text in pairs or []:
-        if "=" not in text:
-            raise UsageError(f"-p {text}: expected name=value")
-        name, raw = text.split("=", 1)
-        params[name.strip()] = yaml.safe_load(raw)
-    used = set(re.findall(r"\$([A-Za-z_]\w*)", sql))
+        name, sep, raw = text.partition("=")
+        name = name.strip()
+        if not sep or not _IDENT.fullmatch(name):
+            raise UsageError(f"-p {text}: expected NAME=VALUE, NAME a parameter ($NAME in the SQL)")
+        if name in params:
+            raise UsageError(f"-p {name}: given twice")
+        params[name] = parse_value(raw, f"-p {name}")
+    used = sql_parameter_names(sql)
     missing = used - set(params)
     if missing:
         raise UsageError(f"the query needs parameter(s) {', '.join(sorted(missing))}: "
                          "pass them with -p name=value")
-    return {k: v for k, v in params.items() if k in used}
+    unused = set(params) - used
+    if unused:
+        have = ", ".join(f"${u}" for u in sorted(used)) or "none"
+        raise UsageError(f"-p {sorted(unused)[0]}: the query has no such parameter "
+                         f"(its parameters: {have})")
+    return params
 
 
 def cmd_query(args) -> int:
@@ -100,13 +243,19 @@ def cmd_query(args) -> int:
 
     if (args.file is None) == (args.execute is None):
         raise UsageError("give exactly one of FILE.sql or -e SQL")
+    if args.max_rows is not None and args.max_rows < 1:
+        raise UsageError(f"--max-rows: expected an integer >= 1, got {args.max_rows}")
     sql = args.execute if args.execute is not None else read_sql_file(args.file)
+    if not sql.strip():
+        raise UsageError("-e: empty SQL: give a query" if args.execute is not None
+                         else f"{args.file}: empty SQL file")
     params = _sql_params(sql, args.param)
-    with Store(args.db, read_only=True) as store:
-        try:
-            df = store.query(sql, params)
-        except duckdb.Error as exc:
-            raise UsageError(f"query failed: {str(exc).splitlines()[0]}") from None
+    store = Store(args.db, read_only=True)
+    try:
+        df = store.query(sql, params)
+    except (duckdb.Error, ValueError, TypeError, OverflowError) as exc:
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UsageError(f"query failed: {text}") from None
     if args.csv:
         df.to_csv(sys.stdout, index=False)
     else:
@@ -116,6 +265,11 @@ def cmd_query(args) -> int:
 
 def cmd_summary(args) -> int:
     args.file, args.execute, args.csv, args.max_rows = "summary.sql", None, False, None
+    _finite("--t-from", args.t_from)
+    _finite("--t-to", args.t_to)
+    if args.t_from >= args.t_to:
+        raise UsageError(f"--t-from/--t-to: expected t_from < t_to, got {args.t_from:g} "
+                         f"and {args.t_to:g}")
     if not args.neighbourhood:
         return cmd_query(args)
     from abm.store import Store
@@ -140,6 +294,8 @@ def cmd_figures(args) -> int:
     if unknown:
         raise UsageError(f"--only: unknown figure {unknown[0]!r}; allowed: {', '.join(FIGURES)}")
     out = Path(args.out) if args.out else RESULTS / "figures"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} is a file, expected a folder")
     with Store(args.db, read_only=True) as store:
         for name in names:
             try:
@@ -154,9 +310,13 @@ def cmd_figures(args) -> int:
 def cmd_paper(args) -> int:
     from analysis.paper import run_paper
 
+    _check_workers(args.workers)
+    _dask_args(args)
     out = Path(args.out) if args.out else RESULTS / ("paper-quick" if args.quick else "paper")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} is a file, expected a folder")
     report, path = run_paper(out, quick=args.quick, workers=args.workers, dask=args.dask,
-                             progress=not args.quiet)
+                             progress=not args.quiet, dask_timeout=args.dask_timeout)
     if report.interrupted:
         print("interrupted: rerun the same command to resume", file=sys.stderr)
         return 130
@@ -167,8 +327,12 @@ def cmd_paper(args) -> int:
 
 def cmd_render(args) -> int:
     from abm.store import Store
-    from analysis.render import RenderError, render
+    from analysis.render import RenderError, check_frames, render
 
+    try:
+        check_frames(args.start, args.end, args.every, args.fps)
+    except RenderError as exc:
+        raise UsageError(str(exc)) from None
     with Store(args.db, read_only=True) as store:
         run_id = args.run
         if run_id is None:
@@ -187,32 +351,53 @@ def cmd_render(args) -> int:
 
 
 # ---------------------------------------------------------------------------------------
+class _Parser(argparse.ArgumentParser):
+    """argparse, except that a usage error is one line (and exit code 2)."""
+
+    def error(self, message: str):
+        print(f"abm: error: {self.prog}: {one_line(message)} (see {self.prog} --help)",
+              file=sys.stderr)
+        sys.exit(2)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="abm", description=__doc__.splitlines()[0])
+    p = _Parser(prog="abm", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
-    def experiment_args(q):
-        q.add_argument("config", nargs="+", help="experiment YAML file(s) (see configs/)")
+    def experiment_args(q, nargs="+"):
+        q.add_argument("config", nargs=nargs, help="experiment YAML file(s), or the names of "
+                       "packaged experiments (abm config --list)")
         q.add_argument("--set", action="append", metavar="KEY=VALUE",
                        help="override a key (a list value sweeps it); repeatable")
-        q.add_argument("--seeds", help="seeds: N, A:B or a YAML list (overrides the file)")
+        q.add_argument("--seeds", help="seeds: N, A:B or a JSON list (overrides the file)")
+
+    def dask_args(q):
+        q.add_argument("--dask", metavar="local|tcp://HOST:PORT|tls://HOST:PORT",
+                       help="run on Dask: 'local' starts a LocalCluster, else a scheduler "
+                       "address (tls:// uses the certificates of Dask's distributed.comm.tls "
+                       "configuration)")
+        q.add_argument("--dask-scheduler", dest="dask", help="alias of --dask ADDRESS")
+        q.add_argument("--dask-timeout", type=float, metavar="S",
+                       help="seconds to wait for the scheduler (default 10, or ABM_DASK_TIMEOUT)")
 
     q = sub.add_parser("run", help="run experiments' runs into one DuckDB file")
     experiment_args(q)
     q.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     q.add_argument("--db", help="database file (default results/EXPERIMENT.duckdb, or "
                    "results/FOLDER.duckdb for several files of one folder)")
-    q.add_argument("--dask", metavar="local|tcp://HOST:PORT",
-                   help="run on Dask: 'local' starts a LocalCluster, else a scheduler address")
-    q.add_argument("--dask-scheduler", dest="dask", help="alias of --dask ADDRESS")
+    dask_args(q)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.add_argument("--replace", action="store_true",
-                   help="delete runs of the same experiments made with other configurations "
-                   "or another version of the engine, and simulate the current ones")
+                   help="delete runs of the same experiments made with configurations the "
+                   "current files no longer produce or by another version of the engine, "
+                   "and simulate the current ones")
+    q.add_argument("--dry-run", action="store_true",
+                   help="validate everything and print what would be simulated; write nothing")
     q.set_defaults(fn=cmd_run)
 
     q = sub.add_parser("config", help="print an experiment's resolved configuration")
-    experiment_args(q)
+    experiment_args(q, nargs="*")
+    q.add_argument("--list", action="store_true", help="list the packaged experiments")
     q.set_defaults(fn=cmd_config)
 
     q = sub.add_parser("query", help="run SQL on a database and print the answer")
@@ -245,7 +430,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--quick", action="store_true", help="10 seeds per condition")
     q.add_argument("--workers", type=int, default=2)
     q.add_argument("--out", help="output folder (default results/paper or results/paper-quick)")
-    q.add_argument("--dask", metavar="local|tcp://HOST:PORT", help="run on Dask")
+    dask_args(q)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.set_defaults(fn=cmd_paper)
 
@@ -262,16 +447,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def one_line(text: str) -> str:
+    """The message on one line: control characters (from a key or value the user gave)
+    are shown escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def main(argv: list[str] | None = None) -> int:
     from abm.store import StoreBusyError, StoreError
+    from abm.sweep import ExecutorError
 
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2, one line)
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return args.fn(args)
-    except (ConfigError, UsageError, StoreBusyError, StoreError) as exc:
-        print(f"abm: error: {exc}", file=sys.stderr)
+    except (ConfigError, UsageError, StoreBusyError, StoreError, ExecutorError) as exc:
+        print(f"abm: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, duckdb.InterruptException):
         print("abm: interrupted", file=sys.stderr)
         return 130
 

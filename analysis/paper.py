@@ -7,23 +7,24 @@ experiment (a subset of the full sweep's runs: the same run ids).
 
 from __future__ import annotations
 
+import fnmatch
 import platform
 import time
 from datetime import UTC, datetime
 from pathlib import Path
 
-from abm.config import REPO_ROOT, Experiment, load_experiment
+from abm.config import Experiment, load_experiment, packaged_config, packaged_experiments
 from abm.store import Store
 from abm.sweep import SweepReport, sweep
 from analysis.figures import FIGURES, draw
 from analysis.report import write_report
 
-PAPER_CONFIGS = (
-    "configs/paper/category/*.yaml",  # the longest runs first: fewer idle workers at the end
-    "configs/paper/naming/*.yaml",
-    "configs/paper/nss_end.yaml",
-    "configs/paper/neigh.yaml",
-    "configs/paper/neigh_exploring.yaml",
+PAPER_CONFIGS = (  # packaged configs (configs/ in the repository)
+    "paper/category/*.yaml",  # the longest runs first: fewer idle workers at the end
+    "paper/naming/*.yaml",
+    "paper/nss_end.yaml",
+    "paper/neigh.yaml",
+    "paper/neigh_exploring.yaml",
 )
 QUICK_SEEDS = 10
 
@@ -31,9 +32,10 @@ QUICK_SEEDS = 10
 def paper_experiments(quick: bool = False) -> list[Experiment]:
     """The experiments of MODEL.md 10 (with at most 10 seeds each when ``quick``)."""
     experiments = []
+    packaged = sorted(p for paths in packaged_experiments().values() for p in paths)
     for pattern in PAPER_CONFIGS:
-        for path in sorted(REPO_ROOT.glob(pattern)):
-            exp = load_experiment(path)
+        for relative in (p for p in packaged if fnmatch.fnmatchcase(p, pattern)):
+            exp = load_experiment(packaged_config(relative))
             if quick and len(exp.seeds) > QUICK_SEEDS:
                 exp = Experiment(exp.name, exp.base, exp.grid, exp.seeds[:QUICK_SEEDS],
                                  exp.description)
@@ -42,7 +44,7 @@ def paper_experiments(quick: bool = False) -> list[Experiment]:
 
 
 def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None = None,
-              progress: bool = True) -> tuple[SweepReport, Path]:
+              progress: bool = True, dask_timeout: float = 10.0) -> tuple[SweepReport, Path]:
     """Run the paper's experiments into ``out/paper.duckdb``, draw every figure into
     ``out/figures`` and write ``out/REPORT.md``."""
     out.mkdir(parents=True, exist_ok=True)
@@ -52,7 +54,8 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
     started = time.perf_counter()
     # replace: the report must describe this version of the engine, never an older one
     report = sweep(specs, db, workers=workers, dask=dask, progress=progress,
-                   desc="paper (quick)" if quick else "paper", replace=True)
+                   desc="paper (quick)" if quick else "paper", replace=True,
+                   dask_timeout=dask_timeout)
     if report.interrupted:
         return report, db
     figures = out / "figures"

@@ -9,6 +9,7 @@ events. The arena is to scale.
 
 from __future__ import annotations
 
+import math
 import shutil
 from pathlib import Path
 
@@ -25,10 +26,24 @@ from matplotlib.patches import Circle  # noqa: E402
 from abm.store import Store  # noqa: E402
 
 STATE_COLOURS = {"U": "#8c8c8c", "A": "#1b9e77", "B": "#d95f02"}
+MAX_FRAMES = 20_000
+MAX_FPS = 100
 
 
 class RenderError(ValueError):
     """The run cannot be rendered as asked (one line, for the command line)."""
+
+
+def check_frames(start: float | None, end: float | None, every: float, fps: int) -> None:
+    """The frame arguments, before anything is read: finite times, a positive period, a
+    frame rate in [1, MAX_FPS]."""
+    for name, value in (("--start", start), ("--end", end)):
+        if value is not None and not math.isfinite(value):
+            raise RenderError(f"{name}: expected a finite time in seconds, got {value:g}")
+    if not (math.isfinite(every) and every > 0):
+        raise RenderError(f"--every: expected simulated seconds per frame > 0, got {every:g}")
+    if not 1 <= fps <= MAX_FPS:
+        raise RenderError(f"--fps: expected an integer in [1, {MAX_FPS}], got {fps}")
 
 
 def frame_times(run: pd.Series, start: float | None, end: float | None,
@@ -38,6 +53,11 @@ def frame_times(run: pd.Series, start: float | None, end: float | None,
     if end <= start:
         raise RenderError(f"--start/--end: empty window [{start:g}, {end:g}] "
                           f"(the run lasts {float(run.t_end):g} s)")
+    frames = math.floor((end - start) / every) + 1
+    if frames > MAX_FRAMES:
+        least = (end - start) / (MAX_FRAMES - 1)
+        raise RenderError(f"--every: {frames} frames over [{start:g}, {end:g}] s, at most "
+                          f"{MAX_FRAMES}: expected --every >= {least:.3g}")
     return np.arange(start, end + 1e-9, every)
 
 

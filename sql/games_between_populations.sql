@@ -11,6 +11,6 @@ SELECT g.run_id, r.game, r.p_sigma, r.p_s, r."class",
        count(*) FILTER (WHERE g.speaker_state = 'U' OR g.hearer_state = 'U') AS with_uncommitted,
        round(avg((g.speaker_in_nest AND g.hearer_in_nest)::INT), 3) AS share_in_nest
 FROM games g JOIN runs r USING (run_id)
-WHERE g.run_id LIKE $run_id
+WHERE g.run_id LIKE CAST($run_id AS VARCHAR)
 GROUP BY ALL
 ORDER BY r.game, r.p_sigma, r.p_s, g.run_id;
