@@ -9,8 +9,11 @@ __version__ = "0.1.0"
 
 
 # Modules that cannot change what a run produces (command line, benchmark, sweep driver,
-# store): editing them must not make every stored run look like another engine's.
-NOT_ENGINE = frozenset({"__init__.py", "bench.py", "cli.py", "store.py", "sweep.py"})
+# store): editing them must not make every stored run look like another engine's. The
+# data-only packages configs/ and sql/ sit inside abm/ once installed (a wheel): their
+# marker files are not engine either, so a wheel's fingerprint is the checkout's.
+NOT_ENGINE = frozenset({"__init__.py", "bench.py", "cli.py", "store.py", "sweep.py",
+                        "configs/__init__.py", "sql/__init__.py"})
 
 
 def _fingerprint(root: Path = Path(__file__).parent) -> str:

@@ -1,0 +1,1 @@
+"""The packaged experiment configurations (``abm.configs``): data files only."""

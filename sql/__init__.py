@@ -1,0 +1,1 @@
+"""The packaged SQL queries and schema (``abm.sql``): data files only."""
