@@ -137,3 +137,132 @@ def test_results_are_identical_with_1_2_and_dask_workers(tmp_path, workers, dask
     a, b = dump(reference), dump(db)
     for table in TABLES:
         pd.testing.assert_frame_equal(a[table], b[table], check_exact=True)
+
+
+# ---------------------------------------------------------------------------------------
+# following a sweep while it writes; Ctrl-C; a killed driver
+# ---------------------------------------------------------------------------------------
+def test_a_sweep_can_be_queried_while_it_writes(tmp_path, capsys):
+    from abm import cli
+
+    config = write_config(tmp_path / "stress.yaml", seeds=15)
+    db = tmp_path / "live.duckdb"
+    proc = abm("run", str(config), "--db", str(db), "--workers", "2", "--quiet")
+    counts, statuses, reads = [], [], 0
+    deadline = time.monotonic() + 300
+    try:
+        while proc.poll() is None and time.monotonic() < deadline:
+            if not db.exists():
+                time.sleep(0.05)
+                continue
+            store = Store(db, read_only=True)  # as the notebook does: a query at a time
+            counts.append(int(store.query("SELECT count(*) AS n FROM runs").n[0]))
+            progress = store.query("SELECT total, done, status FROM sweep_progress")
+            statuses += list(zip(progress.status, progress.done, strict=True))
+            assert cli.main(["query", str(db), "-e", "SELECT count(*) AS n FROM runs"]) == 0
+            assert cli.main(["summary", str(db)]) == 0
+            captured = capsys.readouterr()
+            assert captured.err == ""
+            reads += 1
+            time.sleep(0.1)  # someone following a sweep, a few times a second
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert proc.returncode == 0, proc.stderr.read()
+    assert reads >= 5 and counts == sorted(counts)
+    assert len({c for c in counts if 0 < c < 30}) >= 2, counts  # read between commits
+    assert ("running", 0) in statuses or any(s == "running" for s, _ in statuses)
+    with Store(db, read_only=True) as store:
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 30
+        final = store.query("SELECT total, skipped, done, failed, status FROM sweep_progress")
+    assert final.values.tolist() == [[30, 0, 30, 0, "done"]]
+
+
+def test_a_reader_gets_a_busy_line_after_a_bounded_wait(tmp_path):
+    db = tmp_path / "held.duckdb"
+    sweep(build_experiment({"experiment": "h", "t_max": 300.0}, "h", seeds=1).run_specs(), db,
+          progress=False)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import duckdb, sys, time; c = duckdb.connect(sys.argv[1]); "
+         "print('ready', flush=True); time.sleep(60)", str(db)],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "ready"
+        started = time.monotonic()
+        proc = subprocess.run([sys.executable, "-m", "abm.cli", "query", str(db), "-e",
+                               "SELECT 1"], cwd=REPO, capture_output=True, text=True,
+                              env={**os.environ, "ABM_BUSY_WAIT_S": "2"})
+        waited = time.monotonic() - started
+    finally:
+        holder.kill()
+        holder.wait()
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [proc.stderr.strip()]
+    assert "in use by another process" in proc.stderr and "after waiting 2 s" in proc.stderr
+    assert waited >= 2
+
+
+def test_ctrl_c_while_runs_are_written_exits_130_with_the_resume_hint(tmp_path):
+    config = tmp_path / "quick.yaml"  # many short runs: the driver is often mid-commit
+    config.write_text("experiment: quick\nseeds: 200\nt_max: 250\nt_warmup: 50\n")
+    db = tmp_path / "q.duckdb"
+    written = []
+    for attempt in range(3):
+        proc = abm("run", str(config), "--db", str(db), "--workers", "2")
+        wait_for_runs(proc, 200 - sum(written), at_least=3 + attempt)
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
+        out, err = proc.communicate(timeout=60)
+        err = err.decode()
+        assert proc.returncode == 130, err[-2000:]
+        assert "Traceback" not in err and "Query interrupted" not in err
+        assert "rerun the same command to resume" in err
+        with Store(db, read_only=True) as store:
+            n = int(store.query("SELECT count(*) AS n FROM runs").n[0])
+            assert store.query("SELECT status FROM sweep_progress ORDER BY started_at DESC "
+                               "LIMIT 1").status[0] == "interrupted"
+        written.append(n - sum(written))
+        assert f"{written[-1]} runs written" in out.decode()
+
+
+def _descendants(pid: int) -> set[int]:
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = set(), [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            out.add(child)
+            todo.append(child)
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_killing_the_driver_alone_ends_its_workers(tmp_path):
+    config = write_config(tmp_path / "stress.yaml", seeds=40)
+    proc = abm("run", str(config), "--db", str(tmp_path / "k.duckdb"), "--workers", "2")
+    wait_for_runs(proc, 80, at_least=2)
+    helpers = _descendants(proc.pid)  # the pool's workers and the resource tracker
+    assert len(helpers) >= 2, helpers
+    os.kill(proc.pid, signal.SIGKILL)  # the driver only, as kill -9 PID does
+    proc.wait()
+    deadline = time.monotonic() + 15
+    while time.monotonic() < deadline and any(_alive(p) for p in helpers):
+        time.sleep(0.2)
+    left = [p for p in helpers if _alive(p)]
+    for p in left:
+        os.kill(p, signal.SIGKILL)
+    assert not left, f"still alive after the driver was killed: {left}"
