@@ -259,7 +259,9 @@ class Store:
     """
 
     def __init__(self, path: str | Path, read_only: bool = False,
-                 wait_s: float | None = None) -> None:
+                 wait_s: float | None = None, checked: bool = False) -> None:
+        """``checked``: the caller opened this file for writing before, in this process, so
+        its schema is known to be current (a sweep's later openings skip the check)."""
         self.path = Path(path)
         self.read_only = read_only
         self.wait_s = wait_s
@@ -275,6 +277,8 @@ class Store:
             return
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.con = connect(self.path, False, wait_s)
+        if checked:
+            return
         try:
             prepare_for_writing(self.con, self.path)
         except BaseException:

@@ -43,6 +43,9 @@ from abm.records import runs_table
 from abm.simulation import run
 
 FINAL_WAIT_S = float(os.environ.get("ABM_FINAL_WAIT_S", "600"))
+# The writer opens the file at most this often (s): opening a DuckDB file costs tens of
+# milliseconds, so runs that finish close together are written in one opening.
+FLUSH_EVERY_S = float(os.environ.get("ABM_FLUSH_EVERY_S", "1.0"))
 DASK_TIMEOUT_S = 10.0
 DASK_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)(:\d{1,5})?$")
 
@@ -408,7 +411,7 @@ class _Writer:
         if not self.pending and not force:
             return True
         try:
-            store = Store(self.db, wait_s=wait_s)
+            store = Store(self.db, wait_s=wait_s, checked=True)  # checked at the first opening
         except StoreBusyError:
             if final:
                 raise
@@ -416,6 +419,7 @@ class _Writer:
             self.delay = min(self.delay * 2, 1.0)
             return False
         self.delay = 0.02
+        self.next_try = time.monotonic() + FLUSH_EVERY_S
         try:
             with deferred_signals():  # KeyboardInterrupt only once everything is consistent
                 while self.pending:
