@@ -588,6 +588,11 @@ def resolve_config(text: str | Path) -> Path | Traversable:
     if name.endswith(".yaml"):
         name = name[:-5]
     if "/" in name or os.sep in name or not name:
+        relative = Path(str(text)).as_posix()
+        if not relative.startswith(("/", "../")) and "/../" not in relative:
+            packaged = packaged_config(relative)  # a path inside the packaged configs/
+            if packaged.is_file():
+                return packaged
         raise ConfigError(f"{text}: no such config file")
     known = packaged_experiments()
     if name in known:

@@ -225,8 +225,7 @@ def prepare_for_writing(con: duckdb.DuckDBPyConnection, path: Path) -> None:
     if (version == SCHEMA_VERSION and not missing and set(schema_columns()) <= set(have)
             and "sweep_progress" in have):
         return
-    con.begin()
-    try:
+    def body() -> None:
         con.execute(schema_sql())  # tables added since
         con.execute(META_SQL)
         for table, name, dtype in missing:
@@ -239,14 +238,13 @@ def prepare_for_writing(con: duckdb.DuckDBPyConnection, path: Path) -> None:
         else:
             con.execute("UPDATE abm_schema SET version = ?, migrated_at = ?",
                         [SCHEMA_VERSION, _now()])
-        con.commit()
+
+    try:
+        with deferred_signals():
+            Store._transaction(con, body)
     except duckdb.Error as exc:
-        con.rollback()
         raise StoreError(f"{path}: cannot bring the database up to date, left unchanged: "
                          f"{str(exc).splitlines()[0]}") from None
-    except BaseException:
-        con.rollback()
-        raise
 
 
 # ---------------------------------------------------------------------------------------
@@ -275,7 +273,10 @@ class Store:
             with self._reading():  # check now that it is one of ours
                 pass
             return
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"{self.path}: cannot create its folder: {exc.strerror}") from None
         self.con = connect(self.path, False, wait_s)
         if checked:
             return

@@ -262,7 +262,15 @@ class SweepLock:
             import fcntl
         except ImportError:  # no advisory locks here: the DuckDB lock still protects the file
             return self
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        from abm.store import StoreError
+
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise StoreError(f"{self.path}: cannot create the sweep's lock file: "
+                             f"{exc.strerror}") from None
+        os.close(fd)
         while True:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
             try:

@@ -33,6 +33,10 @@ def test_packaged_experiments_are_found_by_name(capsys):
     assert "close names: nss_end" in capsys.readouterr().err
     assert cli.main(["config", "nss_end.yaml"]) == 0  # NAME.yaml works too
     capsys.readouterr()
+    assert cli.main(["config", "paper/naming/classic_weak_ps002.yaml"]) == 0  # and its path
+    assert "# experiment: classic_weak_ps002" in capsys.readouterr().out
+    assert cli.main(["config", "paper/../../pyproject.toml"]) == 2
+    capsys.readouterr()
 
 
 def test_an_existing_path_wins_and_ambiguous_names_list_their_candidates(tmp_path, capsys,
