@@ -32,6 +32,7 @@ import traceback
 import uuid
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -173,7 +174,7 @@ def check_dask_address(address: str) -> str:
                         f"got {address!r}")
 
 
-def dask_security(address: str):
+def dask_security(address: str) -> Any:
     """The ``distributed.security.Security`` of Dask's own configuration (the
     ``distributed.comm.tls.*`` keys, or DASK_DISTRIBUTED__COMM__TLS__* variables) for a
     ``tls://`` address; None otherwise."""
@@ -236,7 +237,8 @@ class DaskExecutor(_QueueExecutor):
 
 
 def make_executor(workers: int = 1, dask: str | None = None,
-                  dask_timeout: float = DASK_TIMEOUT_S):
+                  dask_timeout: float = DASK_TIMEOUT_S
+                  ) -> InlineExecutor | PoolExecutor | DaskExecutor:
     if dask:
         return DaskExecutor(dask, max(workers, 1), dask_timeout)
     if workers <= 1:
@@ -355,7 +357,8 @@ def unique_specs(specs: Iterable[RunSpec]) -> tuple[list[RunSpec], int]:
     return out, dropped
 
 
-def plan(specs: Iterable[RunSpec], db: str | Path, replace: bool = False, store=None) -> Plan:
+def plan(specs: Iterable[RunSpec], db: str | Path, replace: bool = False,
+         store: Any = None) -> Plan:
     """Which specs the database lacks, and which stored runs of the same experiments are
     stale: a stored run is stale when its configuration (the seed aside) is none of the
     current conditions of its experiment, or another version of the engine made it. A run
@@ -446,9 +449,8 @@ class _Writer:
         return True
 
 
-def datetime_now():
-    from datetime import UTC, datetime
-
+def datetime_now() -> datetime:
+    """Now, in UTC, as DuckDB's TIMESTAMP wants it (naive)."""
     return datetime.now(UTC).replace(tzinfo=None)
 
 

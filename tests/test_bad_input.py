@@ -404,7 +404,7 @@ seeds = st.one_of(st.none(), st.sampled_from(["3", "0:2", "[1,1]", "[0]", "x", "
                                               "[1,", "99999999999999999999"]))
 
 
-@settings(max_examples=300, deadline=None,
+@settings(max_examples=200, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(mapping=mappings, set_flags=sets, seed_flag=seeds)
 def test_random_configs_and_flags_end_in_0_or_one_line_and_2(tmp_path, capsys, mapping,

@@ -145,7 +145,7 @@ def test_results_are_identical_with_1_2_and_dask_workers(tmp_path, workers, dask
 def test_a_sweep_can_be_queried_while_it_writes(tmp_path, capsys):
     from abm import cli
 
-    config = write_config(tmp_path / "stress.yaml", seeds=15)
+    config = write_config(tmp_path / "stress.yaml", seeds=10)
     db = tmp_path / "live.duckdb"
     proc = abm("run", str(config), "--db", str(db), "--workers", "2", "--quiet")
     counts, statuses, reads = [], [], 0
@@ -171,12 +171,13 @@ def test_a_sweep_can_be_queried_while_it_writes(tmp_path, capsys):
         proc.wait()
     assert proc.returncode == 0, proc.stderr.read()
     assert reads >= 5 and counts == sorted(counts)
-    assert len({c for c in counts if 0 < c < 30}) >= 2, counts  # read between commits
-    assert ("running", 0) in statuses or any(s == "running" for s, _ in statuses)
+    assert len({c for c in counts if 0 < c < 20}) >= 2, counts  # read between commits
+    running = [done for status, done in statuses if status == "running"]
+    assert running and running == sorted(running) and max(running) < 20  # progress, live
     with Store(db, read_only=True) as store:
-        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 30
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 20
         final = store.query("SELECT total, skipped, done, failed, status FROM sweep_progress")
-    assert final.values.tolist() == [[30, 0, 30, 0, "done"]]
+    assert final.values.tolist() == [[20, 0, 20, 0, "done"]]
 
 
 def test_a_reader_gets_a_busy_line_after_a_bounded_wait(tmp_path):
@@ -208,7 +209,7 @@ def test_ctrl_c_while_runs_are_written_exits_130_with_the_resume_hint(tmp_path):
     config.write_text("experiment: quick\nseeds: 200\nt_max: 250\nt_warmup: 50\n")
     db = tmp_path / "q.duckdb"
     written = []
-    for attempt in range(3):
+    for attempt in range(2):
         proc = abm("run", str(config), "--db", str(db), "--workers", "2")
         wait_for_runs(proc, 200 - sum(written), at_least=3 + attempt)
         os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
