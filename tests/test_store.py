@@ -94,3 +94,54 @@ def test_an_older_file_gains_the_new_columns(tmp_path):
                                "WHERE table_name = 'snapshots'").column_name)
         assert store.query("SELECT version FROM abm_schema").version.tolist() == [2]
     assert {"n_a", "n_b", "n_u"} <= cols
+
+
+def test_ctrl_c_in_the_middle_of_a_write_waits_for_the_commit(tmp_path, monkeypatch):
+    """SIGINT while a run's transaction is written: the run is committed whole, then the
+    interrupt is raised as KeyboardInterrupt (never DuckDB's 'Query interrupted')."""
+    import os
+    import signal
+
+    result = run(default_config().replace(t_max=600.0), 2)
+    real_insert = Store._insert
+
+    def interrupted_insert(self, con, tables, run_ids):
+        os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C arrives mid-transaction
+        time.sleep(0.05)
+        real_insert(self, con, tables, run_ids)
+
+    monkeypatch.setattr(Store, "_insert", interrupted_insert)
+    with Store(tmp_path / "i.duckdb") as store:
+        with pytest.raises(KeyboardInterrupt):
+            store.write_run(result.tables)
+        assert store.finished_run_ids() == {result.run_id}
+        assert store.query("SELECT count(*) AS n FROM snapshots").n[0] == \
+            result.tables["snapshots"].num_rows
+
+
+def test_an_interrupted_sweep_keeps_what_it_wrote(tmp_path, monkeypatch):
+    import os
+    import signal
+
+    from abm import sweep as sweep_mod
+    from abm.config import build_experiment
+    from abm.sweep import sweep
+
+    specs = build_experiment({"experiment": "i", "t_max": 300.0}, "i", seeds=3).run_specs()
+    real_insert = Store._insert
+    calls = []
+
+    def interrupted_insert(self, con, tables, run_ids):
+        calls.append(run_ids)
+        if len(calls) == 1:
+            os.kill(os.getpid(), signal.SIGINT)
+        real_insert(self, con, tables, run_ids)
+
+    monkeypatch.setattr(Store, "_insert", interrupted_insert)
+    monkeypatch.setattr(sweep_mod, "FLUSH_EVERY_S", 0.0)  # one opening per run
+    report = sweep(specs, tmp_path / "i.duckdb", progress=False)
+    assert report.interrupted and report.done == 1
+    with Store(tmp_path / "i.duckdb", read_only=True) as store:
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 1
+        assert store.query("SELECT status, done FROM sweep_progress").values.tolist() == [
+            ["interrupted", 1]]
