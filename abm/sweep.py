@@ -499,6 +499,7 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
             writer = _Writer(db, report, desc, bar)
             writer.flush(wait_s=FINAL_WAIT_S, force=True, final=True)  # the progress row
             received = 0
+            broken: ExecutorError | None = None
             try:
                 if todo:
                     executor.submit_all(simulate, todo)
@@ -517,9 +518,15 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
                 writer.status = "interrupted"
                 executor.close(kill=True)
             except Exception as exc:
+                import concurrent.futures.process as cfp
+
                 import duckdb
 
-                if not isinstance(exc, duckdb.InterruptException):
+                if isinstance(exc, cfp.BrokenProcessPool):  # a worker was killed (memory?)
+                    broken = ExecutorError(
+                        "a worker process died (killed, or out of memory?); the finished runs "
+                        "are kept: rerun the same command to resume")
+                elif not isinstance(exc, duckdb.InterruptException):
                     raise
                 report.interrupted = True  # DuckDB's own name for Ctrl-C
                 writer.status = "interrupted"
@@ -533,6 +540,8 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
             except StoreBusyError:
                 if not report.interrupted:
                     raise  # after Ctrl-C, runs a reader kept out are simulated on resume
+            if broken is not None:
+                raise broken
     finally:
         if bar is not None:
             bar.close()

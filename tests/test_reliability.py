@@ -267,3 +267,23 @@ def test_killing_the_driver_alone_ends_its_workers(tmp_path):
     for p in left:
         os.kill(p, signal.SIGKILL)
     assert not left, f"still alive after the driver was killed: {left}"
+
+
+def _a_worker_killed_at_seed_1(spec):
+    from abm.sweep import simulate
+
+    if spec.seed == 1:
+        os.kill(os.getpid(), signal.SIGKILL)  # as the kernel's out-of-memory killer does
+    return simulate(spec)
+
+
+def test_a_killed_worker_ends_the_sweep_with_one_line(tmp_path, monkeypatch):
+    from abm import sweep as sweep_mod
+
+    monkeypatch.setattr(sweep_mod, "simulate", _a_worker_killed_at_seed_1)
+    specs = build_experiment({"experiment": "w", "t_max": 300.0}, "w", seeds=3).run_specs()
+    db = tmp_path / "w.duckdb"
+    with pytest.raises(sweep_mod.ExecutorError, match="a worker process died"):
+        sweep(specs, db, workers=2, progress=False)
+    with Store(db, read_only=True) as store:
+        assert store.query("SELECT status FROM sweep_progress").status.tolist() == ["interrupted"]
