@@ -149,14 +149,35 @@ def _is_lock_error(exc: BaseException) -> bool:
     return isinstance(exc, duckdb.IOException) and "lock" in str(exc).lower()
 
 
-def connect(path: Path, read_only: bool, wait_s: float | None = None) -> duckdb.DuckDBPyConnection:
-    """Open the file, retrying with backoff for up to ``wait_s`` seconds while another
+ATTACHED = "abm_file"  # the name of a file attached to a host connection
+
+
+def host_connection() -> duckdb.DuckDBPyConnection:
+    """An in-memory connection to attach files to: attaching and detaching a file costs a
+    few milliseconds, opening and closing a connection tens (a sweep's writer attaches
+    its file for each commit and detaches it to let readers in)."""
+    con = duckdb.connect()
+    with contextlib.suppress(duckdb.Error):
+        con.execute("SET enable_progress_bar = false")
+    return con
+
+
+def connect(path: Path, read_only: bool, wait_s: float | None = None,
+            host: duckdb.DuckDBPyConnection | None = None) -> duckdb.DuckDBPyConnection:
+    """Open the file (or, with ``host``, attach it to that connection and make it the
+    current database), retrying with backoff for up to ``wait_s`` seconds while another
     process holds it; then ``StoreBusyError`` (one line)."""
     wait_s = busy_wait_s() if wait_s is None else wait_s
     deadline = time.monotonic() + wait_s
     delay = 0.02
     while True:
         try:
+            if host is not None:
+                quoted = str(path).replace("'", "''")
+                mode = " (READ_ONLY)" if read_only else ""
+                host.execute(f"ATTACH '{quoted}' AS {ATTACHED}{mode}")
+                host.execute(f"USE {ATTACHED}")
+                return host
             con = duckdb.connect(str(path), read_only=read_only)
             break
         except duckdb.Error as exc:
@@ -257,9 +278,13 @@ class Store:
     """
 
     def __init__(self, path: str | Path, read_only: bool = False,
-                 wait_s: float | None = None, checked: bool = False) -> None:
+                 wait_s: float | None = None, checked: bool = False,
+                 host: duckdb.DuckDBPyConnection | None = None) -> None:
         """``checked``: the caller opened this file for writing before, in this process, so
-        its schema is known to be current (a sweep's later openings skip the check)."""
+        its schema is known to be current (a sweep's later openings skip the check).
+        ``host``: attach the file to this connection (``host_connection``) instead of
+        opening one; ``close`` detaches it (writable stores only)."""
+        self.host = None if read_only else host
         self.path = Path(path)
         self.read_only = read_only
         self.wait_s = wait_s
@@ -277,14 +302,13 @@ class Store:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise StoreError(f"{self.path}: cannot create its folder: {exc.strerror}") from None
-        self.con = connect(self.path, False, wait_s)
+        self.con = connect(self.path, False, wait_s, self.host)
         if checked:
             return
         try:
             prepare_for_writing(self.con, self.path)
         except BaseException:
-            self.con.close()
-            self.con = None
+            self.close()
             raise
 
     @contextlib.contextmanager
@@ -302,9 +326,14 @@ class Store:
             con.close()
 
     def close(self) -> None:
-        if self.con is not None:
-            self.con.close()
-            self.con = None
+        if self.con is None:
+            return
+        con, self.con = self.con, None
+        if self.host is None:
+            con.close()
+            return
+        con.execute("USE memory")
+        con.execute(f"DETACH {ATTACHED}")  # checkpoints the file and lets it go
 
     def __enter__(self) -> Store:
         if self.read_only:

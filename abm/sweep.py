@@ -405,6 +405,9 @@ class _Writer:
         self.delay = 0.02
         self.started = datetime_now()
         self.status = "running"
+        from abm.store import host_connection
+
+        self.host = host_connection()
 
     def progress_row(self) -> dict:
         r = self.report
@@ -422,7 +425,8 @@ class _Writer:
         if not self.pending and not force:
             return True
         try:
-            store = Store(self.db, wait_s=wait_s, checked=True)  # checked at the first opening
+            # attached to a connection kept open: cheaper than opening the file each time
+            store = Store(self.db, wait_s=wait_s, checked=True, host=self.host)
         except StoreBusyError:
             if final:
                 raise
@@ -483,7 +487,7 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
         print(f"abm: warning: {dask}: the traffic to the Dask scheduler and its workers is "
               "neither encrypted nor authenticated (use tls:// with Dask's TLS configuration)",
               file=sys.stderr)
-    bar = None
+    bar = writer = None
     try:
         with SweepLock(db):
             with Store(db) as store:  # the plan again, under the lock, then the deletions
@@ -545,6 +549,8 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
     finally:
         if bar is not None:
             bar.close()
+        if writer is not None:
+            writer.host.close()
         executor.close(kill=report.interrupted)
     report.wall_s = time.perf_counter() - started
     return report
