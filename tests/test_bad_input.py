@@ -8,6 +8,7 @@ import hashlib
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import duckdb
@@ -219,17 +220,17 @@ def test_a_malformed_dask_address_is_one_line(tmp_path, capsys, address):
     assert files_under(tmp_path) == {config}
 
 
-@pytest.mark.parametrize("how", ["option", "env"])
-def test_an_unreachable_scheduler_is_one_line_after_a_bounded_wait(tmp_path, how):
+def test_an_unreachable_scheduler_is_one_line_after_a_bounded_wait(tmp_path, capsys):
     config = short_config(tmp_path / "c.yaml")
     db = tmp_path / "x.duckdb"
+    started = time.monotonic()  # the option, in this process
+    fails_cleanly(capsys, ["run", str(config), "--db", str(db), "--dask", "tcp://127.0.0.1:9",
+                           "--dask-timeout", "1"], "no Dask scheduler answered within 1 s")
+    assert 1 <= time.monotonic() - started < 20
+    # the variable, in a process of its own: every line it prints is seen
     argv = [sys.executable, "-m", "abm.cli", "run", str(config), "--db", str(db), "--quiet",
             "--dask", "tcp://127.0.0.1:9"]
-    env = dict(os.environ)
-    if how == "option":
-        argv += ["--dask-timeout", "2"]
-    else:
-        env["ABM_DASK_TIMEOUT"] = "2"
+    env = {**os.environ, "ABM_DASK_TIMEOUT": "2"}
     proc = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path, env=env,
                           timeout=60)
     assert proc.returncode == 2, proc.stderr
