@@ -12,8 +12,10 @@ __version__ = "0.1.0"
 # Modules that cannot change what a run produces (command line, benchmark, baseline,
 # provenance, sweep driver, store): editing them must not make every stored run look like
 # another engine's.
+# The data-only packages configs/ and sql/ sit inside abm/ once installed (a wheel): their
+# marker files are not engine either, so a wheel's fingerprint is the checkout's.
 NOT_ENGINE = frozenset({"__init__.py", "baseline.py", "bench.py", "cli.py", "provenance.py",
-                        "store.py", "sweep.py"})
+                        "store.py", "sweep.py", "configs/__init__.py", "sql/__init__.py"})
 
 
 def _without_docstrings(tree: ast.AST) -> ast.AST:
