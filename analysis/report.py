@@ -1,32 +1,49 @@
-"""results/paper/REPORT.md: every figure of the paper, its claim, and what was measured.
+"""REPORT.md (``abm paper``) and docs/results.md: what the database measures, and the claims.
 
-Every number is computed here from the database (never typed in); the claims are the
-paper's, paraphrased. Where a claim is crisp enough, a check says whether the measured
-numbers bear it out.
+Every number is computed here from the database, never typed in. Each section gives the
+measured numbers with 95 % intervals (shares: Clopper-Pearson; means: t; pooled rates:
+ratio estimator over runs; convergence times: Kaplan-Meier medians, unconverged runs
+censored at their end, with the censored count), then the paper's claims of that section
+as ``analysis.claims`` evaluates them: holds, does not hold, inconclusive (the data cannot
+tell at this sample size) or not measured.
+
+``python -m analysis.report DB --results docs/results.md [--report DIR]`` writes either file
+from a database.
 """
 
 from __future__ import annotations
 
+import argparse
+import math
+import os
+import sys
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from abm.store import Store, read_sql_file
-from analysis.figures.category import evolution_table, outcome_table
-from analysis.figures.naming import class_table, origin_table, spread_table
-from analysis.figures.topology import exchange_table, neighbourhood_summary, neighbourhood_table
+from analysis import stats
+from analysis.claims import (
+    CLAIMS,
+    FAILS,
+    HOLDS,
+    INCONCLUSIVE,
+    NOT_MEASURED,
+    ClaimData,
+    NotMeasuredError,
+    evaluate,
+    evaluate_claims,
+    runs_subset,
+    summary_counts,
+)
+from analysis.claims import condition_name as _cond
 
-
-@dataclass
-class Finding:
-    """What one figure's section of the report says."""
-
-    tables: list[str] = field(default_factory=list)   # markdown tables
-    checks: list[tuple[str, bool]] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
+FORAGING_TIMES = (2000.0, 6000.0, 12000.0)
+CLASSES = ("OO", "OX", "XO", "XX")
+NEIGH_SPLITS = (3, 22, 25)
 
 
 def _markdown(df: pd.DataFrame, digits: int = 2) -> str:
@@ -42,223 +59,211 @@ def _markdown(df: pd.DataFrame, digits: int = 2) -> str:
     return "\n".join([header, rule, *rows])
 
 
-def _cond(p_sigma: float) -> str:
-    return {0.7: "strong", 0.1: "weak"}.get(round(float(p_sigma), 6), f"{p_sigma:g}")
+def _share(x: float, n: float) -> str:
+    return stats.fmt_share(stats.share(x, n)) if n else ""
+
+
+def _mean(values, digits: int = 2) -> str:
+    return stats.fmt_value(stats.mean(values), digits)
+
+
+def _km(times, done, t_max: float | None = None) -> str:
+    return stats.fmt_time(stats.km_median(times, done), t_max)
 
 
 # ---------------------------------------------------------------------------------------
-def nss_end(store: Store) -> Finding:
-    t = store.query(read_sql_file("nss_calibration.sql"), {"times": [2000, 6000, 12000]})
-    t = t.assign(condition=t.p_sigma.map(_cond))
-    f = Finding([_markdown(t[["condition", "t", "runs", "p_o", "p_x", "p_u", "split",
-                              "consensus", "median_t48"]], 1)])
-    strong = t[(t.p_sigma == 0.7) & (t.t == 12000)]
-    weak = t[(t.p_sigma == 0.1) & (t.t == 6000)]
-    if len(strong):
-        s = strong.iloc[0]
-        f.checks.append((f"strong: most runs at consensus by 12000 s ({s.consensus} of "
-                         f"{s.runs})", s.consensus > 0.5 * s.runs))
-    if len(weak):
-        w = weak.iloc[0]
-        f.checks.append((f"weak: split along the diagonal at 6000 s ({w.split} of {w.runs} "
-                         f"split, {w.p_u:.1f} uncommitted on average)",
-                         w.split > 0.5 * w.runs and w.p_u < 5))
-    return f
+# measured tables, one function per section (each: a list of markdown blocks)
+# ---------------------------------------------------------------------------------------
+def foraging_tables(data: ClaimData) -> list[str]:
+    store = data.store
+    times = [t for t in FORAGING_TIMES]
+    calib = store.query(read_sql_file("nss_calibration.sql"), {"times": times})
+    if calib.empty:
+        raise NotMeasuredError("no foraging-only run")
+    calib = calib.assign(condition=calib.p_sigma.map(_cond))
+    rows = []
+    for t in times:
+        at = data.foraging_at(t)
+        for p, g in sorted(at.groupby("p_sigma"), key=lambda kv: -kv[0]):
+            split = float(((g.p_x >= 0.2 * (g.p_o + g.p_x)) & (g.p_o + g.p_x > 0)).sum())
+            rows.append({"condition": _cond(p), "t": t, "runs": len(g),
+                         "P_O": _mean(g.p_o, 1), "P_X": _mean(g.p_x, 1), "P_U": _mean(g.p_u, 1),
+                         "split": _share(split, len(g)),
+                         "consensus": _share(float((g.p_o == g.n_robots).sum()), len(g))})
+    f = data.foraging
+    reach = []
+    for p, g in f.groupby("p_sigma"):
+        done = g.t_96.notna().to_numpy()
+        reach.append({"condition": _cond(p), "runs": len(g),
+                      "median time to P_O >= 96 % of N (Kaplan-Meier)":
+                      _km(np.where(done, g.t_96, g.t_end), done, float(g.t_end.max()))})
+    return [
+        "`sql/nss_calibration.sql` (means; split: P_X / (P_O + P_X) >= 0.2; consensus: "
+        "P_O = N; the median is over every run, NULL when half or more never reach 96 % "
+        "of N):\n\n" + _markdown(calib[["condition", "t", "runs", "p_o", "p_x", "p_u", "split",
+                                        "consensus", "median_t_96pct", "censored_96pct"]], 1),
+        "With 95 % intervals (means: t; shares: Clopper-Pearson):\n\n"
+        + _markdown(pd.DataFrame(rows)),
+        _markdown(pd.DataFrame(reach)),
+    ]
 
 
-def _shares(df: pd.DataFrame) -> pd.DataFrame:
-    total = df[["oo", "ox", "xo", "xx"]].sum(axis=1)
-    out = df[["oo", "ox", "xo", "xx"]].div(total, axis=0) * 100
-    out.columns = ["OO %", "OX %", "XO %", "XX %"]
-    return out.assign(classified=total)
+def _class_cells(frame: pd.DataFrame) -> dict[str, str]:
+    c = frame[frame.converged.fillna(False).astype(bool) & frame.w_e.notna()]
+    n = float(len(c))
+    cells = {f"{k} %": _share(float(c[f"w_{k.lower()}"].sum()), n) for k in CLASSES}
+    cells["OX + XO %"] = _share(float(c.w_ox.sum() + c.w_xo.sum()), n)
+    cells["classified"] = int(n)
+    return cells
 
 
-def cv(store: Store) -> Finding:
-    data = class_table(store)
-    per = pd.concat([data[["game", "p_sigma", "p_s", "runs", "converged"]], _shares(data)],
-                    axis=1)
-    per = per.assign(condition=per.p_sigma.map(_cond))
-    pooled = data.groupby(["game", "p_sigma"])[["oo", "ox", "xo", "xx"]].sum().reset_index()
-    pooled = pd.concat([pooled[["game", "p_sigma"]], _shares(pooled)], axis=1)
-    pooled = pooled.assign(condition=pooled.p_sigma.map(_cond))
-    f = Finding([
-        "Pooled over P_s:\n\n" + _markdown(pooled[["game", "condition", "OO %", "OX %", "XO %",
-                                                   "XX %", "classified"]], 0),
-        "Per P_s:\n\n" + _markdown(per[["game", "condition", "p_s", "runs", "converged",
-                                        "OO %", "OX %", "XO %", "XX %"]], 0),
-    ])
-    for row in pooled.itertuples():
-        shares = np.array([row[3], row[4], row[5], row[6]])
-        if row.game == "classic":
-            f.checks.append((f"classic, {row.condition}: close to uniform (largest gap from "
-                             f"25 %: {np.abs(shares - 25).max():.0f} points)",
-                             bool(np.abs(shares - 25).max() <= 7)))
-        else:
-            f.checks.append((f"spatial, {row.condition}: OO favoured ({shares[0]:.0f} %), XX "
-                             f"disfavoured ({shares[3]:.0f} %)",
-                             bool(shares[0] > 30 and shares[3] < 20)))
-            f.checks.append((f"spatial, {row.condition}: OX + XO about 40 % "
-                             f"({shares[1] + shares[2]:.0f} %)",
-                             bool(abs(shares[1] + shares[2] - 40) <= 7)))
-    sp = pooled[pooled.game == "spatial"].set_index("condition")
-    if {"weak", "strong"} <= set(sp.index):
-        f.checks.append(("spatial: XX especially disfavoured under weak cross-inhibition "
-                         f"(weak {sp.loc['weak', 'XX %']:.0f} %, strong "
-                         f"{sp.loc['strong', 'XX %']:.0f} %)",
-                         bool(sp.loc["weak", "XX %"] < sp.loc["strong", "XX %"])))
-    return f
+def _convergence_cells(g: pd.DataFrame) -> dict[str, str]:
+    done = g.converged.fillna(False).astype(bool).to_numpy()
+    times = np.where(done, g.t_conv, g.t_end)
+    return {"converged": _share(float(done.sum()), len(g)),
+            "median t_conv (Kaplan-Meier)": _km(times, done, float(g.t_max.max()))}
 
 
-def cv_spread(store: Store) -> Finding:
-    data = spread_table(store)
-    data = data.assign(part=np.where(data.split_bin < 0.2, "decided (< 0.2)",
-                                     np.where(data.split_bin >= 0.3, "split (>= 0.3)", "middle")))
-    g = data.groupby(["game", "p_sigma", "part"])[["runs", "oo", "ox", "xo", "xx"]].sum()
-    g = g.reset_index()
-    table = pd.concat([g[["game", "p_sigma", "part", "runs"]], _shares(g).drop(
-        columns="classified")], axis=1)
-    table = table.assign(condition=table.p_sigma.map(_cond))
-    f = Finding([_markdown(table[["game", "condition", "part", "runs", "OO %", "OX %", "XO %",
-                                  "XX %"]], 0)])
-    for (game, cond), rows in table.groupby(["game", "condition"]):
-        rows = rows.set_index("part")
-        if {"decided (< 0.2)", "split (>= 0.3)"} <= set(rows.index) and game == "spatial":
-            d, s = rows.loc["decided (< 0.2)"], rows.loc["split (>= 0.3)"]
-            f.checks.append((f"spatial, {cond}: matching (OO) more common when decided "
-                             f"({d['OO %']:.0f} % vs {s['OO %']:.0f} % when split), "
-                             f"completeness (OX + XO) when split ({s['OX %'] + s['XO %']:.0f} %"
-                             f" vs {d['OX %'] + d['XO %']:.0f} %)",
-                             bool(d["OO %"] > s["OO %"]
-                                  and s["OX %"] + s["XO %"] > d["OX %"] + d["XO %"])))
-    return f
+def naming_tables(data: ClaimData) -> list[str]:
+    runs = data.naming
+    if runs.empty:
+        raise NotMeasuredError("no classic or spatial run")
+    pooled, per = [], []
+    for (game, p), g in runs.groupby(["game", "p_sigma"]):
+        pooled.append({"game": game, "condition": _cond(p), "runs": len(g), **_class_cells(g),
+                       **_convergence_cells(g)})
+        for p_s, h in g.groupby("p_s"):
+            per.append({"game": game, "condition": _cond(p), "p_s": p_s, "runs": len(h),
+                        **_convergence_cells(h), **_class_cells(h)})
+    return ["Shares of the classified runs (class weights of docs/model.md §7.5), pooled "
+            "over P_s, with 95 % Clopper-Pearson intervals; convergence times are Kaplan-"
+            "Meier medians with unconverged runs censored at t_max:\n\n"
+            + _markdown(pd.DataFrame(pooled)),
+            "Per P_s:\n\n" + _markdown(pd.DataFrame(per))]
 
 
-def disco(store: Store) -> Finding:
-    data = origin_table(store, step=100.0)
-    final = data[data.t == data.t.max()].pivot_table(index=["game", "p_sigma", "p_s"],
-                                                     columns="origin", values="fraction")
-    final = final.reset_index()
-    final = final.assign(condition=final.p_sigma.map(_cond))
-    cols = [c for c in ("Cr-Un", "Cr-Co", "Re-Un", "Re-Co") if c in final.columns]
-    f = Finding([_markdown(final[["game", "condition", "p_s", *cols]], 2)])
-    for (game, cond), rows in final.groupby(["game", "condition"]):
-        rows = rows.sort_values("p_s")
-        if game == "classic":
-            f.checks.append((f"classic, {cond}: most first words created while uncommitted "
-                             f"(Cr-Un {rows['Cr-Un'].min():.2f} to {rows['Cr-Un'].max():.2f})",
-                             bool((rows["Cr-Un"] > 0.5).all())))
-        else:
-            f.checks.append((f"spatial, {cond}: Cr-Co falls and Re-Un grows with P_s "
-                             f"(Cr-Co {rows['Cr-Co'].iloc[0]:.2f} -> {rows['Cr-Co'].iloc[-1]:.2f}"
-                             f", Re-Un {rows['Re-Un'].iloc[0]:.2f} -> "
-                             f"{rows['Re-Un'].iloc[-1]:.2f})",
-                             bool(rows["Cr-Co"].iloc[0] > rows["Cr-Co"].iloc[-1]
-                                  and rows["Re-Un"].iloc[0] < rows["Re-Un"].iloc[-1])))
-            ratio = rows["Cr-Un"].max() / max(rows["Cr-Un"].min(), 1e-9)
-            f.checks.append((f"spatial, {cond}: Cr-Un does not depend on P_s (from "
-                             f"{rows['Cr-Un'].min():.2f} to {rows['Cr-Un'].max():.2f})",
-                             bool(ratio < 1.5)))
-    return f
+def spread_tables(data: ClaimData) -> list[str]:
+    runs = data.naming
+    c = runs[runs.split_at_conv.notna() & runs.w_e.notna()]
+    if c.empty:
+        raise NotMeasuredError("no classified run with a split at convergence")
+    part = np.where(c.split_at_conv < 0.2, "decided (< 0.2)",
+                    np.where(c.split_at_conv >= 0.3, "split (>= 0.3)", "middle"))
+    rows = []
+    for (game, p, name), g in c.assign(part=part).groupby(["game", "p_sigma", "part"]):
+        rows.append({"game": game, "condition": _cond(p), "part": name, **_class_cells(g)})
+    strong = runs[np.isclose(runs.p_sigma, 0.7) & runs.split_at_conv.notna()]
+    split = [{"game": game, "p_s": p_s, "runs": len(g),
+              "split at convergence >= 0.2": _share(float((g.split_at_conv >= 0.2).sum()),
+                                                    len(g))}
+             for (game, p_s), g in strong.groupby(["game", "p_s"])]
+    blocks = ["Class shares against the split at convergence (pooled over P_s):\n\n"
+              + _markdown(pd.DataFrame(rows))]
+    if split:
+        blocks.append("Strong cross-inhibition, runs split at convergence:\n\n"
+                      + _markdown(pd.DataFrame(split)))
+    return blocks
 
 
-def neigh(store: Store) -> Finding:
-    summary = neighbourhood_summary(neighbourhood_table(store))
-    committed = summary[summary.locked == "committed"].set_index("locked_p")
-    committed = committed.reindex([3, 22, 25])
-    table = pd.DataFrame({
-        "|P_A|": committed.index,
-        "P(no other-population neighbour)": committed.p_no_other.to_numpy(),
-        "P(>= 5 own-population neighbours)": committed.p_5_or_more_same.to_numpy(),
-        "P(>= 5 neighbours)": committed.p_5_or_more.to_numpy()})
-    exploring = float(summary[summary.locked == "exploring"].p_5_or_more.mean())
-    f = Finding([_markdown(table, 3), f"All exploring: P(>= 5 neighbours) = {exploring:.3f}."])
-    t3, t22 = table.iloc[0], table.iloc[1]
-    f.checks.append(("|P_s| = 3: interactions within the large sub-population dominate and "
-                     "exceed those of an exploring swarm, between-population neighbours "
-                     f"practically absent (P(0) = {t3.iloc[1]:.3f})",
-                     bool(t3.iloc[1] > 0.9 and t3.iloc[3] > exploring)))
-    f.checks.append(("more even splits see more between-population neighbours, still few "
-                     f"(P(0) = {t22.iloc[1]:.3f} at 22 against {t3.iloc[1]:.3f} at 3)",
-                     bool(t22.iloc[1] < t3.iloc[1] and t22.iloc[1] > 0.5)))
-    return f
+def origin_tables(data: ClaimData) -> list[str]:
+    f = data.origin_fractions()
+    if f.empty:
+        raise NotMeasuredError("no classic or spatial run")
+    rows = []
+    for (game, p, p_s), g in f.groupby(["game", "p_sigma", "p_s"]):
+        rows.append({"game": game, "condition": _cond(p), "p_s": p_s, "runs": len(g),
+                     **{o: _mean(g[o]) for o in ("Cr-Un", "Cr-Co", "Re-Un", "Re-Co")}})
+    return ["Share of robots by the origin of their first word at the end of the runs "
+            "(mean over runs, 95 % t interval):\n\n" + _markdown(pd.DataFrame(rows))]
 
 
-def xchange(store: Store) -> Finding:
-    data = exchange_table(store)
-    window = data[(data.t >= 1000) & (data.t < 2000)]
-    mean = window.groupby(["game", "p_sigma", "p_s", "kind"]).rate.mean().unstack("kind")
-    mean = mean.reset_index()
-    mean = mean.assign(condition=mean.p_sigma.map(_cond))
-    f = Finding(["Mean rates over 1000 to 2000 s (events per second):\n\n" + _markdown(
-        mean[["game", "condition", "p_s", "within", "between", "moves"]], 4)])
-    f.checks.append(("games within sub-populations outnumber games between them everywhere",
-                     bool((mean.within > mean.between).all())))
-    for (game, cond), rows in mean.groupby(["game", "condition"]):
-        rows = rows.sort_values("p_s")
-        f.checks.append((f"{game}, {cond}: game rates grow with P_s",
-                         bool(np.all(np.diff(rows.within.to_numpy()) > 0))))
-        spread = rows.moves.max() / max(rows.moves.min(), 1e-12)
-        f.checks.append((f"{game}, {cond}: robot moves do not depend on P_s (max / min "
-                         f"{spread:.2f})", bool(spread < 1.5)))
-    top = mean[mean.p_s == mean.p_s.max()]
-    f.checks.append((f"at the highest P_s ({top.p_s.max():g}) robots move between the "
-                     "populations less often than games are played between them",
-                     bool((top.moves < top.between).all())))
-    for game, rows in mean.groupby("game"):
-        by = rows.groupby("condition").moves.mean()
-        if {"strong", "weak"} <= set(by.index):
-            f.checks.append((f"{game}: moves more frequent under strong cross-inhibition "
-                             f"({by['strong']:.4f} vs {by['weak']:.4f} per s)",
-                             bool(by["strong"] > by["weak"])))
-    return f
+def neighbourhood_tables(data: ClaimData) -> list[str]:
+    b = data.neighbourhood_blocks
+    if b.empty:
+        raise NotMeasuredError("no locked-population run with contacts")
+    rows = []
+    for (locked, p), g in b.groupby(["locked", "locked_p"]):
+        if locked == "committed" and p not in NEIGH_SPLITS:
+            continue
+        rows.append({"population": "all exploring" if locked == "exploring" else f"|P_A| = {p}",
+                     "runs": g.run_id.nunique(), "blocks": len(g),
+                     "P(no other-population neighbour)":
+                     "" if locked == "exploring" else _mean(g.p_no_other, 3),
+                     "mean own-population neighbours":
+                     "" if locked == "exploring" else _mean(g.mean_same),
+                     "mean other-population neighbours":
+                     "" if locked == "exploring" else _mean(g.mean_other),
+                     "P(>= 5 neighbours)": _mean(g.p_5_or_more, 3)})
+    contact = data.between_contacts
+    n_blocks = b.block.nunique()
+    blocks = [f"Locked populations, per time block of the measurement window ({n_blocks} "
+              "blocks per run; means with 95 % t intervals over blocks):\n\n"
+              + _markdown(pd.DataFrame(rows))]
+    if len(contact):
+        share = stats.fmt_share(stats.ratio(contact.nest_seconds, contact.seconds))
+        blocks.append("Contact time between robots committed to different sources with a "
+                      f"robot of the pair inside the nest when the contact began: {share} "
+                      f"({len(contact)} runs).")
+    return blocks
 
 
-def cat_evo(store: Store) -> Finding:
-    evo = evolution_table(store, step=1000.0)
-    last = evo[evo.t == evo.t.max()][["r0", "p_s", "runs", "words", "categories"]]
-    out = outcome_table(store)
-    conv = out.groupby(["r0", "p_s"]).agg(runs=("run_id", "size"),
-                                          category_converged=("t_cat_conv", "count"),
-                                          word_converged=("t_word_conv", "count"))
-    f = Finding(["At t_max (averages over runs; converged runs keep their last state):\n\n"
-                 + _markdown(last, 2), _markdown(conv.reset_index(), 0)])
-    for r0, rows in conv.groupby(level=0):
-        share = rows.word_converged.sum() / rows.runs.sum()
-        f.checks.append((f"r0 = {r0:g}: the swarm converges to one category and one word per "
-                         f"source ({share:.0%} of runs by t_max)", bool(share > 0.5)))
-    return f
+def exchange_tables(data: ClaimData) -> list[str]:
+    r = data.rates
+    r = r[r.seconds > 0]
+    if r.empty:
+        raise NotMeasuredError("no classic or spatial run lasting past 1000 s")
+    rows = []
+    for (game, p, p_s), g in r.groupby(["game", "p_sigma", "p_s"]):
+        rows.append({"game": game, "condition": _cond(p), "p_s": p_s, "runs": len(g),
+                     **{kind: stats.fmt_value(stats.ratio(g[kind], g.seconds), 4)
+                        for kind in ("within", "between", "moves")}})
+    return ["Rates over 1000 to 2000 s (events per second, pooled over the runs still "
+            "running; 95 % ratio-estimator intervals over runs):\n\n"
+            + _markdown(pd.DataFrame(rows))]
 
 
-def cat_box(store: Store) -> Finding:
-    out = outcome_table(store)
-    g = out.groupby(["r0", "p_s"]).agg(
-        runs=("run_id", "size"), t_cat=("t_cat_conv", "median"), t_word=("t_word_conv", "median"),
-        error=("final_position_error", "mean"), radius=("final_radius", "mean"))
-    g = g.reset_index()
-    g = g.assign(radius_gain=g.radius / g.r0)
-    f = Finding([_markdown(g, 3)])
-    for r0, rows in g.groupby("r0"):
-        rows = rows.sort_values("p_s").dropna(subset=["t_word"])
-        if len(rows) >= 2:
-            f.checks.append((f"r0 = {r0:g}: word convergence time falls as P_s rises",
-                             bool(np.all(np.diff(rows.t_word.to_numpy()) < 0))))
-    by_r0 = g.groupby("r0")[["error", "radius_gain"]].mean()
-    f.checks.append(("position error grows with r0 "
-                     f"({', '.join(f'{e:.3f}' for e in by_r0.error)})",
-                     bool(np.all(np.diff(by_r0.error.to_numpy()) > 0))))
-    f.checks.append(("final radius grows relatively more for small r0 (radius / r0: "
-                     f"{', '.join(f'{v:.2f}' for v in by_r0.radius_gain)})",
-                     bool(np.all(np.diff(by_r0.radius_gain.to_numpy()) < 0))))
-    return f
+def category_tables(data: ClaimData) -> list[str]:
+    c = data.category
+    if c.empty:
+        raise NotMeasuredError("no category-game run")
+    curves = data.category_curves
+    last = curves[curves.t == curves.groupby("run_id").t.transform("max")]
+    rows = []
+    for (r0, p_s), g in c.groupby(["r0", "p_s"]):
+        t_max = float(g.t_max.max())
+        cat_t, cat_done = np.where(g.t_cat_conv.notna(), g.t_cat_conv, g.t_end), \
+            g.t_cat_conv.notna().to_numpy()
+        word_t, word_done = np.where(g.t_word_conv.notna(), g.t_word_conv, g.t_end), \
+            g.t_word_conv.notna().to_numpy()
+        end = last[last.run_id.isin(g.run_id)]
+        rows.append({
+            "r0": r0, "p_s": p_s, "runs": len(g),
+            "category conv.": _share(float(cat_done.sum()), len(g)),
+            "word conv.": _share(float(word_done.sum()), len(g)),
+            "median t_cat (Kaplan-Meier)": _km(cat_t, cat_done, t_max),
+            "median t_word (Kaplan-Meier)": _km(word_t, word_done, t_max),
+            "words at the end": _mean(end.words, 1),
+            "categories per robot at the end": _mean(end.categories),
+            "position error (m)": _mean(g.final_position_error, 3),
+            "final radius (m)": _mean(g.final_radius, 3),
+            "radius / r0": _mean(g.final_radius / g.r0),
+        })
+    return ["Per r0 and P_s (shares: Clopper-Pearson; times: Kaplan-Meier medians with the "
+            "unconverged runs censored at t_max; means: t intervals):\n\n"
+            + _markdown(pd.DataFrame(rows))]
 
 
+# ---------------------------------------------------------------------------------------
+# sections
+# ---------------------------------------------------------------------------------------
 @dataclass
 class Section:
     figure: str
     images: list[str]
     title: str
     claim: str
-    measure: Callable[[Store], Finding]
+    tables: Callable[[ClaimData], list[str]]
+    claims: tuple[str, ...]
 
 
 SECTIONS = [
@@ -266,72 +271,171 @@ SECTIONS = [
             "With strong cross-inhibition the swarm rapidly converges to a consensus on one "
             "source; with weak cross-inhibition the dynamics are much slower and, over the "
             "duration of the experiments, runs stay split between the sources, close to the "
-            "diagonal (few uncommitted robots).", nss_end),
+            "diagonal (few uncommitted robots).", foraging_tables, ("C1", "C2", "C3")),
     Section("cv", ["cv", "S1_weak", "S1_strong"], "The last two words (Figs. cv, S1)",
             "Classic game: no preferred provenance, a distribution close to uniform over OO, "
             "OX, XO, XX. Spatial game: words matching the selected source are favoured, OO "
             "strongly, XX disfavoured, especially under weak cross-inhibition; OX + XO "
-            "(complete naming) in about 40 % of the cases; similar for every P_s.", cv),
+            "(complete naming) in about 40 % of the cases; similar for every P_s.", naming_tables,
+            ("C5", "C6", "C7", "C8", "C9", "C10", "C11", "C15")),
     Section("cvSpread", ["cvSpread", "S2_weak", "S2_strong"],
             "Classes against the split of the swarm (Figs. cvSpread, S2)",
             "Classic: the split has little to no impact. Spatial: vocabulary matching when the "
             "swarm has clearly selected one source, completeness (OX, XO) more often when it "
-            "still exploits both.", cv_spread),
+            "still exploits both; runs still split at convergence are very rare under strong "
+            "cross-inhibition except at high P_s.", spread_tables, ("C4", "C12", "C13", "C14")),
     Section("disco", ["disco", "S3_weak", "S3_strong"],
             "Origin of the first words (Figs. disco, S3)",
             "Classic: word creation is fast, depends only on P_s, and is mostly by uncommitted "
             "robots. Spatial: creation while uncommitted does not depend on P_s; creation while "
             "committed is higher for small P_s; receiving a word while uncommitted grows with "
-            "P_s.", disco),
+            "P_s. Strong cross-inhibition looks like weak.", origin_tables,
+            ("C16", "C17", "C18", "C19")),
     Section("neigh", ["neigh"], "Neighbourhoods of locked populations (Fig. neigh)",
             "With a small sub-population, interactions within it dominate and neighbourhoods "
             "are larger than for an exploring swarm; between-population neighbours are "
-            "practically absent; they grow as the split evens out but stay few.", neigh),
+            "practically absent; they grow as the split evens out but stay few, and happen in "
+            "the nest.", neighbourhood_tables, ("C20", "C21", "C22", "C23")),
     Section("xChange", ["xChange", "S4"], "Communication and movement rates (Figs. xChange, S4)",
             "Movements between sub-populations are less frequent than message exchanges, "
             "especially for high P_s; exchange rates grow with P_s and are larger within "
             "populations; movement rates do not depend on P_s and are higher under strong "
-            "cross-inhibition.", xchange),
-    Section("catEvo", ["catEvo", "S6"], "Category game: words and categories (Figs. catEvo, S6)",
+            "cross-inhibition; the classic game is similar.", exchange_tables,
+            ("C24", "C25", "C26", "C27", "C28")),
+    Section("catEvo", ["catEvo", "S6", "catBox"], "Category game (Figs. catEvo, S6, catBox)",
             "Words and categories proliferate, then converge to the minimum: one category per "
-            "source and one word per category, for every r0.", cat_evo),
-    Section("catBox", ["catBox"], "Category game: convergence and accuracy (Fig. catBox)",
-            "Convergence times depend on r0 and fall as P_s rises, more so for large r0; the "
-            "position error grows with r0 and P_s; the final radius grows relatively more for "
-            "small r0.", cat_box),
+            "source and one word per category, for every r0. Convergence times depend on r0 "
+            "and fall as P_s rises, more so for large r0; the position error grows with r0 and "
+            "P_s; the final radius grows relatively more for small r0.", category_tables,
+            ("C29", "C30", "C31", "C32", "C33", "C34", "C35", "C36", "C37", "C38")),
 ]
 
 
-def write_report(store: Store, out: Path, figures: Path, header: str = "") -> Path:
+def claim_line(row: pd.Series) -> str:
+    """``- **C1**: text — measured ... — **holds**`` (and the parts, indented)."""
+    measured = row.measured if row.measured else row.detail
+    line = f"- **{row.id}**: {row.text} — measured {measured} — **{row.verdict}**"
+    if row.measured:
+        line += f"\n  - {row.detail}"
+    return line
+
+
+def summary_line(claims: pd.DataFrame) -> str:
+    c = summary_counts(claims)
+    return (f"**Of {len(claims)} claims: {c[HOLDS]} hold, {c[FAILS]} do not hold, "
+            f"{c[INCONCLUSIVE]} are inconclusive at this sample size, {c[NOT_MEASURED]} are "
+            "not measured.** Verdicts come from simultaneous 95 % intervals, never from point "
+            "estimates; each claim's rule is in `analysis/claims.py`.")
+
+
+def _section_tables(section: Section, data: ClaimData) -> list[str]:
+    try:
+        return section.tables(data)
+    except (NotMeasuredError, ValueError) as exc:
+        return [f"*Not measured: {exc}.*"]
+
+
+def write_report(store: Store, out: Path, figures: Path, header: str = "",
+                 runs_filter_sql: str | None = None) -> Path:
     """Write REPORT.md into ``out``, with images from ``figures`` (relative paths)."""
-    lines = ["# The paper, reproduced", "", header.strip(), "",
-             "Each section: the figure drawn from this database, the paper's claim, the "
-             "numbers measured here, and, where a claim is crisp enough, whether the numbers "
-             "bear it out. Every number below is computed from the database by "
-             "`analysis/report.py`.", ""]
-    summary = []
-    for section in SECTIONS:
-        lines += [f"## {section.title}", ""]
-        for image in section.images:
-            path = figures / f"{image}.png"
-            if path.exists():
-                lines.append(f"![{image}]({path.relative_to(out).as_posix()})")
-        lines += ["", f"**Paper:** {section.claim}", ""]
-        try:
-            finding = section.measure(store)
-        except ValueError as exc:
-            lines += [f"*Not measured: {exc}.*", ""]
-            continue
-        lines += ["**Measured:**", ""]
-        for table in finding.tables:
-            lines += [table, ""]
-        for text, ok in finding.checks:
-            mark = "holds" if ok else "does not hold"
-            lines.append(f"- {text}: **{mark}**")
-            summary.append((section.figure, text, ok))
-        lines += [*finding.notes, ""]
-    held = sum(ok for *_, ok in summary)
-    lines[3:3] = [f"**{held} of {len(summary)} checked claims hold.**", ""]
+    with runs_subset(store, runs_filter_sql):
+        data = ClaimData(store)
+        claims = evaluate(data).set_index("id", drop=False)
+        lines = ["# The paper, reproduced", "", header.strip(), "", summary_line(claims), "",
+                 "Each section: the figure drawn from this database, the paper's claim, the "
+                 "numbers measured here with their intervals, and the claims of "
+                 "docs/model.md §13 with their verdicts. Every number below is computed from "
+                 "the database by `analysis/report.py` and `analysis/claims.py`.", ""]
+        for section in SECTIONS:
+            lines += [f"## {section.title}", ""]
+            for image in section.images:
+                path = figures / f"{image}.png"
+                if path.exists():
+                    rel = Path(os.path.relpath(path, out)).as_posix()
+                    lines.append(f"![{image}]({rel})")
+            lines += ["", f"**Paper:** {section.claim}", "", "**Measured:**", ""]
+            for table in _section_tables(section, data):
+                lines += [table, ""]
+            lines += ["**Claims:**", ""]
+            lines += [claim_line(claims.loc[c]) for c in section.claims if c in claims.index]
+            lines.append("")
     path = out / "REPORT.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def claims_table(claims: pd.DataFrame) -> str:
+    table = claims.assign(
+        interval=[stats.fmt_value(stats.Interval(e, lo, hi, n), 3) if not math.isnan(e) else ""
+                  for e, lo, hi, n in zip(claims.estimate, claims.lo, claims.hi, claims.n,
+                                          strict=True)])
+    table = table.assign(measured=table.measured.where(table.measured != "", table.detail))
+    return _markdown(table[["id", "group", "text", "measured", "verdict"]])
+
+
+def write_results(store: Store, path: Path, runs_filter_sql: str | None = None) -> Path:
+    """Write docs/results.md: the measured results per section and the claims table, every
+    number from ``store``."""
+    with runs_subset(store, runs_filter_sql):
+        data = ClaimData(store)
+        claims = evaluate(data)
+        info = store.query("SELECT count(*) AS runs, count(DISTINCT experiment) AS experiments, "
+                           "string_agg(DISTINCT code_version, ', ') AS code FROM runs "
+                           "WHERE status = 'ok'").iloc[0]
+        lines = ["# Results", "",
+                 "Generated by `python -m analysis.report DB --results docs/results.md` (and at "
+                 "the end of `abm paper`) from the database `" + store.path.name + "`: "
+                 f"{info.runs} finished runs of {info.experiments} experiments, engine "
+                 f"{info.code}. Do not edit by hand: every number below comes from the "
+                 "database.", "", summary_line(claims), ""]
+        titles = {"nss_end": "Foraging calibration (docs/model.md §4.10)",
+                  "cv": "Naming games: classes of the last two words (§7)",
+                  "cvSpread": "Naming games: classes against the split at convergence (§7.6)",
+                  "disco": "Naming games: first-word origins (§5.5)",
+                  "neigh": "Topology: neighbourhoods of locked populations (§8.2)",
+                  "xChange": "Topology: communication and movement rates (§8.3)",
+                  "catEvo": "Category game: outcomes (§9)"}
+        for section in SECTIONS:
+            lines += [f"## {titles[section.figure]}", ""]
+            for table in _section_tables(section, data):
+                lines += [table, ""]
+    lines += ["## Claims (docs/model.md §13)", "", claims_table(claims), ""]
+    lines += ["### Parts of each claim", ""]
+    lines += [f"- **{row.id}** ({row.verdict}): {row.detail}" for row in claims.itertuples()]
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m analysis.report",
+                                description="docs/results.md and REPORT.md from a database")
+    p.add_argument("db")
+    p.add_argument("--results", help="write the results file (e.g. docs/results.md)")
+    p.add_argument("--report", help="write REPORT.md into this folder")
+    p.add_argument("--figures", help="folder of the figures for REPORT.md (default REPORT/figures)")
+    p.add_argument("--filter", help="SQL condition on the runs table (e.g. \"seed < 10\")")
+    p.add_argument("--claims", action="store_true", help="print the claims table")
+    args = p.parse_args(argv)
+    if not (args.results or args.report or args.claims):
+        p.error("give --results, --report or --claims")
+    with Store(args.db, read_only=True) as store:
+        if args.results:
+            print(write_results(store, Path(args.results), args.filter))
+        if args.report:
+            out = Path(args.report)
+            out.mkdir(parents=True, exist_ok=True)
+            figures = Path(args.figures) if args.figures else out / "figures"
+            print(write_report(store, out, figures, runs_filter_sql=args.filter))
+        if args.claims:
+            table = evaluate_claims(store, args.filter)
+            print(table[["id", "verdict", "measured"]].to_string(index=False))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
+
+__all__ = ["CLAIMS", "SECTIONS", "write_report", "write_results", "main"]

@@ -32,7 +32,7 @@ def test_strong_cross_inhibition_reaches_consensus(calibration):
     early, late = calibration[(0.7, 2000.0)], calibration[(0.7, 12000.0)]
     assert 25.0 <= early.p_o <= 38.0 and 3.0 <= early.p_x <= 12.0 and 6.0 <= early.p_u <= 16.0
     assert late.consensus >= 18
-    assert 2000 <= late.median_t48 <= 6000
+    assert 2000 <= late.median_t_96pct <= 6000 and late.censored_96pct <= 2
 
 
 def test_weak_cross_inhibition_stays_split_along_the_diagonal(calibration):
