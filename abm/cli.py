@@ -9,11 +9,15 @@ import argparse
 import re
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import duckdb
 import yaml
 
 from abm.config import ConfigError, load_experiment, parse_override
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 RESULTS = Path("results")
 
@@ -114,11 +118,66 @@ def cmd_query(args) -> int:
     return 0
 
 
+def _pct(iv) -> str:
+    """'42 [33-52]': a share in percent with its 95 % interval."""
+    return f"{100 * iv.estimate:.0f} [{100 * iv.lo:.0f}-{100 * iv.hi:.0f}]"
+
+
+def summary_table(store) -> pd.DataFrame:
+    """sql/summary.sql, one line per condition, every share and median with its 95 %
+    interval: shares Clopper-Pearson (class shares of the classified runs, weights as
+    docs/model.md §7.5), the median convergence time Kaplan-Meier over every run with the
+    unconverged ones censored at their end (how many: 'cens.')."""
+    import numpy as np
+    import pandas as pd
+
+    from abm.store import read_sql_file
+    from analysis import stats
+
+    table = store.query(read_sql_file("summary.sql"))
+    runs = store.query(
+        "SELECT experiment, game, p_sigma, CASE WHEN game_kind = 'none' THEN NULL ELSE p_s "
+        "END AS p_s, converged, t_conv, t_end FROM runs WHERE status = 'ok'")
+    rows = []
+    for r in table.itertuples(index=False):
+        sel = runs[(runs.experiment == r.experiment) & (runs.game == r.game)
+                   & np.isclose(runs.p_sigma, r.p_sigma)
+                   & (runs.p_s.isna() if pd.isna(r.p_s) else np.isclose(runs.p_s, r.p_s))]
+        n = int(r.runs)
+        row = {"experiment": r.experiment, "game": r.game, "p_sigma": f"{r.p_sigma:g}",
+               "p_s": "" if pd.isna(r.p_s) else f"{r.p_s:g}", "runs": n, "failed": int(r.failed),
+               "P_O/P_X/P_U_end": "" if not n else f"{r.p_o_end:g}/{r.p_x_end:g}/{r.p_u_end:g}",
+               "consensus_%": _pct(stats.share(r.consensus, n)) if n else "",
+               "split_%": _pct(stats.share(r.split, n)) if n else ""}
+        if pd.isna(r.p_s) or not n:
+            row.update({"converged_%": "", "median_t_conv_s": "", "OO/OX/XO/XX_%": ""})
+        else:
+            done = sel.converged.fillna(False).astype(bool).to_numpy()
+            km = stats.km_median(np.where(done, sel.t_conv, sel.t_end), done)
+            m = km.median
+            if np.isinf(m.estimate):
+                median = f"> {sel.t_end.max():g} ({km.censored} cens.)"
+            else:
+                hi = "inf" if np.isinf(m.hi) else f"{m.hi:.0f}"
+                median = f"{m.estimate:.0f} [{m.lo:.0f}-{hi}] ({km.censored} cens.)"
+            k = float(r.classified)
+            classes = ", ".join(f"{name} {_pct(stats.share(getattr(r, name.lower()) or 0, k))}"
+                                for name in ("OO", "OX", "XO", "XX")) if k else ""
+            row.update({"converged_%": _pct(stats.share(r.converged, n)),
+                        "median_t_conv_s": median, "OO/OX/XO/XX_%": classes})
+        row["wall_s_per_run"] = r.wall_s_per_run
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def cmd_summary(args) -> int:
-    args.file, args.execute, args.csv, args.max_rows = "summary.sql", None, False, None
-    if not args.neighbourhood:
-        return cmd_query(args)
     from abm.store import Store
+
+    if not args.neighbourhood:
+        with Store(args.db, read_only=True) as store:
+            table = summary_table(store)
+        print(table.to_string(index=False) if len(table) else "(no rows)")
+        return 0
     from analysis.figures.topology import neighbourhood_of, neighbourhood_summary
 
     with Store(args.db, read_only=True) as store:
