@@ -72,7 +72,9 @@ def neighbourhood_of(store: Store, t_from: float, t_to: float) -> pd.DataFrame:
     """The neighbourhood query (heavy: a sweep over every contact end point), computed once
     per database state and window (the figure and the report both need it)."""
     path = store.path.resolve()
-    key = (str(path), path.stat().st_mtime_ns, t_from, t_to)
+    runs = tuple(store.query("SELECT count(*) AS n, coalesce(sum(hash(run_id)), 0) AS h "
+                             "FROM runs").iloc[0])  # a subset of the runs is another state
+    key = (str(path), path.stat().st_mtime_ns, runs, t_from, t_to)
     if key not in _CACHE:
         _CACHE.clear()
         _CACHE[key] = store.query(read_sql_file("neighbourhood.sql"),
@@ -80,13 +82,15 @@ def neighbourhood_of(store: Store, t_from: float, t_to: float) -> pd.DataFrame:
     return _CACHE[key].copy()
 
 
-def _heatmap(ax, committed: pd.DataFrame, kind: str, n_max: int):
+def _heatmap(ax, committed: pd.DataFrame, kind: str, n_max: int, n_robots: int):
+    """P_Sigma(|N| = n) over the split |P_A| = 0..N (the runs' N) and n = 0..n_max."""
     table = committed[committed.kind == kind].pivot_table(
         index="n", columns="locked_p", values="probability", fill_value=0.0)
-    table = table.reindex(index=np.arange(n_max + 1), columns=np.arange(51), fill_value=0.0)
+    table = table.reindex(index=np.arange(n_max + 1), columns=np.arange(n_robots + 1),
+                          fill_value=0.0)
     image = ax.imshow(np.ma.masked_equal(table.to_numpy(), 0.0), origin="lower", aspect="auto",
                       cmap="viridis", norm=LogNorm(vmin=1e-4, vmax=1.0),
-                      extent=(-0.5, 50.5, -0.5, n_max + 0.5))
+                      extent=(-0.5, n_robots + 0.5, -0.5, n_max + 0.5))
     for p in CROSS_SECTIONS:
         ax.axvline(p, color="white", ls="--", lw=1)
     ax.set_xlabel(r"$|\mathcal{P}_s| = |P_A|$")
@@ -104,12 +108,14 @@ def draw_neigh(store: Store, out: Path) -> list[Path]:
     if committed.empty:
         raise ValueError("neigh: no locked committed runs")
     n_max = int(min(committed[committed.probability > 1e-4].n.max(), 20))
+    n_robots = int(store.query("SELECT max(n_robots) AS n FROM runs WHERE status = 'ok' AND "
+                               "locked = 'committed' AND record_contacts").n[0])
     fig = plt.figure(figsize=(11, 8.5), layout="constrained")
     grid = fig.add_gridspec(2, 2, height_ratios=[1.1, 1])
     image = None
     tops = [fig.add_subplot(grid[0, col]) for col in range(2)]
     for ax, kind in zip(tops, ("same", "other"), strict=True):
-        image = _heatmap(ax, committed, kind, n_max)
+        image = _heatmap(ax, committed, kind, n_max, n_robots)
     fig.colorbar(image, ax=tops, shrink=0.8, location="right",
                  label=r"$P_\Sigma(|\mathcal{N}| = n)$")
     for col, p in enumerate(CROSS_SECTIONS):
