@@ -841,7 +841,7 @@ def c23(d: ClaimData) -> list[Check]:
     contact began; the table has no later positions) above 90 % (ratio estimator over
     runs)."""
     c = _need(d.between_contacts, "runs with contacts between the two populations")
-    return [Check("between-population contact time inside the nest", "> 90 %",
+    return [Check("between-population contact time in the nest area", "> 90 %",
                   lambda level: stats.ratio(c.nest_seconds, c.seconds, level), above(0.9))]
 
 
