@@ -346,14 +346,16 @@ class ClaimData:
     def between_contacts(self) -> pd.DataFrame:
         """Per run with contacts: seconds of contact between robots committed to different
         sources, in all and with a robot inside the nest at the contact's start (the
-        contacts table records where each robot was when the contact began)."""
+        contacts table records where each robot was when the contact began), from the
+        window the neighbourhoods use on (1000 s, or half the run if shorter: after the
+        warm-up's dense start and the first loops)."""
         return self.q("""
             SELECT c.run_id, sum(c.t_end - c.t_start) AS seconds,
                    coalesce(sum(c.t_end - c.t_start) FILTER (WHERE c.in_nest_i OR c.in_nest_j),
                             0) AS nest_seconds
             FROM contacts c JOIN runs r USING (run_id)
             WHERE r.status = 'ok' AND c.state_i <> 'U' AND c.state_j <> 'U'
-              AND c.state_i <> c.state_j
+              AND c.state_i <> c.state_j AND c.t_start >= least(1000.0, r.t_end / 2)
             GROUP BY c.run_id""")
 
     # category game --------------------------------------------------------------------
@@ -838,8 +840,8 @@ def c22(d: ClaimData) -> list[Check]:
 def c23(d: ClaimData) -> list[Check]:
     """runs with contacts: the share of contact time between robots committed to different
     sources that lies in the nest area (a robot of the pair inside the nest when the
-    contact began; the table has no later positions) above 90 % (ratio estimator over
-    runs)."""
+    contact began; the table has no later positions; contacts from 1000 s on, as for the
+    neighbourhoods) above 90 % (ratio estimator over runs)."""
     c = _need(d.between_contacts, "runs with contacts between the two populations")
     return [Check("between-population contact time in the nest area", "> 90 %",
                   lambda level: stats.ratio(c.nest_seconds, c.seconds, level), above(0.9))]
