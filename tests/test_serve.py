@@ -33,11 +33,26 @@ def db(tmp_path_factory):
                            "record_trajectories": True}, "sp", seeds=1)
     bare = build_experiment({"experiment": "bare", "t_max": 300.0}, "bare", seeds=2)
     sweep(sp.run_specs() + bare.run_specs(), path, progress=False)
+    # a copy as written before sweeps recorded their progress, to read both kinds
+    (path.parent / "with_progress.duckdb").write_bytes(path.read_bytes())
     con = duckdb.connect(str(path))
     con.execute("INSERT INTO runs SELECT * REPLACE ('zz-failed' AS run_id, 'failed' AS status, "
                 "'boom' AS error) FROM runs WHERE experiment = 'bare' LIMIT 1")
+    con.execute("DROP TABLE sweep_progress")
     con.close()
     return path
+
+
+def test_progress_comes_from_the_sweeps_own_record(db):
+    con = duckdb.connect(str(db.parent / "with_progress.duckdb"), read_only=True)
+    try:
+        data = serve.progress(con)
+    finally:
+        con.close()
+    assert data["counts"] == {"runs": 3, "ok": 3, "failed": 0, "experiments": 2}
+    (row,) = data["sweeps"]
+    assert (row["total"], row["done"], row["failed"], row["left"]) == (3, 3, 0, 0)
+    assert row["finished"] and row["status"] == "done" and row["rate_per_s"] > 0
 
 
 @pytest.fixture

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from abm.config import build_experiment
@@ -83,7 +84,11 @@ def test_category_summary_aggregates_the_category_outcomes(tmp_path):
         g = runs[runs.r0 == row.r0]
         assert row.cat_converged == g.t_cat_conv.notna().sum()
         assert row.word_converged == g.t_word_conv.notna().sum()
-        if row.word_converged:
-            assert row.median_t_word == pytest.approx(g.t_word_conv.median())
+        # the median of every run, the unconverged censored at t_max (none when half are)
+        censored = g.t_word_conv.fillna(float("inf")).quantile(0.5, interpolation="lower")
+        if row.word_converged * 2 > row.runs:
+            assert row.median_t_word == pytest.approx(censored)
+        else:
+            assert pd.isna(row.median_t_word)
         assert row.position_error == pytest.approx(g.final_position_error.mean(), abs=5e-4)
         assert row.radius_over_r0 == pytest.approx(g.final_radius.mean() / row.r0, abs=5e-3)
