@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test baseline bench lint paper fig-nss fig-cv fig-topology fig-cat variants clean \
+.PHONY: help demo test baseline bench lint paper fig-nss fig-cv fig-topology fig-cat variants environment clean \
         view-bench view-screenshot
 
 help:  ## list the targets
@@ -48,7 +48,7 @@ lint: $(STAMP)  ## ruff
 	$(BIN)/ruff check abm analysis tests
 
 paper: $(STAMP)  ## the whole paper: every experiment, figure and results/paper/REPORT.md (QUICK=1: 10 seeds each)
-	$(BIN)/abm paper --workers $(WORKERS) $(if $(QUICK),--quick,)
+	$(BIN)/abm paper --workers $(WORKERS) $(if $(QUICK),--quick,--results docs/results.md)
 
 fig-nss: $(STAMP)  ## paper Fig. nss_end: 100 runs each of strong and weak cross-inhibition
 	$(BIN)/abm run configs/paper/nss_end.yaml --workers $(WORKERS) --db results/paper/nss_end.duckdb
@@ -68,6 +68,10 @@ fig-topology: $(STAMP)  ## paper section 4: locked populations (Fig. neigh, ~1 m
 fig-cat: $(STAMP)  ## paper section 5: category game, 3 r0 x 4 P_s x 100 runs, Figs. catEvo, catBox, S6
 	$(BIN)/abm run configs/paper/category/*.yaml --workers $(WORKERS) --db results/paper/category.duckdb
 	$(BIN)/abm figures results/paper/category.duckdb --only catEvo,catBox,S6 --out results/figures
+
+environment: $(STAMP)  ## beyond the paper: sources that vanish, appear, deplete; lost messages, failures, missed entries -> docs/results_environment.md (~10 min)
+	$(BIN)/abm run configs/environment/*.yaml --workers $(WORKERS) --db results/environment/environment.duckdb
+	$(BIN)/python -m analysis.environment results/environment/environment.duckdb --results docs/results_environment.md --figures docs/figures/environment
 
 V := results/variants
 variants: $(STAMP)  ## documented model variants of configs/variants/ into results/variants/, with their tables and figures (~10 min)

@@ -6,6 +6,7 @@ Exit codes: 0 success, 2 bad input (config, SQL, database in use), 130 interrupt
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import re
@@ -374,8 +375,12 @@ def cmd_paper(args) -> int:
     out = Path(args.out) if args.out else RESULTS / ("paper-quick" if args.quick else "paper")
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out: {out} is a file, expected a folder")
+    results = Path(args.results) if args.results else None
+    if results is not None and results.suffix != ".md":
+        raise UsageError(f"--results: expected a .md file, got {results.name!r}")
     report, path = run_paper(out, quick=args.quick, workers=args.workers, dask=args.dask,
-                             progress=not args.quiet, dask_timeout=args.dask_timeout)
+                             progress=not args.quiet, dask_timeout=args.dask_timeout,
+                             results=results)
     if report.interrupted:
         print("interrupted: rerun the same command to resume", file=sys.stderr)
         return 130
@@ -531,6 +536,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", help="output folder (default results/paper or results/paper-quick)")
     dask_args(q)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
+    q.add_argument("--results", metavar="FILE.md",
+                   help="also write the measured results there (make paper: docs/results.md)")
     q.set_defaults(fn=cmd_paper)
 
     q = sub.add_parser("render", help="animate one recorded run (GIF, or MP4 with ffmpeg)")
@@ -569,6 +576,10 @@ def main(argv: list[str] | None = None) -> int:
     except (KeyboardInterrupt, duckdb.InterruptException):
         print("abm: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (`abm config ... | head`): stop quietly
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

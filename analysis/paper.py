@@ -17,7 +17,7 @@ from abm.config import Experiment, load_experiment, packaged_config, packaged_ex
 from abm.store import Store
 from abm.sweep import SweepReport, sweep
 from analysis.figures import FIGURES, draw
-from analysis.report import write_report
+from analysis.report import write_report, write_results
 
 PAPER_CONFIGS = (  # packaged configs (configs/ in the repository)
     "paper/category/*.yaml",  # the longest runs first: fewer idle workers at the end
@@ -44,9 +44,11 @@ def paper_experiments(quick: bool = False) -> list[Experiment]:
 
 
 def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None = None,
-              progress: bool = True, dask_timeout: float = 10.0) -> tuple[SweepReport, Path]:
+              progress: bool = True, dask_timeout: float = 10.0,
+              results: Path | None = None) -> tuple[SweepReport, Path]:
     """Run the paper's experiments into ``out/paper.duckdb``, draw every figure into
-    ``out/figures`` and write ``out/REPORT.md``."""
+    ``out/figures``, write ``out/REPORT.md`` and, given ``results``, the measured results
+    (``docs/results.md`` for ``make paper``)."""
     out.mkdir(parents=True, exist_ok=True)
     experiments = paper_experiments(quick)
     specs = [spec for exp in experiments for spec in exp.run_specs()]
@@ -77,5 +79,7 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
             f"Database: `{db.name}`; rerunning resumes and skips finished runs."
         )
         path = write_report(store, out, figures, header)
+        if results is not None:
+            print(f"measured results -> {write_results(store, Path(results))}")
     print(f"{len(drawn)} figure files in {figures}")
     return report, path

@@ -254,7 +254,8 @@ CREATE TABLE IF NOT EXISTS contacts (
 -- Every event of the category game (docs/model.md §9): a category created on source entry
 -- ('created') or by a hearer for a message no category covers ('created_heard'), merged
 -- (the surviving category, with its new disc) and 'absorbed' (a category merged into
--- another), 'word_added' or 'collapsed' (the naming game on its inventory).
+-- another), 'word_added' or 'collapsed' (the naming game on its inventory), 'dropped'
+-- (its robot failed, docs/model.md §16.4).
 CREATE TABLE IF NOT EXISTS categories (
     run_id VARCHAR NOT NULL,
     t DOUBLE NOT NULL,

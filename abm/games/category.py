@@ -260,6 +260,7 @@ class CategoryGame(LanguageGame):
         robots (docs/model.md §16.4)."""
         for cat in list(self.cats[robot]):
             self._count(cat, -1)
+            self._log(t, cat, "dropped")
         self.cats[robot] = []
         self.n -= 1
         self._check_convergence(t)

@@ -34,7 +34,8 @@ KIND_CODES = {"straight": 0, "rotate": 1}
 EV_OPS = {"created_word": 0, "success": 1, "failure": 2, "created": 3,
           "merge_success": 4, "merge_failure": 5}
 CAT_EVENTS = {"created": 0, "created_heard": 1, "merged": 2, "absorbed": 3,
-              "word_added": 4, "collapsed": 5}
+              "word_added": 4, "collapsed": 5,
+              "dropped": 3}  # a failed robot's category leaves, as an absorbed one does
 CAUSES = {"discovery": 0, "recruitment": 1, "cross_inhibition": 2, "abandonment": 3}
 HEADING_SCALE = 2 * math.pi / 65534  # radians per unit: int16 covers [-2 pi, 2 pi]
 META_COLUMNS = [
