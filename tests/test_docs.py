@@ -64,3 +64,9 @@ def test_every_cited_section_of_the_model_document_exists():
             if cited not in sections:
                 missing.append(f"{path.relative_to(ROOT)} cites {cited}")
     assert not missing, "\n".join(missing)
+
+
+def test_the_readme_is_a_users_guide_of_under_250_lines_with_no_measured_numbers():
+    assert len(README.splitlines()) < 250
+    # measured results live in generated documents, never typed into the README
+    assert not re.search(r"\d+(\.\d+)? ?% (of|split|at consensus)|\d+ min \d+ s", README)
