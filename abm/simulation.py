@@ -202,27 +202,33 @@ class Simulation:
 def run(config: Config, seed: int, experiment: str = "adhoc",
         swept: tuple[str, ...] = ()) -> RunResult:
     """Simulate one run and return its records as Arrow tables."""
-    from abm.config import run_id as make_run_id
-
-    rid = make_run_id(experiment, config, seed)
     started = started_now()
     wall = time.perf_counter()
     sim = Simulation(config, seed)
-    t_end = sim.run()
-    wall = time.perf_counter() - wall
+    sim.run()
+    return result_of(sim, experiment, swept, started, time.perf_counter() - wall)
+
+
+def result_of(sim: Simulation, experiment: str = "adhoc", swept: tuple[str, ...] = (),
+              started=None, wall_s: float | None = None) -> RunResult:
+    """The records of a finished simulation (its summary row and every table)."""
+    from abm.config import run_id as make_run_id
+
+    config = sim.config
+    rid = make_run_id(experiment, config, sim.seed)
     n_u, n_a, n_b = sim.swarm.counts()
     summary = {
         "run_id": rid,
         "experiment": experiment,
-        "seed": seed,
+        "seed": sim.seed,
         "status": "ok",
         "error": None,
         "code_version": CODE_VERSION,
         **provenance(),
-        "started_at": started,
+        "started_at": started if started is not None else started_now(),
         "swept": ",".join(swept),
-        "t_end": t_end,
-        "wall_s": wall,
+        "t_end": sim.t_end,
+        "wall_s": wall_s,
         "n_events": sim.n_events,
         "n_a_end": n_a,
         "n_b_end": n_b,

@@ -75,7 +75,8 @@ def wilson(x: float, n: float, level: float = LEVEL) -> Interval:
     p = x / n
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return Interval(p, max(0.0, centre - half), min(1.0, centre + half), n)
+    # (rounding must not put the bounds on the wrong side of the estimate at 0 and 1)
+    return Interval(p, min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half)), n)
 
 
 def share_difference(x1: float, n1: float, x2: float, n2: float,
