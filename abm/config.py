@@ -185,6 +185,21 @@ class Config:
                                  neutral="speak_hear")
     second_letter_at: str = _key(_choice("t2", "t_conv"), "the instant whose selected source "
                                  "classes the second-last word", neutral="t2")
+    # beyond the paper (docs/model.md §15)
+    speaker_choice: str = _key(_choice("uniform", "frequency"), "how a speaker picks a word "
+                               "of its inventory: uniformly, or by its word counts",
+                               neutral="uniform")
+    speaker_exponent: float = _key(_nonnegative, "speaker_choice frequency: a word is said "
+                                   "with probability proportional to count ** exponent",
+                                   neutral=1.0)
+    frequency_decay: float = _key(_nonnegative, "speaker_choice frequency: counts decay as "
+                                  "exp(-frequency_decay dt), dt in s; 0: no decay",
+                                  neutral=0.0)
+    quorum: float = _key(_open_interval(0.0, 1.0, True), "a robot one of whose words fills "
+                         "more than this share of its last quorum_window games as hearer "
+                         "ignores unknown words and creates none; 1: off", neutral=1.0)
+    quorum_window: int = _key(_int_at_least(1), "quorum: how many of its last games as "
+                              "hearer a robot remembers", neutral=10)
     stop_at_convergence: bool = _key(_boolean, "stop the run at convergence t*")
     r0: float = _key(_positive, "category game: initial category radius (m)")
     category_match: str = _key(_choice("centre", "overlap", "r0disc"),
@@ -239,6 +254,12 @@ def _check_consistency(values: Mapping[str, Any]) -> None:
         raise ConfigError(
             f"locked_p: expected an integer in [0, n_robots={values['n_robots']}], "
             f"got {values['locked_p']!r}"
+        )
+    if values["quorum"] < 1 and not getattr(GAMES.get(values["game"]), "supports_quorum",
+                                            False):
+        raise ConfigError(
+            f"quorum: expected 1 (off) with game {values['game']} (quorum sensing is an "
+            f"option of the naming games), got {values['quorum']!r}"
         )
     if values["t_warmup"] > values["t_max"]:
         raise ConfigError(

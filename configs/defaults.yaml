@@ -48,6 +48,14 @@ p_s: 0.001              # per-step speaking probability
 hear_while_speaking: false   # [choice] a robot does not hear in a step in which it speaks
 uncommitted_play: speak_hear # [choice] speak_hear | hear | none: what uncommitted robots play
 second_letter_at: t2         # [choice] t2 | t_conv: when the second-last word's letter is read
+speaker_choice: uniform      # beyond the paper (docs/model.md §15.1): uniform | frequency,
+                             # a speaker favours the words it has met most
+speaker_exponent: 1.0        # frequency: P(word) proportional to count ** speaker_exponent
+frequency_decay: 0.0         # frequency: counts decay as exp(-frequency_decay * dt), per s
+quorum: 1.0                  # beyond the paper (docs/model.md §15.2): a robot one of whose
+                             # words fills more than this share of its last quorum_window
+                             # games as hearer ignores unknown words, creates none; 1: off
+quorum_window: 10            # quorum: games as hearer a robot remembers
 stop_at_convergence: true    # stop the run at the convergence instant t*
 r0: 0.3                 # category game: initial category radius
 category_match: centre  # [choice] centre: a hearer's categories containing the received

@@ -45,6 +45,7 @@ class LanguageGame:
     kind = "none"                 # the runs table's game_kind: none | naming | category
     wants_source_entries = False  # call on_source_entry at every source entry
     speaks = False                # the engine runs the speaking process
+    supports_quorum = False       # accepts option quorum < 1 (docs/model.md §15.2)
 
     def __init__(self, ctx: RunContext, swarm: SwarmView, history: CommitmentHistory,
                  control: RunControl) -> None:

@@ -12,6 +12,8 @@ two by two (smallest disc enclosing both, union of the inventories), then plays.
 category's radius and the hearer's categories overlapping that disc match; ``r0disc``,
 the hearer's categories overlapping the disc of radius r0 around the received centre
 match (the message stays word and centre; the radius travels only for ``overlap``).
+Option ``speaker_choice: frequency`` (docs/model.md §15.1): the word is drawn from the
+chosen category's inventory by the speaker's word counts instead of uniformly.
 
 Counts are kept incrementally so that both convergences are known at every instant:
 categories per robot and source, categories holding more than one word, and for each
@@ -28,6 +30,7 @@ import numpy as np
 
 from abm.context import CommitmentHistory, RunContext, RunControl, SwarmView
 from abm.games.base import SOURCES, LanguageGame, words_table
+from abm.games.frequency import WordCounts
 from abm.geometry import Disc, enclosing_disc
 from abm.motion import SOURCE_A, SOURCE_B
 from abm.registry import GAMES
@@ -86,6 +89,10 @@ class CategoryGame(LanguageGame):
         self.sum_radius = 0.0
         self.sum_error = 0.0
         self.centres = [tuple(c) for c in ctx.arena.centres.tolist()]
+        # docs/model.md §15.1: each robot's counts of the words its categories hold
+        cfg = ctx.config
+        self.counts = (WordCounts(n, cfg.speaker_exponent, cfg.frequency_decay)
+                       if cfg.speaker_choice == "frequency" else None)
 
     # ------------------------------------------------------------------ bookkeeping
     def _nearest_source(self, x: float, y: float) -> int:
@@ -176,8 +183,12 @@ class CategoryGame(LanguageGame):
         """The naming game on one category's inventory; True on success."""
         if word in cat.words:
             if len(cat.words) > 1:
+                dropped = cat.words - {word}
                 self._set_words(cat, {word})
                 self._log(t, cat, "collapsed")
+                if self.counts is not None:  # §15.1: counts of words the robot lost
+                    held = set().union(*(c.words for c in self.cats[cat.robot]))
+                    self.counts.discard(cat.robot, dropped - held)
             return True
         self._set_words(cat, cat.words | {word})
         self._log(t, cat, "word_added")
@@ -207,6 +218,8 @@ class CategoryGame(LanguageGame):
         category_source = self._nearest_source(x, y)
         word = self._new_word(robot, t, category_source)
         self._create(robot, t, x, y, {word}, "created", category_source)
+        if self.counts is not None:  # §15.1: creating a word counts 1
+            self.counts.bump(robot, word, t)
         self._check_convergence(t)
 
     def message(self, speaker: int, t: float) -> tuple[int, float, float, float] | None:
@@ -219,7 +232,15 @@ class CategoryGame(LanguageGame):
             return None
         cat = options[0] if len(options) == 1 else options[self.u.index(len(options))]
         words = sorted(cat.words)
-        word = words[0] if len(words) == 1 else words[self.u.index(len(words))]
+        counts = self.counts
+        if len(words) == 1:
+            word = words[0]
+        elif counts is None:  # docs/model.md §9.3: uniformly
+            word = words[self.u.index(len(words))]
+        else:  # §15.1: in proportion to count ** speaker_exponent, one draw as above
+            word = counts.choose(speaker, words, self.u.next())
+        if counts is not None:
+            counts.bump(speaker, word, t)
         return word, cat.x, cat.y, cat.r
 
     def hear(self, hearer: int, message: tuple[int, float, float, float], speaker: int,
@@ -235,6 +256,8 @@ class CategoryGame(LanguageGame):
         else:  # docs/model.md §9: categories containing the received prototype centre
             matches = [c for c in self.cats[hearer]
                        if (x - c.x) ** 2 + (y - c.y) ** 2 <= c.r * c.r + 1e-12]
+        if self.counts is not None:  # §15.1: hearing a word in a played game counts 1
+            self.counts.bump(hearer, word, t)
         if not matches:
             self._create(hearer, t, x, y, {word}, "created_heard")
             return word, "created"

@@ -9,6 +9,12 @@ with the source nearest its creator.
 
 Holder counts are kept per word, so extinctions, the vocabulary size and convergence are
 known at every instant without scanning inventories.
+
+Two options go beyond the paper (docs/model.md §15): ``speaker_choice: frequency`` (a
+speaker favours the words it has met most, ``abm.games.frequency.WordCounts``) and
+``quorum`` (a robot whose last games as hearer were nearly all one word ignores unknown
+words and creates none, ``abm.games.frequency.QuorumWindow``). At their defaults neither
+memory exists and the game is the paper's, draw for draw.
 """
 
 from __future__ import annotations
@@ -20,12 +26,14 @@ import numpy as np
 from abm.context import CommitmentHistory, RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame, words_table
 from abm.games.classification import classify
+from abm.games.frequency import QuorumWindow, WordCounts
 from abm.motion import SOURCE_A, SOURCE_B
 from abm.registry import GAMES
 from abm.streams import Uniforms
 from abm.swarm import UNCOMMITTED
 
 SUCCESS, FAILURE = "success", "failure"
+IGNORED = "ignored"  # option quorum: an unknown word heard in quorum changes nothing
 
 
 class NamingGame(LanguageGame):
@@ -33,6 +41,7 @@ class NamingGame(LanguageGame):
 
     kind = "naming"
     speaks = True
+    supports_quorum = True
 
     def __init__(self, ctx: RunContext, swarm: SwarmView, history: CommitmentHistory,
                  control: RunControl) -> None:
@@ -53,6 +62,15 @@ class NamingGame(LanguageGame):
         self.first_words: list[tuple] = []  # (robot, t, word, origin, state)
         self.word_events: list[tuple] = []  # (t, word, event, holders_before, vocab_size)
         self.t_converged: float | None = None
+        # docs/model.md §15: word counts for frequency-biased speaking, the quorum window
+        cfg = ctx.config
+        self.counts = (WordCounts(n, cfg.speaker_exponent, cfg.frequency_decay)
+                       if cfg.speaker_choice == "frequency" else None)
+        self.quorum = QuorumWindow(n, cfg.quorum, cfg.quorum_window) if cfg.quorum < 1 else None
+
+    def in_quorum(self, robot: int) -> bool:
+        """Whether ``robot`` is in quorum (docs/model.md §15.2; never with quorum 1)."""
+        return self.quorum is not None and self.quorum.in_quorum(robot)
 
     # ------------------------------------------------------------------ words
     def create_word(self, robot: int, t: float, how: str, x: float, y: float) -> int:
@@ -83,6 +101,8 @@ class NamingGame(LanguageGame):
             self.n_a_words[robot] += 1
         else:
             self.n_b_words[robot] += 1
+        if self.counts is not None:  # created or heard: a first count of 1
+            self.counts.bump(robot, word, t)
 
     def _collapse(self, robot: int, word: int, t: float) -> None:
         inv = self.inventory[robot]
@@ -103,6 +123,8 @@ class NamingGame(LanguageGame):
                 self._step_losses[other] = self._step_losses.get(other, 0) + 1
         inv.clear()
         inv.add(word)
+        if self.counts is not None:  # the dropped words' counts are forgotten
+            self.counts.keep_only(robot, word)
 
     # ------------------------------------------------------------------ the game
     def begin_step(self, t: float) -> None:
@@ -114,17 +136,34 @@ class NamingGame(LanguageGame):
         inv = self.inventory[speaker]
         if not inv:
             return None
+        counts = self.counts
         if len(inv) == 1:
-            return next(iter(inv))
-        words = sorted(inv)
-        return words[self.u.index(len(words))]
+            word = next(iter(inv))
+        elif counts is None:  # docs/model.md §5.2: uniformly
+            words = sorted(inv)
+            word = words[self.u.index(len(words))]
+        else:  # §15.1: in proportion to count ** speaker_exponent, one draw as above
+            word = counts.choose(speaker, sorted(inv), self.u.next())
+        if counts is not None:
+            counts.bump(speaker, word, t)
+        return word
 
     def hear(self, hearer: int, word: int, speaker: int, t: float) -> tuple[int, str]:
         inv = self.inventory[hearer]
+        quorum = self.quorum
         if word in inv:
+            if quorum is not None:
+                quorum.heard(hearer, word)
             if len(inv) > 1:
                 self._collapse(hearer, word, t)
+            if self.counts is not None:
+                self.counts.bump(hearer, word, t)
             return word, SUCCESS
+        if quorum is not None:  # §15.2: the window before this game decides; then it grows
+            ignore = quorum.ignores(hearer, word)
+            quorum.heard(hearer, word)
+            if ignore:
+                return word, IGNORED
         self._add(hearer, word, t, "Re")
         return word, FAILURE
 
@@ -215,8 +254,13 @@ class ClassicGame(NamingGame):
 
     def message(self, speaker: int, t: float) -> int | None:
         if not self.inventory[speaker]:
+            if self.in_quorum(speaker):  # §15.2: no new word in quorum (silent)
+                return None
             x, y = self.swarm.pose(speaker, t)[:2]
-            return self.create_word(speaker, t, "speaking", x, y)
+            word = self.create_word(speaker, t, "speaking", x, y)
+            if self.counts is not None:  # §15.1: created (1), then spoken (1)
+                self.counts.bump(speaker, word, t)
+            return word
         return super().message(speaker, t)
 
 
@@ -231,5 +275,6 @@ class SpatialGame(NamingGame):
         return not self.inventory[robot]  # an inventory never empties again
 
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
-        if t > self.config.t_warmup and not self.inventory[robot]:
+        if (t > self.config.t_warmup and not self.inventory[robot]
+                and not self.in_quorum(robot)):  # §15.2: no new word in quorum
             self.create_word(robot, t, "source_entry", x, y)
