@@ -255,8 +255,8 @@ def _check_consistency(values: Mapping[str, Any]) -> None:
             f"locked_p: expected an integer in [0, n_robots={values['n_robots']}], "
             f"got {values['locked_p']!r}"
         )
-    if values["quorum"] < 1 and not getattr(GAMES.get(values["game"]), "supports_quorum",
-                                            False):
+    game = GAMES.get(values["game"])  # quorum: an option of the games that declare it
+    if values["quorum"] < 1 and game.speaks and not getattr(game, "supports_quorum", False):
         raise ConfigError(
             f"quorum: expected 1 (off) with game {values['game']} (quorum sensing is an "
             f"option of the naming games), got {values['quorum']!r}"

@@ -182,7 +182,8 @@ CREATE TABLE IF NOT EXISTS games (
     word BIGINT NOT NULL,
     outcome VARCHAR NOT NULL,       -- success (known word: collapse) | failure (word added);
                                     -- category game also: created, merge_success,
-                                    -- merge_failure
+                                    -- merge_failure; option quorum (docs/model.md §15.2)
+                                    -- also: ignored (unknown word heard in quorum)
     speaker_state VARCHAR NOT NULL,
     hearer_state VARCHAR NOT NULL,
     speaker_in_nest BOOLEAN NOT NULL,

@@ -270,6 +270,7 @@ def test_quorum_is_an_option_of_the_naming_games_and_new_keys_leave_run_ids_alon
         default_config().replace(game="category", quorum=0.8)
     with pytest.raises(ConfigError, match="quorum"):
         default_config().replace(quorum=0.0)
+    assert default_config().replace(quorum=0.8).quorum == 0.8  # game none: nothing spoken
     keys = ("speaker_choice", "speaker_exponent", "frequency_decay", "quorum",
             "quorum_window")
     assert not set(keys) & set(identity(default_config().replace(game="classic")))
