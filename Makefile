@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test baseline bench lint paper fig-nss fig-cv fig-topology fig-cat variants clean \
+.PHONY: help demo test baseline bench lint paper fig-nss fig-cv fig-topology fig-cat variants beyond-language clean \
         view-bench view-screenshot
 
 help:  ## list the targets
@@ -83,6 +83,10 @@ variants: $(STAMP)  ## documented model variants of configs/variants/ into resul
 	$(BIN)/abm figures $(V)/depth.duckdb --only nss_end,cv,cvSpread,disco --out $(V)/figures/depth
 	$(BIN)/abm figures $(V)/neigh_depth.duckdb --only neigh --out $(V)/figures/neigh_depth
 	$(BIN)/abm figures $(V)/category_overlap.duckdb --only catEvo,catBox --out $(V)/figures/category_overlap
+
+beyond-language: $(STAMP)  ## beyond the paper: frequency-biased speaking, quorum sensing vs the plain game (1000 runs, ~10 min), docs/results_beyond.md
+	$(BIN)/abm run configs/beyond/*.yaml --workers $(WORKERS) --db results/beyond/language.duckdb --replace
+	$(BIN)/python -m analysis.beyond results/beyond/language.duckdb --figures docs/figures/beyond --page docs/results_beyond.md
 
 clean:  ## remove results/ (databases and figures); keeps .venv
 	rm -rf results
