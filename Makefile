@@ -84,7 +84,7 @@ variants: $(STAMP)  ## documented model variants of configs/variants/ into resul
 	$(BIN)/abm figures $(V)/neigh_depth.duckdb --only neigh --out $(V)/figures/neigh_depth
 	$(BIN)/abm figures $(V)/category_overlap.duckdb --only catEvo,catBox --out $(V)/figures/category_overlap
 
-beyond-language: $(STAMP)  ## beyond the paper: frequency-biased speaking, quorum sensing vs the plain game (1000 runs, ~10 min), docs/results_beyond.md
+beyond-language: $(STAMP)  ## beyond the paper: frequency-biased speaking, quorum sensing vs the plain game (1000 runs, about 8 CPU-minutes), docs/results_beyond.md
 	$(BIN)/abm run configs/beyond/*.yaml --workers $(WORKERS) --db results/beyond/language.duckdb --replace
 	$(BIN)/python -m analysis.beyond results/beyond/language.duckdb --figures docs/figures/beyond --page docs/results_beyond.md
 

@@ -298,7 +298,7 @@ def _colour(exp: str) -> str:
     return COLOURS.get(exp, "#8c564b")
 
 
-TICKS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0)
+TICKS = (0.25, 0.5, 0.75, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 4.0)
 
 
 def draw_speedup(table: pd.DataFrame, out: Path) -> list[Path]:
