@@ -85,6 +85,11 @@ CREATE TABLE IF NOT EXISTS runs (
     hear_while_speaking BOOLEAN,
     uncommitted_play VARCHAR,
     second_letter_at VARCHAR,
+    speaker_choice VARCHAR,
+    speaker_exponent DOUBLE,
+    frequency_decay DOUBLE,
+    quorum DOUBLE,
+    quorum_window INTEGER,
     stop_at_convergence BOOLEAN,
     r0 DOUBLE,
     category_match VARCHAR,
@@ -192,7 +197,8 @@ CREATE TABLE IF NOT EXISTS games (
     word BIGINT NOT NULL,
     outcome VARCHAR NOT NULL,       -- success (known word: collapse) | failure (word added);
                                     -- category game also: created, merge_success,
-                                    -- merge_failure
+                                    -- merge_failure; option quorum (docs/model.md §15.2)
+                                    -- also: ignored (unknown word heard in quorum)
     speaker_state VARCHAR NOT NULL,
     hearer_state VARCHAR NOT NULL,
     speaker_in_nest BOOLEAN NOT NULL,
