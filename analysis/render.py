@@ -99,7 +99,8 @@ def word_labels(store: Store, run_id: str, n_robots: int, times: np.ndarray) -> 
             inv = inventories[int(pending.robot)]
             if pending.outcome == "success":
                 inv.clear()
-            inv.add(int(pending.word))
+            if pending.outcome != "ignored":  # (quorum sensing: an ignored word changes nothing)
+                inv.add(int(pending.word))
             pending = next(rows, None)
         for r, inv in enumerate(inventories):
             labels[r, k] = "" if not inv else (

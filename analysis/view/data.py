@@ -32,7 +32,8 @@ STATE_CODES = {"U": 0, "A": 1, "B": 2}
 KIND_CODES = {"straight": 0, "rotate": 1}
 # ops of the ``ev`` table; hearing ops (>= 1) are drawn as speaker -> hearer lines
 EV_OPS = {"created_word": 0, "success": 1, "failure": 2, "created": 3,
-          "merge_success": 4, "merge_failure": 5}
+          "merge_success": 4, "merge_failure": 5,
+          "ignored": 6}  # quorum sensing: a game that changes nothing (drawn, not applied)
 CAT_EVENTS = {"created": 0, "created_heard": 1, "merged": 2, "absorbed": 3,
               "word_added": 4, "collapsed": 5,
               "dropped": 3}  # a failed robot's category leaves, as an absorbed one does
