@@ -57,7 +57,7 @@ class Swarm:
         C = self.C
         C[:, r, :n] = seg.T
         last = seg[-1]
-        dt = last[T1] - last[T0]
+        dt = last[T1] - last[T0] if last[T1] < np.inf else 0.0  # (a hold plan never ends)
         C[:, r, n] = (last[T1], np.inf, last[X0] + last[VX] * dt, last[Y0] + last[VY] * dt,
                       last[H0] + last[W] * dt, 0.0, 0.0, 0.0, ROTATE)
         old_len = self._len[r]

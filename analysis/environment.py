@@ -87,38 +87,63 @@ def _md(df: pd.DataFrame) -> str:
 # ---------------------------------------------------------------------------------------
 # experiment 1: a source vanishes
 # ---------------------------------------------------------------------------------------
+def _forgetting(runs: pd.DataFrame, snap: pd.DataFrame, t1: float) -> tuple[list, list, int]:
+    """Per run named B at ``t1``: the time from ``t1`` until no word of B is left
+    (censored at the run's end); and how many runs named B at ``t1``."""
+    durations, observed, named = [], [], 0
+    for run in runs.itertuples():
+        s = snap[snap.run_id == run.run_id]
+        at = s[s.t <= t1].iloc[-1]
+        if at.n_words_b == 0:
+            continue
+        named += 1
+        after = s[(s.t >= t1) & (s.n_words_b == 0)]
+        if len(after):
+            durations.append(float(after.t.iloc[0] - t1))
+            observed.append(True)
+        else:
+            durations.append(float(run.t_end - t1))
+            observed.append(False)
+    return durations, observed, named
+
+
 def removal(store: Store) -> tuple[str, pd.DataFrame]:
-    """Naming games: time from B's removal until no word of B is left (Kaplan-Meier,
-    censored at t_max); category game: robots keeping a category of B."""
+    """Naming games: among the runs whose vocabulary names B when B vanishes, the time
+    until no word of B is left (Kaplan-Meier, censored at t_max), against the same seeds
+    with B kept (log-rank test); category game: robots keeping a category of B."""
     runs = runs_of(store, "env_removal")
-    snap = snapshots_of(store, "env_removal")
-    rows = []
-    curves = []
+    control = runs_of(store, "env_removal_control")
+    snap = pd.concat([snapshots_of(store, "env_removal"),
+                      snapshots_of(store, "env_removal_control")], ignore_index=True)
+    if runs.empty:
+        return "*Not measured: no run of `configs/environment/removal.yaml`.*", pd.DataFrame()
+    t1 = event_time(runs.iloc[0], "remove")
+    rows, curves = [], []
     for game, g in runs.groupby("game", sort=True):
-        durations, observed, had = [], [], 0
-        for run in g.itertuples():
-            t1 = event_time(pd.Series(run._asdict()), "remove")
-            s = snap[snap.run_id == run.run_id]
-            at = s[s.t <= t1].iloc[-1]
-            had += at.n_words_b > 0
-            after = s[(s.t >= t1) & (s.n_words_b == 0)]
-            if at.n_words_b == 0:
-                durations.append(0.0)
-                observed.append(True)
-            elif len(after):
-                durations.append(float(after.t.iloc[0] - t1))
-                observed.append(True)
-            else:
-                durations.append(float(run.t_end - t1))
-                observed.append(False)
-            curves.append(s.assign(game=game, since=s.t - t1))
-        km = stats.km_median(durations, observed)
-        forgotten = int(np.sum(observed))
-        rows.append({"game": game, "runs": len(g),
-                     "B named when it vanished": _share(had, len(g)),
-                     "B forgotten by t_max": _share(forgotten, len(g)),
-                     "time to forget B (Kaplan-Meier median)": stats.fmt_time(km)})
-    table = pd.DataFrame(rows)
+        durations = {}
+        for label, frame in (("B removed", g), ("B kept (control)", control[control.game == game])):
+            if frame.empty:
+                continue
+            d, e, named = _forgetting(frame, snap, t1)
+            durations[label] = (d, e)
+            km = stats.km_median(d, e)
+            rows.append({"game": game, "runs": len(frame), "B": label,
+                         "B named at t1": _share(named, len(frame)),
+                         "of these, B forgotten by t_max": _share(int(np.sum(e)), named),
+                         "time to forget B after t1 (Kaplan-Meier median)": stats.fmt_time(km)})
+            s = snap[snap.run_id.isin(frame.run_id)]
+            curves.append(s.assign(game=game, B=label, since=s.t - t1))
+        if len(durations) == 2:
+            (d1, e1), (d2, e2) = durations.values()
+            p = stats.logrank(np.r_[d1, d2], np.r_[e1, e2], np.r_[np.zeros(len(d1)),
+                                                                  np.ones(len(d2))])
+            rows[-1]["log-rank p (removed vs kept)"] = f"{p:.2g}"
+            rows[-2]["log-rank p (removed vs kept)"] = ""
+    table = pd.DataFrame(rows).fillna("")
+    text = ["Naming games (`configs/environment/removal.yaml`, weak cross-inhibition, "
+            f"P_s = {runs.p_s.iloc[0]:g}): source B vanishes at t1 = {t1:g} s; the control "
+            "(`removal_control.yaml`) keeps B, same seeds. Times count from t1, over the runs "
+            "whose vocabulary still names B at t1.", "", _md(table), ""]
     cat_runs = runs_of(store, "env_removal_category")
     text = ["Naming games (`configs/environment/removal.yaml`): source B vanishes at "
             f"{event_time(runs.iloc[0], 'remove'):g} s under weak cross-inhibition.", "",
@@ -142,7 +167,7 @@ def removal(store: Store) -> tuple[str, pd.DataFrame]:
         text += [f"Category game (`removal_category.yaml`): B vanishes at {t1:g} s, runs end "
                  f"at {t_end:g} s (means over runs, 95 % t intervals).", "",
                  _md(cat_table), ""]
-    return "\n".join(text), pd.concat(curves, ignore_index=True) if curves else pd.DataFrame()
+    return "\n".join(text), pd.concat(curves, ignore_index=True)
 
 
 # ---------------------------------------------------------------------------------------
@@ -194,6 +219,12 @@ def appearance(store: Store) -> str:
 # ---------------------------------------------------------------------------------------
 # experiment 3: depletion and regrowth
 # ---------------------------------------------------------------------------------------
+def _regime(difference: pd.Series, margin: float) -> np.ndarray:
+    """+1 / -1 where one side leads by ``margin`` or more, 0 where neither does."""
+    d = difference.to_numpy(dtype=float)
+    return np.where(d >= margin, 1, np.where(d <= -margin, -1, 0))
+
+
 def depletion(store: Store) -> tuple[str, pd.DataFrame]:
     """Does the vocabulary follow the source the swarm exploits? Per run, the share of
     snapshot time after warm-up during which the source most robots' words name (holders
@@ -202,34 +233,39 @@ def depletion(store: Store) -> tuple[str, pd.DataFrame]:
     snap = snapshots_of(store, "env_depletion")
     if runs.empty:
         return "*Not measured: no run of `configs/environment/depletion.yaml`.*", snap
+    margin = 0.1 * float(runs.n_robots.iloc[0])
+    abandoned = store.query(
+        "SELECT run_id, count(*) AS n FROM commitment_events WHERE cause = 'depletion' "
+        "AND run_id IN (SELECT unnest(?)) GROUP BY run_id", [runs.run_id.tolist()]
+    ).set_index("run_id").n.reindex(runs.run_id).fillna(0)
     rows = []
     for run in runs.itertuples():
         s = snap[(snap.run_id == run.run_id) & (snap.t > run.t_warmup)]
-        selected = np.sign(s.n_a - s.n_b)
-        named = np.sign(s.n_pwa - s.n_pwb)
+        selected = _regime(s.n_a - s.n_b, margin)
+        named = _regime(s.n_pwa - s.n_pwb, margin)
         decided = (selected != 0) & (named != 0)
-        switches = int((np.diff(selected[selected != 0].to_numpy()) != 0).sum())
-        rows.append({"run_id": run.run_id, "agree": float((selected == named)[decided].mean())
+        regimes = selected[selected != 0]
+        rows.append({"agree": float((selected == named)[decided].mean())
                      if decided.any() else math.nan,
-                     "switches": switches,
-                     "depleted": int(run.n_u_end)})
+                     "switches": int((np.diff(regimes) != 0).sum())})
     per = pd.DataFrame(rows)
-    ev = store.query("SELECT count(*) AS n FROM commitment_events e JOIN runs r USING (run_id)"
-                     " WHERE r.experiment = 'env_depletion' AND cause = 'depletion'").n[0]
     table = pd.DataFrame([{
         "runs": len(per),
         "robots abandoning an empty source, per run": stats.fmt_value(
-            stats.mean(np.full(len(per), ev / len(per))), 0),
-        "switches of the selected source per run": stats.fmt_value(stats.mean(per.switches), 1),
+            stats.mean(abandoned.to_numpy()), 0),
+        "switches of the exploited source per run": stats.fmt_value(
+            stats.mean(per.switches), 1),
         "runs with at least one switch": _share(int((per.switches > 0).sum()), len(per)),
-        "time the vocabulary names the selected source": stats.fmt_value(
+        "time the vocabulary names the exploited source": stats.fmt_value(
             stats.mean(per.agree * 100), 0) + " %",
     }])
     text = ("Sources hold " f"{runs.source_capacity.iloc[0]:g} units and regain "
             f"{runs.source_regrowth.iloc[0]:g} per second (`depletion.yaml`, spatial game, "
-            "strong cross-inhibition). 'Names' compares the robots holding a word of A with "
-            "those holding a word of B; 50 % is what a vocabulary blind to the exploited "
-            "source would give when the swarm spends equal time at both.\n\n" + _md(table) + "\n")
+            "strong cross-inhibition). A source is exploited when it has at least "
+            f"{margin:g} committed robots more than the other; the vocabulary names it when "
+            f"at least {margin:g} more robots hold a word of it than of the other. A "
+            "vocabulary blind to the exploited source would name it about half the time "
+            "when the swarm spends equal time at both.\n\n" + _md(table) + "\n")
     return text, snap
 
 
@@ -284,18 +320,17 @@ def robustness(store: Store) -> pd.DataFrame:
 # ---------------------------------------------------------------------------------------
 def removal_figure(curves: pd.DataFrame, out: Path) -> list[Path]:
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharex=True)
-    for game, g in curves.groupby("game"):
-        mean = g.groupby("since")[["n_words_a", "n_words_b", "n_a", "n_b"]].mean()
-        axes[0].plot(mean.index, mean.n_words_b, label=f"{game}: words of B")
-        axes[0].plot(mean.index, mean.n_words_a, ls="--", label=f"{game}: words of A")
-        axes[1].plot(mean.index, mean.n_b, label=f"{game}: committed to B")
-        axes[1].plot(mean.index, mean.n_a, ls="--", label=f"{game}: committed to A")
+    for (game, label), g in curves.groupby(["game", "B"]):
+        mean = g.groupby("since")[["n_pwb", "n_b"]].mean()
+        ls = "-" if label == "B removed" else ":"
+        axes[0].plot(mean.index, mean.n_pwb, ls=ls, label=f"{game}, {label}")
+        axes[1].plot(mean.index, mean.n_b, ls=ls, label=f"{game}, {label}")
     for ax in axes:
         ax.axvline(0.0, color="k", lw=0.8)
         ax.set_xlabel("time since B vanished (s)")
         ax.legend(fontsize=7)
-    axes[0].set_ylabel("distinct words present (mean over runs)")
-    axes[1].set_ylabel("robots (mean over runs)")
+    axes[0].set_ylabel("robots holding a word of B (mean)")
+    axes[1].set_ylabel("robots committed to B (mean)")
     fig.suptitle("Source B vanishes: vocabulary and populations")
     return save(fig, out, "removal")
 

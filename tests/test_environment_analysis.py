@@ -34,7 +34,8 @@ def small(tmp_path_factory):
     db = tmp_path_factory.mktemp("env") / "e.duckdb"
     short = [("t_max", 5000.0)]
     specs = []
-    for name, extra in (("removal", short), ("appearance", short), ("depletion", short),
+    for name, extra in (("removal", short), ("removal_control", short), ("appearance", short),
+                        ("depletion", short),
                         ("robustness", [("t_max", 3000.0)]),
                         ("robustness_failures", [("t_max", 3000.0)])):
         exp = load_experiment(packaged_config(f"environment/{name}.yaml"), extra, seeds=3)
@@ -48,13 +49,21 @@ def test_the_time_to_forget_a_vanished_source_is_read_from_the_snapshots(small):
         text, curves = env.removal(store)
         snap = store.query("SELECT s.run_id, s.t, s.n_words_b, r.game FROM snapshots s "
                            "JOIN runs r USING (run_id) WHERE r.experiment = 'env_removal'")
+    t1 = 1500.0
     for game, g in snap.groupby("game"):
-        forgot = sum(((s.t >= 3000.0) & (s.n_words_b == 0)).any()
-                     for _, s in g.groupby("run_id"))
-        assert f"| {game} | 3 |" in text
-        row = next(line for line in text.splitlines() if line.startswith(f"| {game} |"))
-        assert row.split(" | ")[3].startswith(f"{round(100 * forgot / 3)} %")
+        named = forgot = 0
+        for _, s in g.groupby("run_id"):
+            if s[s.t <= t1].iloc[-1].n_words_b > 0:
+                named += 1
+                forgot += bool(((s.t >= t1) & (s.n_words_b == 0)).any())
+        row = next(line for line in text.splitlines()
+                   if line.startswith(f"| {game} | 3 | B removed |"))
+        cells = row.split(" | ")
+        assert cells[3].startswith(f"{round(100 * named / 3)} %")
+        if named:
+            assert cells[4].startswith(f"{round(100 * forgot / named)} %")
     assert set(curves.game) == {"classic", "spatial"} and (curves.since.min() < 0)
+    assert set(curves.B) == {"B removed", "B kept (control)"}
 
 
 def test_robustness_rows_follow_each_factor_with_the_common_baseline(small):
