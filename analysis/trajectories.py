@@ -6,10 +6,16 @@ any instant is exact, not interpolated between samples.
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from abm.motion import SOURCE_NAMES
+from abm.swarm import STATE_NAMES
 
 
 def poses_at(segments: pd.DataFrame, t: float) -> pd.DataFrame:
@@ -40,6 +46,92 @@ def poses_at(segments: pd.DataFrame, t: float) -> pd.DataFrame:
     return pd.DataFrame(out, columns=["robot", "x", "y", "heading", "state", "area"])
 
 
+def _field(run: Any, name: str, default: Any = None) -> Any:
+    """A column of a runs row (a pandas Series, a mapping or a named tuple); NULL, NaN
+    and missing columns are ``default``."""
+    if isinstance(run, dict | pd.Series):
+        value = run.get(name, default)
+    else:
+        value = getattr(run, name, default)
+    if value is None or value is pd.NA or (isinstance(value, float) and math.isnan(value)):
+        return default
+    return value
+
+
+def _json_list(value: Any) -> list:
+    if value is None:
+        return []
+    return json.loads(value) if isinstance(value, str) else list(value)
+
+
+def source_epochs(run: Any) -> list[dict[str, Any]]:
+    """The sources of a run over time (docs/model.md §16.3), from its runs row: a list of
+    epochs ``{"t": from when, "sources": [[x, y, radius, present], ...]}``, one entry per
+    source slot (A, B, ... in order), the first epoch at t = 0.
+
+    ``sources`` (JSON [[x, y, radius], ...]; NULL: the paper's two, A at (-d, 0) and B at
+    (+d, 0) of radius ``area_radius``) are there from the start; ``source_events`` (JSON
+    list of {t, action, ...}) change them: ``add`` places the next slot (the next
+    letter), ``move`` places a source elsewhere (and there again if it was gone),
+    ``remove`` takes it away. The same rules as ``abm.environment.Sources``."""
+    sources = _json_list(_field(run, "sources"))
+    if not sources:
+        d, r = float(_field(run, "source_distance", 0.0)), float(_field(run, "area_radius", 0.0))
+        sources = [[-d, 0.0, r], [d, 0.0, r]]
+    events = _json_list(_field(run, "source_events"))
+    added = [e for e in events if e.get("action") == "add"]
+    slots = [[float(x), float(y), float(r), True] for x, y, r in sources]
+    slots += [[float(e["x"]), float(e["y"]), float(e["radius"]), False] for e in added]
+    epochs = [{"t": 0.0, "sources": [list(s) for s in slots]}]
+    n_added = len(sources)
+    for event in events:
+        if event["action"] == "add":
+            k = n_added
+            n_added += 1
+            slots[k] = [float(event["x"]), float(event["y"]), float(event["radius"]), True]
+        else:
+            k = SOURCE_NAMES.index(event["source"])
+            if event["action"] == "move":
+                slots[k] = [float(event["x"]), float(event["y"]), float(event["radius"]), True]
+            else:
+                slots[k][3] = False
+        epochs.append({"t": float(event["t"]), "sources": [list(s) for s in slots]})
+    return epochs
+
+
+def failures_configured(run: Any) -> bool:
+    """Whether robots of the run may fail (failure_fraction or failure_rate above 0)."""
+    return (float(_field(run, "failure_fraction", 0.0)) > 0
+            or float(_field(run, "failure_rate", 0.0)) > 0)
+
+
+def failed_robots(segments: pd.DataFrame) -> dict[int, float]:
+    """Robots that failed (docs/model.md §16.4), with the instant they stopped, read from
+    the segments of a run whose robots may fail: a failed robot is uncommitted (its
+    ``failure`` commitment event, if it was committed) and stands still for the rest of
+    the run, a rotation of zero angle (possibly cut into several rows at source events)
+    up to the end of its record. No other robot ends so: explorers turn or move, and the
+    only other pauses (nest_dwell_s) are committed robots'."""
+    out: dict[int, float] = {}
+    if segments.empty:
+        return out
+    seg = segments.sort_values(["robot", "t0"])
+    robot = seg.robot.to_numpy()
+    still = ((seg.kind == "rotate").to_numpy() & (seg.heading1 == seg.heading0).to_numpy()
+             & (seg.state == "U").to_numpy())
+    x0, y0, t0 = seg.x0.to_numpy(), seg.y0.to_numpy(), seg.t0.to_numpy()
+    last = np.flatnonzero(np.r_[robot[1:] != robot[:-1], True])
+    first = np.r_[0, last[:-1] + 1]
+    for lo, hi in zip(first, last, strict=True):
+        k = hi
+        if not still[k]:
+            continue
+        while k > lo and still[k - 1] and x0[k - 1] == x0[hi] and y0[k - 1] == y0[hi]:
+            k -= 1
+        out[int(robot[hi])] = float(t0[k])
+    return out
+
+
 def positions_of(segments: pd.DataFrame, robot: int, times) -> tuple[np.ndarray, np.ndarray]:
     """Positions of one robot at many times (vectorised)."""
     g = segments[segments.robot == robot].sort_values("t0")
@@ -58,7 +150,7 @@ def nest_segregation(segments: pd.DataFrame, states: np.ndarray, t_from: float, 
     """Share of the control steps that committed robots spend in the nest with no robot of
     the other population within ``d_comm`` (docs/model.md §4, visit geometry): the paper's
     count of time steps, sampled on the control-step grid. ``states`` gives each robot's
-    fixed population (1 = A, 2 = B; locked populations)."""
+    fixed population (1 = A, 2 = B, k = the k-th source; 0 = none; locked populations)."""
     times = np.arange(t_from, t_to, step)
     n = len(states)
     xy = np.array([positions_of(segments, r, times) for r in range(n)])  # (n, 2, t)
@@ -88,7 +180,8 @@ def segregation_table(db: str | Path, t_from: float = 1000.0, t_to: float = 4000
         for run in runs.itertuples():
             seg = store.query("SELECT * FROM segments WHERE run_id = ?", [run.run_id])
             state = seg.groupby("robot").state.agg(lambda s: s.mode().iloc[0])
-            states = np.array([{"A": 1, "B": 2}.get(state.get(r, ""), 0)
+            code = {name: k for k, name in enumerate(STATE_NAMES)}
+            states = np.array([code.get(state.get(r, ""), 0)
                                for r in range(int(seg.robot.max()) + 1)])
             share = nest_segregation(seg, states, t_from, t_to, d_comm=run.d_comm,
                                      nest_radius=run.area_radius)
