@@ -14,7 +14,14 @@ What the page needs, and where it comes from:
   from the game or the word creation it belongs to, so that the page replays every
   category's disc and inventory.
 * ``com``: commitment changes (``commitment_events``); ``con``: proximity intervals
-  (``contacts``, when recorded); ``snap``: the population counts (``snapshots``).
+  (``contacts``, when recorded); ``snap``: the population counts (``snapshots``), with
+  the committed robots per source (``n_1`` ... ``n_K``), the sources' stocks (``s_1`` ...
+  ``s_K``) and the failed robots (``n_failed``) when the run records them.
+
+Any number of sources (docs/model.md §16): commitment states U, A ... L are codes 0 ... 12;
+``meta.source_epochs`` gives every source's disc and presence over time (appearing,
+moving, vanishing with ``source_events``), ``failed`` the robots that stopped for good
+with the instant (``analysis.trajectories.failed_robots``).
 """
 
 from __future__ import annotations
@@ -26,16 +33,19 @@ import duckdb
 import numpy as np
 import pandas as pd
 
+from abm.swarm import STATE_NAMES
+from analysis.trajectories import failed_robots, failures_configured, source_epochs
 from analysis.view.encode import ChunkWriter
 
-STATE_CODES = {"U": 0, "A": 1, "B": 2}
+STATE_CODES = {name: k for k, name in enumerate(STATE_NAMES)}  # U 0, A 1, B 2, ..., L 12
 KIND_CODES = {"straight": 0, "rotate": 1}
 # ops of the ``ev`` table; hearing ops (>= 1) are drawn as speaker -> hearer lines
 EV_OPS = {"created_word": 0, "success": 1, "failure": 2, "created": 3,
           "merge_success": 4, "merge_failure": 5}
 CAT_EVENTS = {"created": 0, "created_heard": 1, "merged": 2, "absorbed": 3,
               "word_added": 4, "collapsed": 5}
-CAUSES = {"discovery": 0, "recruitment": 1, "cross_inhibition": 2, "abandonment": 3}
+CAUSES = {"discovery": 0, "recruitment": 1, "cross_inhibition": 2, "abandonment": 3,
+          "failure": 4, "depletion": 5}
 HEADING_SCALE = 2 * math.pi / 65534  # radians per unit: int16 covers [-2 pi, 2 pi]
 META_COLUMNS = [
     "run_id", "experiment", "seed", "status", "game", "n_robots", "area_radius",
@@ -43,7 +53,8 @@ META_COLUMNS = [
     "t_warmup", "t_end", "p_sigma", "p_rho", "p_s", "r0", "interaction", "visit",
     "avoidance", "locked", "record_contacts", "n_a_end", "n_b_end", "n_u_end",
     "n_words_created", "converged", "t_conv", "w_f", "w_f_source", "class",
-    "t_cat_conv", "t_word_conv", "code_version",
+    "t_cat_conv", "t_word_conv", "code_version", "source_capacity", "source_regrowth",
+    "failure_fraction", "failure_at", "failure_rate", "snapshot_every_s",
 ]
 
 
@@ -114,6 +125,9 @@ def run_chunk(con: duckdb.DuckDBPyConnection, run_id: str, compress: bool = True
         raise ViewError(f"run {run_id} has no recorded trajectories: rerun it with "
                         "record_trajectories: true (--set record_trajectories=true)")
     meta = _meta(run)
+    epochs = source_epochs(run)
+    meta["source_epochs"] = epochs
+    meta["custom_sources"] = _field_set(run, "sources") or _field_set(run, "source_events")
     n = int(run.n_robots)
     w = ChunkWriter(compress=compress)
     ends = _segments(w, seg, n)
@@ -124,10 +138,18 @@ def run_chunk(con: duckdb.DuckDBPyConnection, run_id: str, compress: bool = True
     _commitments(w, r)
     if contacts and has_table(con, "contacts"):
         _contacts(w, r)
-    _snapshots(w, r)
+    _snapshots(w, r, len(epochs[0]["sources"]))
     word_list = [[int(r.word), r.source, int(r.creator), float(r.t_created)]
                  for r in words.itertuples()]
-    return w.finish(meta=meta, ends=ends, words=word_list)
+    failed = ([[robot, t] for robot, t in sorted(failed_robots(seg).items())]
+              if failures_configured(run) else [])
+    return w.finish(meta=meta, ends=ends, words=word_list, failed=failed)
+
+
+def _field_set(run: pd.Series, name: str) -> bool:
+    value = run.get(name)
+    return value is not None and value is not pd.NA and not (
+        isinstance(value, float) and math.isnan(value))
 
 
 def _segments(w: ChunkWriter, seg: pd.DataFrame, n: int) -> list[float | None]:
@@ -230,11 +252,31 @@ def _contacts(w: ChunkWriter, r: _Reader) -> None:
     w.column("con", "j", c.robot_j)
 
 
-def _snapshots(w: ChunkWriter, r: _Reader) -> None:
-    s = r.df("SELECT t, n_a, n_b, n_u, n_words, n_categories_mean FROM snapshots "
-             "WHERE run_id = ? ORDER BY t", "t")
+def _snapshots(w: ChunkWriter, r: _Reader, k: int) -> None:
+    """The counts; with K sources (or sources that change) the committed robots per
+    source ``n_1`` ... ``n_K``, with depletion the stocks ``s_1`` ... ``s_K``, with
+    failures ``n_failed``: columns present when the run records them."""
+    have = set(r.con.execute("SELECT column_name FROM duckdb_columns() "
+                             "WHERE table_name = 'snapshots'").df().column_name)
+    extra = [c for c in ("n_by_source", "stock_by_source", "n_failed") if c in have]
+    s = r.df("SELECT t, n_a, n_b, n_u, n_words, n_categories_mean"
+             + "".join(f", {c}" for c in extra)
+             + " FROM snapshots WHERE run_id = ? ORDER BY t", "t")
     w.table("snap", len(s))
     w.column("snap", "t", s.t, scale=1e-3, delta=True)
     for name in ("n_a", "n_b", "n_u", "n_words"):
         w.column("snap", name, s[name].astype(float), null=-1)
     w.column("snap", "n_cat", s.n_categories_mean.astype(float), scale=1e-3, null=-1)
+    for column, prefix, scale in (("n_by_source", "n_", 1.0), ("stock_by_source", "s_", 1e-3)):
+        if column not in extra or not s[column].notna().any():
+            continue
+        values = np.full((len(s), k), np.nan)
+        for i, row in enumerate(s[column]):
+            if row is not None and not (isinstance(row, float) and math.isnan(row)):
+                row = np.asarray(row, dtype=float)[:k]
+                values[i, :len(row)] = row
+        values[~np.isfinite(values)] = np.nan  # an unlimited stock: no level to show
+        for j in range(k):
+            w.column("snap", f"{prefix}{j + 1}", values[:, j], scale=scale, null=-1)
+    if "n_failed" in extra and s.n_failed.notna().any():
+        w.column("snap", "n_failed", s.n_failed.astype(float), null=-1)

@@ -14,14 +14,30 @@
 (function () {
   "use strict";
 
-  var STATE_COLOURS = ["#8c8c8c", "#1b9e77", "#d95f02"]; // U, A, B
-  var STATE_NAMES = ["U", "A", "B"];
-  var WORD_INK = { A: "#0b6b4f", B: "#a34500" };
+  // one colour per source A..L (A and B: the paper's), none of them the uncommitted grey
+  var PALETTE = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d",
+    "#1f78b4", "#e31a1c", "#6a3d9a", "#17becf", "#fb9a99"];
+  var STATE_COLOURS = ["#8c8c8c"].concat(PALETTE); // U, A, B, ..., L
+  var STATE_NAMES = ["U"].concat(PALETTE.map(function (_, k) { return String.fromCharCode(65 + k); }));
+  var WORD_INK = { A: "#0b6b4f", B: "#a34500" }; // darker ink for labels; others: darkened
+  STATE_NAMES.slice(3).forEach(function (name, k) { WORD_INK[name] = shade(PALETTE[k + 2], 0.7); });
   var GAME_COLOURS = { 1: "#3b5bdb", 2: "#c2255c", 3: "#7048e8", 4: "#1098ad", 5: "#e8590c" };
   var GAME_NAMES = { 1: "success", 2: "failure", 3: "created", 4: "merge_success",
     5: "merge_failure" };
-  var AREA_FILL = ["rgba(60,60,60,0.13)", "rgba(27,158,119,0.16)", "rgba(217,95,2,0.16)"];
-  var AREA_EDGE = ["#555555", "#1b9e77", "#d95f02"];
+  var AREA_FILL = ["rgba(60,60,60,0.13)"].concat(PALETTE.map(function (c) { return rgba(c, 0.16); }));
+  var AREA_EDGE = ["#555555"].concat(PALETTE);
+  var FAILED_INK = "#333333";
+
+  function rgb(hex) {
+    var v = parseInt(hex.slice(1), 16);
+    return [(v >> 16) & 255, (v >> 8) & 255, v & 255];
+  }
+  function rgba(hex, alpha) { return "rgba(" + rgb(hex).join(",") + "," + alpha + ")"; }
+  function shade(hex, f) {
+    return "#" + rgb(hex).map(function (c) {
+      return ("0" + Math.round(c * f).toString(16)).slice(-2);
+    }).join("");
+  }
   var TYPES = { int8: Int8Array, uint8: Uint8Array, int16: Int16Array, uint16: Uint16Array,
     int32: Int32Array, uint32: Uint32Array, float32: Float32Array, float64: Float64Array };
 
@@ -115,6 +131,7 @@
     for (var j = 0; j < this.names.length; j++) {
       var src = part.cols[this.names[j]];
       if (src) this.c[this.names[j]].set(src, this.n);
+      else this.c[this.names[j]].fill(NaN, this.n, need); // not in this chunk
     }
     this.n = need;
   };
@@ -166,6 +183,10 @@
   };
   /** Pose at t into out {x, y, h, state}. */
   Track.prototype.pose = function (t, v, out) {
+    if (this.n === 0) { // no segment yet (a live run's first instants)
+      out.x = NaN; out.y = NaN; out.h = 0; out.state = 0;
+      return out;
+    }
     var k = this.index(t), t0 = this.t0[k], t1 = this.t1[k];
     var tt = t < t0 ? t0 : (t > t1 ? t1 : t), ks = this.ks[k], h0 = this.h0[k];
     if (ks & 1) { // rotate in place
@@ -205,7 +226,9 @@
     this.cat = new Table(["t", "robot", "id", "event", "x", "y", "r", "src", "w"]);
     this.com = new Table(["t", "robot", "state", "cause"]);
     this.con = new Table(["ts", "dur", "i", "j"]);
-    this.snap = new Table(["t", "n_a", "n_b", "n_u", "n_words", "n_cat"]);
+    this.snap = null; // its columns follow the run's number of sources (first chunk)
+    this.failT = []; // per robot: the instant it failed (Infinity: never)
+    this.failList = []; // [t, robot] of the failures, in time order
     this.contacts = new ContactIndex(5.0);
     this.hasContacts = false;
     this.tEnd = 0;
@@ -215,9 +238,19 @@
   Model.prototype.append = function (chunk) {
     var self = this;
     return decodeChunk(chunk).then(function (tables) {
-      if (chunk.meta) self.meta = chunk.meta;
+      if (chunk.meta) self.setMeta(chunk.meta);
       var n = self.meta.n_robots;
       while (self.tracks.length < n) self.tracks.push(new Track());
+      while (self.failT.length < n) self.failT.push(Infinity);
+      var newFailures = false;
+      (chunk.failed || []).forEach(function (f) {
+        if (f[1] < self.failT[f[0]]) { self.failT[f[0]] = f[1]; newFailures = true; }
+      });
+      if (newFailures) { // (t, robot) in time order: the replays drop failed robots
+        self.failList = [];
+        self.failT.forEach(function (t, r) { if (t < Infinity) self.failList.push([t, r]); });
+        self.failList.sort(function (a, b) { return a[0] - b[0] || a[1] - b[1]; });
+      }
       (chunk.words || []).forEach(function (w) {
         self.words[w[0]] = { source: w[1], creator: w[2], t: w[3] };
       });
@@ -255,12 +288,59 @@
     });
   };
 
+  /** The run's description; the sources' epochs (the paper's two when absent). */
+  Model.prototype.setMeta = function (meta) {
+    this.meta = meta;
+    var d = meta.source_distance, R = meta.area_radius;
+    this.epochs = meta.source_epochs ||
+      [{ t: 0, sources: [[-d, 0, R, true], [d, 0, R, true]] }];
+    this.K = this.epochs[0].sources.length;
+    if (!this.snap) {
+      var names = ["t", "n_a", "n_b", "n_u", "n_words", "n_cat", "n_failed"];
+      for (var k = 1; k <= this.K; k++) names.push("n_" + k, "s_" + k);
+      this.snap = new Table(names);
+    }
+    this.capacity = meta.source_capacity === null || meta.source_capacity === undefined
+      ? Infinity : meta.source_capacity;
+    this.failures = (meta.failure_fraction || 0) > 0 || (meta.failure_rate || 0) > 0;
+  };
+  /** The sources at t: [[x, y, radius, present], ...] of the epoch in force. */
+  Model.prototype.sourcesAt = function (t) {
+    var e = this.epochs, k = 0;
+    while (k + 1 < e.length && e[k + 1].t <= t) k++;
+    return e[k].sources;
+  };
+  /** Committed robots of source k (1..K) in snapshot row i. */
+  Model.prototype.snapCount = function (i, k) {
+    var c = this.snap.c, v = c["n_" + k][i];
+    if (isNaN(v) && k <= 2) v = c[k === 1 ? "n_a" : "n_b"][i]; // the paper's runs
+    return v;
+  };
+  /** The last snapshot row at or before t (-1: none). */
+  Model.prototype.snapAt = function (t) { return upper(this.snap.c.t, t, 0, this.snap.n) - 1; };
+
   // ------------------------------------------------------------------ replays
+  /** Replay events (times[0..n)) and failures up to t: a failed robot leaves the game,
+   * its inventory dropped, after every event of its instant (docs/model.md §16.4). */
+  function seekReplay(rep, times, n, t) {
+    var fails = rep.m.failList, target = upper(times, t, 0, n), fTarget = 0;
+    while (fTarget < fails.length && fails[fTarget][0] <= t) fTarget++;
+    if (target < rep.k || fTarget < rep.f) rep.reset();
+    while (rep.k < target || rep.f < fTarget) {
+      if (rep.f < fTarget && (rep.k >= target || times[rep.k] > fails[rep.f][0])) {
+        rep.dropRobot(fails[rep.f++][1]);
+      } else {
+        rep.apply(rep.k++);
+      }
+    }
+  }
+
   /** Naming games: every robot's inventory at the cursor, replayed from the ev table. */
   function NamingReplay(model) { this.m = model; this.reset(); }
   NamingReplay.prototype.reset = function () {
     var n = this.m.meta.n_robots;
     this.k = 0;
+    this.f = 0;
     this.inv = [];
     for (var i = 0; i < n; i++) this.inv.push(new Set());
     this.holders = new Map();
@@ -289,11 +369,11 @@
       this.add(r, w);
     }
   };
-  NamingReplay.prototype.seek = function (t) {
-    var target = upper(this.m.ev.c.t, t, 0, this.m.ev.n);
-    if (target < this.k) this.reset();
-    while (this.k < target) this.apply(this.k++);
+  NamingReplay.prototype.dropRobot = function (r) {
+    var self = this;
+    Array.from(this.inv[r]).forEach(function (w) { self.drop(r, w); });
   };
+  NamingReplay.prototype.seek = function (t) { seekReplay(this, this.m.ev.c.t, this.m.ev.n, t); };
   NamingReplay.prototype.label = function (r) {
     var inv = this.inv[r];
     if (!inv.size) return null;
@@ -307,6 +387,7 @@
   CategoryReplay.prototype.reset = function () {
     var n = this.m.meta.n_robots;
     this.k = 0;
+    this.f = 0;
     this.cats = new Map();
     this.byRobot = [];
     for (var i = 0; i < n; i++) this.byRobot.push(new Set());
@@ -357,11 +438,17 @@
       this.addWord(cat, w);
     }
   };
-  CategoryReplay.prototype.seek = function (t) {
-    var target = upper(this.m.cat.c.t, t, 0, this.m.cat.n);
-    if (target < this.k) this.reset();
-    while (this.k < target) this.apply(this.k++);
+  CategoryReplay.prototype.dropRobot = function (r) {
+    var self = this;
+    this.byRobot[r].forEach(function (id) {
+      var cat = self.cats.get(id);
+      cat.words.forEach(function (w) { self.hold(w, -1); });
+      self.cats.delete(id);
+      self.count--;
+    });
+    this.byRobot[r].clear();
   };
+  CategoryReplay.prototype.seek = function (t) { seekReplay(this, this.m.cat.c.t, this.m.cat.n, t); };
   CategoryReplay.prototype.label = function (r) {
     var k = this.byRobot[r].size;
     return k ? { text: k + "c", word: null } : null;
@@ -397,7 +484,7 @@
     this.cctx = this.chart.getContext("2d");
     this.show = {};
     this.transform = { scale: 1, cx: 0, cy: 0, width: 0, height: 0, dpr: 1 };
-    this.last = { t: NaN, frame: 0, x: [], y: [], px: [], py: [], state: [], label: [] };
+    this.last = { t: NaN, frame: 0, x: [], y: [], px: [], py: [], state: [], label: [], ink: [] };
     this.stats = { frames: 0, drawn: 0, drawMs: 0, firstFrameMs: null, decodeMs: null };
     this.pose = { x: 0, y: 0, h: 0, state: 0 };
   }
@@ -411,6 +498,8 @@
     this.px = new Float64Array(n); this.py = new Float64Array(n);
     this.wx = new Float64Array(n); this.wy = new Float64Array(n); this.wh = new Float64Array(n);
     this.st = new Int8Array(n);
+    this.failed = new Uint8Array(n);
+    this.shownAbsent = [];
     this.header();
     this.bind();
     this.resize();
@@ -426,8 +515,23 @@
       ", P\u03c3 = " + fmt(meta.p_sigma, 3) + (meta.game !== "none" ? ", P_s = " + fmt(meta.p_s, 4) : "");
     $("title").textContent = title;
     document.title = "abm view: run " + meta.run_id;
-    var parts = [meta.n_robots + " robots", "seed " + meta.seed, "t_end = " + fmt(meta.t_end, 1) + " s",
-      "|P_A| / |P_B| / |P_U| at the end: " + meta.n_a_end + " / " + meta.n_b_end + " / " + meta.n_u_end];
+    var parts = [meta.n_robots + " robots", "seed " + meta.seed, "t_end = " + fmt(meta.t_end, 1) + " s"];
+    if (!meta.custom_sources) {
+      parts.push("|P_A| / |P_B| / |P_U| at the end: " + meta.n_a_end + " / " + meta.n_b_end + " / " +
+        meta.n_u_end);
+    } else {
+      parts.push(this.m.K + " sources" + this.sourceChanges());
+      var last = this.m.snap.n - 1;
+      if (last >= 0) {
+        var ends = [];
+        for (var k = 1; k <= this.m.K; k++) {
+          var nk = this.m.snapCount(last, k);
+          if (nk > 0) ends.push(STATE_NAMES[k] + " " + nk);
+        }
+        ends.push("U " + this.m.snap.c.n_u[last]);
+        parts.push("at the end: " + ends.join(", "));
+      }
+    }
     if (meta.game === "classic" || meta.game === "spatial") {
       parts.push(meta.converged ? "converged at t* = " + fmt(meta.t_conv, 1) + " s on word " +
         meta.w_f + " (" + meta.w_f_source + "), class " + meta["class"] : "not converged");
@@ -436,10 +540,12 @@
         : "not converged");
     }
     $("subtitle").textContent = parts.join(" \u00b7 ");
-    var legend = "<i style='background:" + STATE_COLOURS[0] + "'></i>uncommitted (U)" +
-      "<i style='background:" + STATE_COLOURS[1] + "'></i>committed to A" +
-      "<i style='background:" + STATE_COLOURS[2] + "'></i>committed to B" +
-      " &nbsp; lines: games speaker \u2192 hearer (" +
+    var legend = "<i style='background:" + STATE_COLOURS[0] + "'></i>uncommitted (U)";
+    for (var s = 1; s <= this.m.K; s++) {
+      legend += "<i style='background:" + STATE_COLOURS[s] + "'></i>committed to " + STATE_NAMES[s];
+    }
+    if (this.m.failures) legend += "<i class='failed'></i>failed";
+    legend += " &nbsp; lines: games speaker \u2192 hearer (" +
       Object.keys(GAME_NAMES).filter(function (k) {
         return meta.game === "category" || k <= 2;
       }).map(function (k) {
@@ -463,6 +569,37 @@
       $("n-words").parentNode.style.display = "none";
     }
     if (!this.m.hasContacts) $("show-contacts").parentNode.style.display = "none";
+    this.counters();
+  };
+
+  /** "; B removed at 600 s, D added at 700 s": the sources' events, from the epochs. */
+  View.prototype.sourceChanges = function () {
+    var e = this.m.epochs, out = [];
+    var seen = e[0].sources.map(function (s) { return s[3]; });
+    for (var i = 1; i < e.length; i++) {
+      for (var k = 0; k < this.m.K; k++) {
+        var a = e[i - 1].sources[k], b = e[i].sources[k], what = null;
+        if (a[3] && !b[3]) what = "removed";
+        else if (!a[3] && b[3]) what = seen[k] ? "back" : "added";
+        else if (b[3] && (a[0] !== b[0] || a[1] !== b[1] || a[2] !== b[2])) what = "moved";
+        seen[k] = seen[k] || b[3];
+        if (what) out.push(STATE_NAMES[k + 1] + " " + what + " at " + fmt(e[i].t, 1) + " s");
+      }
+    }
+    return out.length ? " (" + out.join(", ") + ")" : "";
+  };
+
+  /** One counter per source (|P_A| ... with the stock when sources deplete), failed robots. */
+  View.prototype.counters = function () {
+    var box = $("source-counters"), m = this.m, html = "";
+    for (var k = 1; k <= m.K; k++) {
+      html += "<span class='c' id='src-" + k + "' style='border-color:" + STATE_COLOURS[k] +
+        "'>|P<sub>" + STATE_NAMES[k] + "</sub>| <b id='n-src-" + k + "'>-</b>" +
+        (m.capacity < Infinity ? " <small>stock <b id='stock-" + k + "'>-</b></small>" : "") +
+        "</span>";
+    }
+    box.innerHTML = html;
+    $("failed-counter").style.display = m.failures ? "" : "none";
   };
 
   View.prototype.bind = function () {
@@ -535,7 +672,12 @@
 
   View.prototype.resize = function () {
     var dpr = window.devicePixelRatio || 1, width = this.canvas.clientWidth || 1000;
-    var height = Math.round(width * 0.45);
+    var ratio = 0.45;
+    if (this.m.meta.custom_sources) { // sources off the x axis: a taller arena
+      var b = this.bounds();
+      ratio = Math.max(0.45, Math.min(0.75, (b[3] - b[2]) / (b[1] - b[0])));
+    }
+    var height = Math.round(width * ratio);
     var old = this.transform.width;
     this.canvas.style.height = height + "px";
     this.canvas.width = Math.round(width * dpr);
@@ -552,12 +694,33 @@
     this.dirty = true;
   };
 
-  /** The arena to scale: nest and both sources with a margin, centred. */
+  /** The nest and every source (at any time of the run) with a margin. */
+  View.prototype.bounds = function () {
+    var meta = this.m.meta, R = meta.area_radius, b = [-R, R, -R, R];
+    this.m.epochs.forEach(function (e) {
+      e.sources.forEach(function (s) {
+        b[0] = Math.min(b[0], s[0] - s[2]); b[1] = Math.max(b[1], s[0] + s[2]);
+        b[2] = Math.min(b[2], s[1] - s[2]); b[3] = Math.max(b[3], s[1] + s[2]);
+      });
+    });
+    var margin = 0.6;
+    return [b[0] - margin, b[1] + margin, b[2] - margin, b[3] + margin];
+  };
+
+  /** The arena to scale: nest and sources with a margin, centred. */
   View.prototype.fit = function () {
-    var meta = this.m.meta, span = meta.source_distance + meta.area_radius + 0.9;
-    this.transform.scale = this.transform.width / (2 * span);
-    this.transform.cx = 0;
-    this.transform.cy = 0;
+    var meta = this.m.meta, tr = this.transform;
+    if (!meta.custom_sources) { // the paper's A and B: as the page always drew them
+      var span = meta.source_distance + meta.area_radius + 0.9;
+      tr.scale = tr.width / (2 * span);
+      tr.cx = 0;
+      tr.cy = 0;
+    } else {
+      var b = this.bounds();
+      tr.scale = Math.min(tr.width / (b[1] - b[0]), tr.height / (b[3] - b[2]));
+      tr.cx = (b[0] + b[1]) / 2;
+      tr.cy = (b[2] + b[3]) / 2;
+    }
     this.dirty = true;
   };
 
@@ -638,31 +801,50 @@
     ctx.setTransform(tr.dpr, 0, 0, tr.dpr, 0, 0);
     ctx.fillStyle = "#fff";
     ctx.fillRect(0, 0, W, H);
-    // areas
-    var d = meta.source_distance, R = meta.area_radius, centres = [[0, 0], [-d, 0], [d, 0]];
-    var names = ["nest", "A", "B"];
+    // areas: the nest, and the sources there at t (appearing, moving, vanishing)
+    var R = meta.area_radius, K = m.K, here = m.sourcesAt(t), row = m.snapAt(t);
+    var areas = [[0, 0, R, true, "nest"]], stock = [];
+    for (var q0 = 0; q0 < K; q0++) {
+      var src = here[q0];
+      areas.push([src[0], src[1], src[2], src[3], STATE_NAMES[q0 + 1]]);
+      stock.push(row >= 0 && m.capacity < Infinity ? m.snap.c["s_" + (q0 + 1)][row] : null);
+    }
     ctx.font = "12px system-ui, sans-serif";
     ctx.textAlign = "center";
-    for (var a = 0; a < 3; a++) {
-      var cx = hw + (centres[a][0] - tr.cx) * s, cy = hh - (centres[a][1] - tr.cy) * s;
+    for (var a = 0; a <= K; a++) {
+      if (!areas[a][3]) continue;
+      var cx = hw + (areas[a][0] - tr.cx) * s, cy = hh - (areas[a][1] - tr.cy) * s;
+      var ar = areas[a][2] * s;
       ctx.beginPath();
-      ctx.arc(cx, cy, R * s, 0, 2 * Math.PI);
+      ctx.arc(cx, cy, ar, 0, 2 * Math.PI);
       ctx.fillStyle = AREA_FILL[a];
       ctx.fill();
       ctx.strokeStyle = AREA_EDGE[a];
       ctx.lineWidth = 1;
       ctx.stroke();
+      var name = areas[a][4], level = a > 0 ? stock[a - 1] : null;
+      if (level !== null && !isNaN(level)) { // the stock: an arc along the edge, and its units
+        ctx.beginPath();
+        ctx.arc(cx, cy, ar + 3, -Math.PI / 2, -Math.PI / 2 + 2 * Math.PI * level / m.capacity);
+        ctx.lineWidth = 3;
+        ctx.stroke();
+        name += " \u00b7 " + Math.floor(level);
+      }
       ctx.fillStyle = "#444";
-      ctx.fillText(names[a], cx, cy + R * s + 14);
+      ctx.fillText(name, cx, cy + ar + 14);
     }
     // positions of the moment
-    var pose = this.pose, counts = [0, 0, 0], outside = 0;
+    var pose = this.pose, outside = 0, failT = m.failT, nFailed = 0;
+    var counts = this.stateCounts || (this.stateCounts = new Array(K + 1));
+    counts.fill(0);
     for (r = 0; r < n; r++) {
       m.tracks[r].pose(t, v, pose);
       this.wx[r] = pose.x; this.wy[r] = pose.y; this.wh[r] = pose.h; this.st[r] = pose.state;
       this.px[r] = hw + (pose.x - tr.cx) * s;
       this.py[r] = hh - (pose.y - tr.cy) * s;
-      counts[pose.state]++;
+      this.failed[r] = failT[r] <= t ? 1 : 0;
+      if (this.failed[r]) nFailed++;
+      else if (!isNaN(pose.x)) counts[pose.state]++;
       if (this.px[r] < 0 || this.px[r] > W || this.py[r] < 0 || this.py[r] > H) outside++;
     }
     if (this.replay) this.replay.seek(t);
@@ -675,7 +857,7 @@
         if (cat.robot === self.selected) return;
         ctx.beginPath();
         ctx.arc(hw + (cat.x - tr.cx) * s, hh - (cat.y - tr.cy) * s, cat.r * s, 0, 2 * Math.PI);
-        ctx.strokeStyle = cat.src === 1 ? "rgba(27,158,119,0.18)" : "rgba(217,95,2,0.18)";
+        ctx.strokeStyle = cat.src >= 1 ? rgba(STATE_COLOURS[cat.src], 0.18) : "rgba(60,60,60,0.18)";
         ctx.stroke();
       });
       if (this.selected >= 0) {
@@ -684,7 +866,7 @@
           var cat = self.replay.cats.get(id);
           ctx.beginPath();
           ctx.arc(hw + (cat.x - tr.cx) * s, hh - (cat.y - tr.cy) * s, cat.r * s, 0, 2 * Math.PI);
-          ctx.strokeStyle = STATE_COLOURS[cat.src];
+          ctx.strokeStyle = STATE_COLOURS[cat.src] || STATE_COLOURS[0];
           ctx.stroke();
         });
       }
@@ -757,6 +939,24 @@
     // robots
     var rad = Math.max(3.5, meta.body_radius * s);
     for (r = 0; r < n; r++) {
+      if (isNaN(px[r])) continue;
+      if (this.failed[r]) { // failed for good: hollow, crossed, no heading
+        ctx.beginPath();
+        ctx.arc(px[r], py[r], rad, 0, 2 * Math.PI);
+        ctx.fillStyle = "#fff";
+        ctx.fill();
+        ctx.strokeStyle = r === this.selected ? "#000" : FAILED_INK;
+        ctx.lineWidth = r === this.selected ? 2 : 1.2;
+        ctx.stroke();
+        var c7 = 0.7 * rad;
+        ctx.beginPath();
+        ctx.moveTo(px[r] - c7, py[r] - c7); ctx.lineTo(px[r] + c7, py[r] + c7);
+        ctx.moveTo(px[r] - c7, py[r] + c7); ctx.lineTo(px[r] + c7, py[r] - c7);
+        ctx.strokeStyle = FAILED_INK;
+        ctx.lineWidth = 1.2;
+        ctx.stroke();
+        continue;
+      }
       ctx.beginPath();
       ctx.arc(px[r], py[r], rad, 0, 2 * Math.PI);
       ctx.fillStyle = STATE_COLOURS[this.st[r]];
@@ -773,23 +973,40 @@
       ctx.stroke();
     }
     // labels
-    var labels = this.last.label;
+    var labels = this.last.label, inks = this.last.ink;
     labels.length = n;
+    inks.length = n;
     ctx.font = "10px system-ui, sans-serif";
     ctx.textAlign = "left";
     for (r = 0; r < n; r++) {
       var lab = this.replay ? this.replay.label(r) : null;
       labels[r] = lab ? lab.text : "";
-      if (!lab || !this.show.labels) continue;
+      inks[r] = "";
+      if (!lab || !this.show.labels || isNaN(px[r])) continue;
       var word = lab.word !== null ? m.words[lab.word] : null;
-      ctx.fillStyle = word ? WORD_INK[word.source] || "#333" : "#333";
+      ctx.fillStyle = inks[r] = word ? WORD_INK[word.source] || "#333" : "#333";
       ctx.fillText(lab.text, px[r] + rad + 2, py[r] - rad - 1);
     }
     this.drawChart();
     // counters and the record of this frame
     setText("n-u", counts[0]);
-    setText("n-a", counts[1]);
-    setText("n-b", counts[2]);
+    var bySource = [], stockNow = [], present = [];
+    for (var k = 1; k <= K; k++) {
+      setText("n-src-" + k, counts[k]);
+      bySource.push(counts[k]);
+      present.push(areas[k][3]);
+      var el = $("src-" + k);
+      if (el && this.shownAbsent[k] !== !areas[k][3]) { // a source gone: its counter greyed
+        this.shownAbsent[k] = !areas[k][3];
+        el.style.opacity = areas[k][3] ? "" : "0.45";
+      }
+      if (m.capacity < Infinity) {
+        var lv = stock[k - 1];
+        stockNow.push(lv === null || isNaN(lv) ? null : lv);
+        setText("stock-" + k, lv === null || isNaN(lv) ? "-" : Math.floor(lv));
+      }
+    }
+    if (m.failures) setText("n-failed", nFailed);
     setText("n-words", this.replay ? this.replay.present : "-");
     if (this.replay instanceof CategoryReplay) setText("n-cats", this.replay.count);
     setText("n-out", outside);
@@ -799,7 +1016,9 @@
       this.sliderNotch = notch;
       $("slider").value = String(t);
     }
-    this.counts = { t: t, n_u: counts[0], n_a: counts[1], n_b: counts[2],
+    this.counts = { t: t, n_u: counts[0], n_a: counts[1], n_b: K >= 2 ? counts[2] : 0, n_by_source: bySource,
+      present: present, stock: m.capacity < Infinity ? stockNow : null,
+      n_failed: m.failures ? nFailed : null,
       n_words: this.replay ? this.replay.present : null,
       n_categories: this.replay instanceof CategoryReplay ? this.replay.count : null,
       contacts: nContacts, games: nGames, outside: outside };
@@ -812,8 +1031,8 @@
   View.prototype.details = function () {
     var r = this.selected;
     if (r < 0) { setText("details", ""); return; }
-    var text = "robot " + r + ": " + STATE_NAMES[this.st[r]] + " at (" + this.wx[r].toFixed(3) +
-      ", " + this.wy[r].toFixed(3) + ") m";
+    var text = "robot " + r + ": " + (this.failed[r] ? "failed at " + fmt(this.m.failT[r], 1) + " s"
+      : STATE_NAMES[this.st[r]]) + " at (" + this.wx[r].toFixed(3) + ", " + this.wy[r].toFixed(3) + ") m";
     if (this.replay instanceof NamingReplay) {
       text += ", words {" + Array.from(this.replay.inv[r]).sort(function (a, b) { return a - b; })
         .join(", ") + "}";
@@ -821,7 +1040,7 @@
       var rep = this.replay;
       text += ", categories: " + Array.from(rep.byRobot[r]).map(function (id) {
         var c = rep.cats.get(id);
-        return STATE_NAMES[c.src] + " (" + c.x.toFixed(2) + ", " + c.y.toFixed(2) + ") r " +
+        return (STATE_NAMES[c.src] || "?") + " (" + c.x.toFixed(2) + ", " + c.y.toFixed(2) + ") r " +
           c.r.toFixed(2) + " {" + Array.from(c.words).join(", ") + "}";
       }).join("; ");
     }
@@ -850,13 +1069,19 @@
       var N = m.meta.n_robots, maxWords = 1, i;
       for (i = 0; i < n; i++) if (c.n_words[i] > maxWords) maxWords = c.n_words[i];
       var X = function (t) { return g.left + (t - g.t0) / (g.t1 - g.t0) * g.w; };
-      var series = [["n_u", STATE_COLOURS[0], N], ["n_a", STATE_COLOURS[1], N],
-        ["n_b", STATE_COLOURS[2], N], ["n_words", "#222", maxWords]];
+      var series = [[c.n_u, STATE_COLOURS[0], N, 1.5, []]];
+      for (var src = 1; src <= m.K; src++) { // committed robots per source
+        var col = new Float64Array(n);
+        for (i = 0; i < n; i++) col[i] = m.snapCount(i, src);
+        series.push([col, STATE_COLOURS[src], N, 1.5, []]);
+      }
+      series.push([c.n_words, "#222", maxWords, 1, [4, 3]]);
+      if (m.failures) series.push([c.n_failed, FAILED_INK, N, 1, [1, 2]]);
       series.forEach(function (spec) {
-        var col = c[spec[0]], started = false;
+        var col = spec[0], started = false;
         o.strokeStyle = spec[1];
-        o.lineWidth = spec[0] === "n_words" ? 1 : 1.5;
-        o.setLineDash(spec[0] === "n_words" ? [4, 3] : []);
+        o.lineWidth = spec[3];
+        o.setLineDash(spec[4]);
         o.beginPath();
         for (var k = 0; k < n; k++) {
           if (isNaN(col[k])) { started = false; continue; }
@@ -905,8 +1130,8 @@
     var n = view.m.meta.n_robots, out = { t: view.last.t, frame: view.last.frame, robots: [] };
     for (var r = 0; r < n; r++) {
       out.robots.push({ robot: r, x: view.wx[r], y: view.wy[r], heading: view.wh[r],
-        px: view.px[r], py: view.py[r], state: STATE_NAMES[view.st[r]],
-        label: view.last.label[r] || "" });
+        px: view.px[r], py: view.py[r], state: STATE_NAMES[view.st[r]], failed: !!view.failed[r],
+        label: view.last.label[r] || "", ink: view.last.ink[r] || "" });
     }
     return out;
   }
