@@ -125,6 +125,20 @@ def test_replayed_words_drop_failed_robots_as_the_game_does(rec, sim, db):
     assert any(kept[r, 0] != "" for r in failed)  # without the failures the replay differs
 
 
+def test_events_keep_the_order_the_engine_logged_them(rec, sim):
+    """Games at one instant are in the game's order (an SQL ORDER BY t may shuffle ties:
+    a hearer's success then failure would replay as failure then success)."""
+    games = pd.DataFrame(sim.speaking.table())
+    ev = {c: decode_column(rec["chunk"], "ev", c) for c in ("t", "a", "b", "w", "op")}
+    played = ev["op"] >= 1
+    assert np.array_equal(ev["b"][played], games.hearer)
+    assert np.array_equal(ev["a"][played], games.speaker)
+    assert np.array_equal(ev["w"][played], games.word)
+    assert (games.t.duplicated()).sum() > 10  # ties there are
+    com = sim.commitments.events
+    assert decode_column(rec["chunk"], "com", "robot").tolist() == [e.robot for e in com]
+
+
 def test_chunk_columns_follow_every_source(rec):
     chunk, snap, seg = rec["chunk"], rec["snapshots"], rec["segments"]
     meta = chunk["meta"]

@@ -3,7 +3,9 @@
 What the page needs, and where it comes from:
 
 * ``seg``: every motion segment (``segments``), sorted by robot then time: robot, t0
-  (1 ms), x0, y0 (1 mm), heading0 and, for rotations, heading1 - heading0 (2 pi / 65534),
+  (1 ms), x0, y0 (1 mm), heading0 (2 pi / 65534) and, for rotations, the turning rate
+  (heading1 - heading0) / (t1 - t0) (1e-6 rad/s; a rate, not an angle, so that a live
+  chunk's last rotation, cut at the chunk's end, goes on when the next chunk extends it),
   kind and commitment packed in one byte. A robot's segments are contiguous, so t1 is the
   next segment's t0 (the last one's is in ``ends``); a run whose segments are not gets a
   ``t1`` column.
@@ -47,6 +49,7 @@ CAT_EVENTS = {"created": 0, "created_heard": 1, "merged": 2, "absorbed": 3,
 CAUSES = {"discovery": 0, "recruitment": 1, "cross_inhibition": 2, "abandonment": 3,
           "failure": 4, "depletion": 5}
 HEADING_SCALE = 2 * math.pi / 65534  # radians per unit: int16 covers [-2 pi, 2 pi]
+RATE_SCALE = 1e-6  # rad/s per unit of a rotation's rate
 META_COLUMNS = [
     "run_id", "experiment", "seed", "status", "game", "n_robots", "area_radius",
     "source_distance", "v", "wheel_base", "body_radius", "d_comm", "tau_c", "t_max",
@@ -84,13 +87,20 @@ class _Reader:
                  window: tuple[float, float] | None) -> None:
         self.con, self.run_id, self.window = con, run_id, window
 
-    def df(self, sql: str, time_column: str | None = None) -> pd.DataFrame:
-        """``sql`` has one parameter, the run id; rows outside the window are dropped."""
+    def df(self, sql: str, time_column: str | None = None,
+           order: list[str] | None = None) -> pd.DataFrame:
+        """``sql`` has one parameter, the run id; rows outside the window are dropped.
+
+        The rows come in the order they were written (DuckDB keeps the insertion order of
+        a scan), sorted by ``order`` with ties kept in that order: the order in which the
+        engine logged them (an SQL ORDER BY may shuffle ties)."""
         out = self.con.execute(sql, [self.run_id]).df()
         if self.window is not None and time_column is not None:
             t = out[time_column]
-            out = out[(t >= self.window[0]) & (t < self.window[1])].reset_index(drop=True)
-        return out
+            out = out[(t >= self.window[0]) & (t < self.window[1])]
+        if order:
+            out = out.sort_values(order, kind="stable")
+        return out.reset_index(drop=True)
 
 
 def _meta(run: pd.Series) -> dict[str, Any]:
@@ -120,7 +130,7 @@ def run_chunk(con: duckdb.DuckDBPyConnection, run_id: str, compress: bool = True
         raise ViewError(f"--run: no run {run_id!r} in the database")
     run = runs.iloc[0]
     seg = r.df("SELECT robot, t0, t1, x0, y0, heading0, heading1, kind, state "
-               "FROM segments WHERE run_id = ? ORDER BY robot, t0", "t0")
+               "FROM segments WHERE run_id = ?", "t0", ["robot", "t0"])
     if seg.empty and window is None:
         raise ViewError(f"run {run_id} has no recorded trajectories: rerun it with "
                         "record_trajectories: true (--set record_trajectories=true)")
@@ -159,7 +169,9 @@ def _segments(w: ChunkWriter, seg: pd.DataFrame, n: int) -> list[float | None]:
     contiguous = bool(np.all(np.abs(t0[1:][same] - t1[:-1][same]) < 5e-4))
     h0 = np.mod(seg.heading0.to_numpy() + math.pi, 2 * math.pi) - math.pi
     rotate = (seg.kind == "rotate").to_numpy()
-    dh = np.where(rotate, seg.heading1.to_numpy() - seg.heading0.to_numpy(), 0.0)
+    span = t1 - t0
+    rate = np.where(rotate & (span > 0), (seg.heading1.to_numpy() - seg.heading0.to_numpy())
+                    / np.where(span > 0, span, 1.0), 0.0)
     ks = (seg.kind.map(KIND_CODES).to_numpy() | (seg.state.map(STATE_CODES).to_numpy() << 1))
     w.table("seg", len(seg))
     w.column("seg", "robot", robot)
@@ -169,22 +181,22 @@ def _segments(w: ChunkWriter, seg: pd.DataFrame, n: int) -> list[float | None]:
     w.column("seg", "x0", seg.x0, scale=1e-3, delta=True)
     w.column("seg", "y0", seg.y0, scale=1e-3, delta=True)
     w.column("seg", "h0", h0, scale=HEADING_SCALE)
-    w.column("seg", "dh", dh, scale=HEADING_SCALE)
+    w.column("seg", "rate", rate, scale=RATE_SCALE)
     w.column("seg", "ks", ks)
     last = seg.groupby("robot").t1.max()
     return [float(last[r]) if r in last.index else None for r in range(n)]
 
 
 def _words(r: _Reader) -> pd.DataFrame:
-    return r.df("SELECT word, t_created, creator, source FROM words WHERE run_id = ? "
-                "ORDER BY t_created, word", "t_created")
+    return r.df("SELECT word, t_created, creator, source FROM words WHERE run_id = ?",
+                "t_created", ["t_created", "word"])
 
 
 def _events(w: ChunkWriter, r: _Reader, words: pd.DataFrame) -> None:
     """Word creations and games, merged in the game's order: at equal times a creation
     (made when the speaker or entrant acts) comes before the games of that instant."""
-    games = r.df("SELECT t, speaker, hearer, word, outcome FROM games WHERE run_id = ? "
-                 "ORDER BY t", "t")
+    games = r.df("SELECT t, speaker, hearer, word, outcome FROM games WHERE run_id = ?",
+                 "t", ["t"])
     created = pd.DataFrame({"t": words.t_created, "speaker": -1, "hearer": words.creator,
                             "word": words.word, "op": EV_OPS["created_word"], "order": 0})
     played = pd.DataFrame({"t": games.t, "speaker": games.speaker, "hearer": games.hearer,
@@ -203,7 +215,7 @@ def _events(w: ChunkWriter, r: _Reader, words: pd.DataFrame) -> None:
 def _categories(w: ChunkWriter, r: _Reader, words: pd.DataFrame) -> None:
     """Category events with their word: a creation on source entry carries the word
     created with it; a heard creation, an added word or a collapse the game's word."""
-    # no ORDER BY: the rows in the order the game logged them (DuckDB keeps insertion order)
+    # the rows in the order the game logged them
     cats = r.df("SELECT t, robot, category, event, x, y, radius, source "
                 "FROM categories WHERE run_id = ?", "t")
     cats = cats.reset_index(names="seq")
@@ -229,8 +241,8 @@ def _categories(w: ChunkWriter, r: _Reader, words: pd.DataFrame) -> None:
 
 
 def _commitments(w: ChunkWriter, r: _Reader) -> None:
-    com = r.df("SELECT t, robot, new_state, cause FROM commitment_events "
-               "WHERE run_id = ? ORDER BY t", "t")
+    com = r.df("SELECT t, robot, new_state, cause FROM commitment_events WHERE run_id = ?",
+               "t", ["t"])
     w.table("com", len(com))
     w.column("com", "t", com.t, scale=1e-3, delta=True)
     w.column("com", "robot", com.robot)
@@ -239,8 +251,8 @@ def _commitments(w: ChunkWriter, r: _Reader) -> None:
 
 
 def _contacts(w: ChunkWriter, r: _Reader) -> None:
-    c = r.df("SELECT robot_i, robot_j, t_start, t_end FROM contacts WHERE run_id = ? "
-             "ORDER BY t_start", "t_start")
+    c = r.df("SELECT robot_i, robot_j, t_start, t_end FROM contacts WHERE run_id = ?",
+             "t_start", ["t_start"])
     if c.empty:
         return
     start = np.rint(c.t_start.to_numpy() * 1e3)
@@ -261,7 +273,7 @@ def _snapshots(w: ChunkWriter, r: _Reader, k: int) -> None:
     extra = [c for c in ("n_by_source", "stock_by_source", "n_failed") if c in have]
     s = r.df("SELECT t, n_a, n_b, n_u, n_words, n_categories_mean"
              + "".join(f", {c}" for c in extra)
-             + " FROM snapshots WHERE run_id = ? ORDER BY t", "t")
+             + " FROM snapshots WHERE run_id = ?", "t", ["t"])
     w.table("snap", len(s))
     w.column("snap", "t", s.t, scale=1e-3, delta=True)
     for name in ("n_a", "n_b", "n_u", "n_words"):

@@ -6,7 +6,7 @@
  *
  * Positions are exact closed forms of the segments, evaluated at the display's frame
  * rate: straight: (x0, y0) + v (t - t0) (cos h0, sin h0); rotate: (x0, y0), heading
- * h0 + dh (t - t0) / (t1 - t0).
+ * h0 + rate (t - t0).
  *
  * window.abmView exposes the state for tests and scripts: setTime, play, pause, step,
  * the world-to-pixel transform, and the positions drawn in the last frame.
@@ -141,7 +141,7 @@
     this.n = 0;
     this.cap = 0;
     this.cursor = 0;
-    this.cols = ["t0", "t1", "x0", "y0", "h0", "dh", "ks"];
+    this.cols = ["t0", "t1", "x0", "y0", "h0", "rate", "ks"];
     for (var i = 0; i < this.cols.length; i++) this[this.cols[i]] = new Float64Array(0);
   }
   Track.prototype.reserve = function (extra) {
@@ -155,7 +155,7 @@
     }
     this.cap = cap;
   };
-  Track.prototype.push = function (t0, t1, x0, y0, h0, dh, ks) {
+  Track.prototype.push = function (t0, t1, x0, y0, h0, rate, ks) {
     var k = this.n;
     if (k > 0 && isNaN(t1) === false && this.t1[k - 1] === Infinity) this.t1[k - 1] = t0;
     if (isNaN(t1)) { // implied by the next segment's start
@@ -163,7 +163,7 @@
       t1 = Infinity;
     }
     this.t0[k] = t0; this.t1[k] = t1; this.x0[k] = x0; this.y0[k] = y0;
-    this.h0[k] = h0; this.dh[k] = dh; this.ks[k] = ks;
+    this.h0[k] = h0; this.rate[k] = rate; this.ks[k] = ks;
     this.n = k + 1;
   };
   /** The segment in force at t: the last one with t0 <= t (the first before it). */
@@ -190,10 +190,9 @@
     var k = this.index(t), t0 = this.t0[k], t1 = this.t1[k];
     var tt = t < t0 ? t0 : (t > t1 ? t1 : t), ks = this.ks[k], h0 = this.h0[k];
     if (ks & 1) { // rotate in place
-      var span = t1 - t0;
       out.x = this.x0[k];
       out.y = this.y0[k];
-      out.h = h0 + (span > 0 && span < Infinity ? this.dh[k] * (tt - t0) / span : 0);
+      out.h = h0 + this.rate[k] * (tt - t0);
     } else { // straight at speed v
       var d = v * (tt - t0);
       out.x = this.x0[k] + d * Math.cos(h0);
@@ -262,14 +261,19 @@
         var t1 = c.t1;
         for (i = 0; i < seg.n; i++) {
           self.tracks[c.robot[i]].push(c.t0[i], t1 ? t1[i] : NaN, c.x0[i], c.y0[i],
-            c.h0[i], c.dh[i], c.ks[i]);
+            c.h0[i], c.rate[i], c.ks[i]);
         }
       }
       (chunk.ends || []).forEach(function (t, r) {
         if (t === null) return; // no segment of this robot in the chunk
         var tr = self.tracks[r];
         self.ends[r] = t;
-        if (tr.n && tr.t1[tr.n - 1] === Infinity) tr.t1[tr.n - 1] = Math.max(t, tr.t0[tr.n - 1]);
+        // the record reaches t: the last segment lasts until then (a live chunk extends
+        // the one the previous chunk cut at its end)
+        var last = tr.n - 1;
+        if (tr.n && (tr.t1[last] === Infinity || t > tr.t1[last])) {
+          tr.t1[last] = Math.max(t, tr.t0[last]);
+        }
       });
       ["ev", "cat", "com", "snap"].forEach(function (name) { self[name].append(tables[name]); });
       if (tables.con) {
