@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from abm.contacts import contacts_table
 from abm.context import RunContext, StepClock
 from abm.environment import Failures, Sources
 from abm.interactions import NestCommunication
-from abm.motion import Arena
+from abm.motion import T0, T1, Arena, cut
 from abm.provenance import provenance, started_now
 from abm.records import RunRecords
 from abm.registry import BEHAVIOURS, GAMES
@@ -187,6 +188,39 @@ class Simulation:
                 records.trajectory_log, self.commitments.events, cfg.n_robots, self.t_end,
                 cfg.d_comm, cfg.v, cfg.area_radius, self.initial_state))
         return records.tables(run_id, summary, self.sources.history, self.commitments.events)
+
+    def tables_so_far(self, run_id: str, summary: dict[str, Any],
+                      since: float = 0.0) -> dict[str, pa.Table]:
+        """The tables of the run up to the simulated time reached (``self.env.now``),
+        without ending it or changing anything: every robot's executed segments (the
+        trajectory log, and each current plan cut at now), the words, games, commitments
+        and snapshots so far; ``summary`` is the runs row so far. Once the run has ended
+        they are its tables (less the contacts, which are found over the whole run).
+
+        ``since``: rows of segments ending before it may be left out (a live view asks for
+        what is new; the segments it keeps are exactly those of the whole table)."""
+        if not self.started:
+            raise RuntimeError("the run has not started: advance it with run(until=...)")
+        now = self.env.now
+        records = copy.copy(self.records)  # shallow: the copy's new fields are its own
+        records.tables_extra = dict(self.records.tables_extra)
+        log = self.records.trajectory_log
+        if log is not None:
+            plans = self.swarm.plans
+            current = [(r, int(self.swarm.plan_state[r]), cut(seg, now))
+                       for r, seg in enumerate(plans) if seg is not None and seg[0, T0] < now]
+            records.trajectory_log = [e for e in [*log, *current] if e[2][-1, T1] >= since]
+        for name, columns in self.game.tables().items():
+            records.tables_extra[name] = columns
+        if self.game.speaks:
+            records.tables_extra["games"] = self.speaking.table()
+        empty = not records.snapshot_rows  # before the first step: no snapshot yet
+        if empty:  # (a placeholder row, dropped below, for the table's columns)
+            records.snapshot_rows, records.snapshot_extra = [(now, 0, 0, 0)], {}
+        out = records.tables(run_id, summary, self.sources.history, self.commitments.events)
+        if empty:
+            out["snapshots"] = out["snapshots"].slice(0, 0)
+        return out
 
     def _finish(self) -> None:
         t_end = self.env.now
