@@ -241,6 +241,7 @@ def _animate(run, times, xs, ys, states, labels, show_range: bool,
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
+    ax.grid(False)  # (whatever style figures drawn before in this process set)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     n = len(xs)

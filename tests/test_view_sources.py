@@ -352,9 +352,9 @@ def test_render_draws_every_source_in_its_colour_and_time(rec):
                 t, r, states[r, k], rgb)
             checked[states[r, k]] = checked.get(states[r, k], 0) + 1
         # B's disc: tinted before its removal, gone after (where no robot stands)
-        if np.hypot(xs[:, k] - 2.5, ys[:, k]).min() > 0.15:
-            b = pixel(2.5, 0.0)
+        if np.hypot(xs[:, k] - 2.57, ys[:, k] - 0.07).min() > 0.15:
+            b = pixel(2.57, 0.07)  # (off the axes' lines through 0)
             assert (b == (255, 255, 255)) == (t >= 600), (t, b)
-        if np.hypot(xs[:, k], ys[:, k] + 2.5).min() > 0.15:
-            assert (pixel(0.0, -2.5) == (255, 255, 255)) == (t < 700), t
+        if np.hypot(xs[:, k] - 0.07, ys[:, k] + 2.43).min() > 0.15:
+            assert (pixel(0.07, -2.43) == (255, 255, 255)) == (t < 700), t
     assert checked.get("C", 0) >= 3
