@@ -110,6 +110,11 @@ def _stale_message(report, db: Path) -> str | None:
 def cmd_run(args) -> int:
     from abm.sweep import plan, sweep
 
+    if args.live:
+        return _run_live(args)
+    for name, value in (("--speed", args.speed), ("--port", args.port)):
+        if value is not None:
+            raise UsageError(f"{name}: only with --live")
     _check_workers(args.workers)
     _dask_args(args)
     experiments = _experiments(args)
@@ -143,6 +148,29 @@ def cmd_run(args) -> int:
         print("rerun the same command to resume: finished runs are kept", file=sys.stderr)
         return 130
     return 0
+
+
+def _run_live(args) -> int:
+    """``abm run CONFIG --live``: the experiment's first run, simulated while its page
+    shows it (analysis.serve.serve_live)."""
+    from analysis.serve import ServeError, serve_live
+
+    for given, name in ((args.dask, "--dask"), (args.dry_run, "--dry-run"),
+                        (args.replace, "--replace"), (args.workers != 1, "--workers")):
+        if given:
+            raise UsageError(f"{name}: not with --live (one run, simulated in this process)")
+    _finite("--speed", args.speed, positive=True)
+    specs = [spec for e in _experiments(args) for spec in e.run_specs()]
+    spec = specs[0]
+    if len(specs) > 1:
+        print(f"--live: {len(specs)} runs in {', '.join(args.config)}; watching the first "
+              f"({spec.experiment}, seed {spec.seed}; --seeds and --set choose another)",
+              file=sys.stderr)
+    try:
+        return serve_live(spec, speed=20.0 if args.speed is None else args.speed,
+                          port=8765 if args.port is None else args.port, db=args.db)
+    except ServeError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def cmd_config(args) -> int:
@@ -492,6 +520,14 @@ def build_parser() -> argparse.ArgumentParser:
                    "and simulate the current ones")
     q.add_argument("--dry-run", action="store_true",
                    help="validate everything and print what would be simulated; write nothing")
+    q.add_argument("--live", action="store_true",
+                   help="watch the first run while it is simulated: a local page (printed "
+                   "address, 127.0.0.1) that pauses and paces the simulation; with --db, "
+                   "the run is written there at its end (default: nothing written)")
+    q.add_argument("--speed", type=float, metavar="X",
+                   help="--live: simulated seconds per wall-clock second (default 20)")
+    q.add_argument("--port", type=int, metavar="P",
+                   help="--live: TCP port of the page (default 8765; 0: any free)")
     q.set_defaults(fn=cmd_run)
 
     q = sub.add_parser("config", help="print an experiment's resolved configuration")

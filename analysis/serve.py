@@ -14,6 +14,16 @@ file (a writer committing) is retried for up to ``LOCK_RETRY_S``; after that the
 answers 503 and the page tries again at its next refresh. Sweep progress comes from the
 table ``sweep_progress`` (sweep_id, total, done, failed, started_at, updated_at) when the
 file has it, else from the counts of ``runs``.
+
+``abm run CONFIG --live`` (``serve_live``) serves one run while it is simulated
+(``analysis.view.live.LiveRun``), on 127.0.0.1 only:
+
+* ``/``: the view in live mode (opening it starts the run);
+* ``/api/chunks?from=K&wait=S``: the chunks from the K-th on, waiting up to S seconds
+  (at most ``MAX_WAIT_S``) for a new one, with the run's status;
+* ``/api/status``: simulated time, chunks so far, paused, speed, done, error;
+* ``POST /api/control`` ``{"pause": true|false, "speed": X}`` (JSON, same origin): the
+  page's pause and speed; a pause answers once the simulation stands still.
 """
 
 from __future__ import annotations
@@ -22,6 +32,7 @@ import contextlib
 import datetime as dt
 import json
 import math
+import signal
 import sys
 import threading
 import time
@@ -340,4 +351,167 @@ def serve(db: str | Path, host: str = "127.0.0.1", port: int = 8765) -> int:
         print("stopped", file=sys.stderr)
     finally:
         server.server_close()
+    return 0
+
+
+# ------------------------------------------------------------------ abm run --live
+MAX_WAIT_S = 10.0  # the longest a request for chunks waits for a new one
+MAX_BODY = 4096
+
+
+class LiveHandler(Handler):
+    """The live page, its chunks and its controls (``LiveRun``)."""
+
+    server: LiveServer
+
+    def do_GET(self) -> None:  # noqa: N802
+        url = urlsplit(self.path)
+        query = {k: v[-1] for k, v in parse_qs(url.query).items()}
+        live = self.server.live
+        if url.path in ("/", "/index.html"):
+            from analysis.view import page_html
+
+            live.start()  # the run starts when its page is first opened
+            self._page(200, page_html(live.page_chunk()))
+        elif url.path == "/api/chunks":
+            try:
+                since = int(query.get("from", "0"))
+                wait = min(max(float(query.get("wait", "0")), 0.0), MAX_WAIT_S)
+            except ValueError:
+                self._json(400, {"error": "from: expected an integer, wait: seconds"})
+                return
+            if since < 0 or not math.isfinite(wait):
+                self._json(400, {"error": "from: expected an integer >= 0"})
+                return
+            chunks, status = live.chunks_since(since, wait)
+            self._json(200, {"chunks": chunks, "status": status})
+        elif url.path == "/api/status":
+            self._json(200, live.status())
+        elif url.path == "/favicon.ico":
+            self._send(204, b"", "image/x-icon")
+        else:
+            self._json(404, {"error": f"no such page: {url.path}"})
+
+    def do_POST(self) -> None:  # noqa: N802
+        """``/api/control`` {pause: bool, speed: simulated seconds per second}: JSON only
+        (a cross-site form cannot send it without the browser asking first), from this
+        page's origin."""
+        if urlsplit(self.path).path != "/api/control":
+            self._json(404, {"error": f"no such endpoint: {self.path}"})
+            return
+        origin = self.headers.get("Origin")
+        if origin is not None and urlsplit(origin).netloc != self.headers.get("Host"):
+            self._json(403, {"error": "another site's page may not control this run"})
+            return
+        if not (self.headers.get("Content-Type") or "").startswith("application/json"):
+            self._json(415, {"error": "expected a JSON body (Content-Type: application/json)"})
+            return
+        try:
+            length = int(self.headers.get("Content-Length") or 0)
+            if not 0 < length <= MAX_BODY:
+                raise ValueError("expected a small JSON object")
+            body = json.loads(self.rfile.read(length))
+            if not isinstance(body, dict) or set(body) - {"pause", "speed"}:
+                raise ValueError("expected {pause: true|false, speed: number}")
+            pause, speed = body.get("pause"), body.get("speed")
+            if pause is not None and not isinstance(pause, bool):
+                raise ValueError("pause: expected true or false")
+            if speed is not None and (isinstance(speed, bool)
+                                      or not isinstance(speed, int | float)):
+                raise ValueError("speed: expected a number")
+            status = self.server.live.control(pause=pause, speed=speed)
+        except ValueError as exc:  # json.JSONDecodeError too
+            self._json(400, {"error": str(exc).splitlines()[0]})
+            return
+        self._json(200, status)
+
+
+class LiveServer(ThreadingHTTPServer):
+    """The live page of one run, on this machine's loopback only."""
+
+    daemon_threads = True  # a request waiting for chunks does not hold the exit
+    block_on_close = False
+    allow_reuse_address = True
+
+    def __init__(self, live: Any, port: int = 8765, verbose: bool = False) -> None:
+        self.live = live
+        self.verbose = verbose
+        super().__init__(("127.0.0.1", port), LiveHandler)
+
+    @property
+    def url(self) -> str:
+        host, port = self.server_address[:2]
+        return f"http://{host}:{port}/"
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
+def start_live(live: Any, port: int = 0) -> tuple[LiveServer, threading.Thread]:
+    """Serve ``live`` (a ``LiveRun``) in a background thread (for tests and scripts)."""
+    server = LiveServer(live, port)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    return server, thread
+
+
+def serve_live(spec: Any, speed: float = 20.0, port: int = 8765,
+               db: str | Path | None = None) -> int:
+    """``abm run CONFIG --live``: simulate the run ``spec`` (a ``RunSpec``) while its page,
+    at the printed address, shows it; write its tables to ``db`` at its end; serve until
+    Ctrl-C. Exit code 0, or 130 when stopped before the end with a ``db`` to write."""
+    from abm.store import Store
+    from analysis.view.live import LiveRun, check_speed
+
+    try:
+        check_speed(speed)
+    except ValueError as exc:
+        raise ServeError(str(exc)) from None
+    if not 0 <= port <= 65535:
+        raise ServeError(f"--port: expected 0 to 65535, got {port}")
+    if db is not None:
+        Store(db).close()  # a database this run can be written to (else exit 2 now)
+    live = LiveRun(spec, speed=speed)
+    try:
+        server = LiveServer(live, port)
+    except OSError as exc:
+        raise ServeError(f"cannot listen on 127.0.0.1:{port}: {exc.strerror or exc}") from None
+    written = threading.Event()
+
+    def at_the_end() -> None:
+        live.wait()
+        if live.error:
+            print(f"abm: error: the run failed: {live.error}", file=sys.stderr, flush=True)
+            return
+        where = ""
+        if db is not None:
+            with Store(db) as store:
+                store.write_run(live.result)
+            where = f"; written to {db}"
+        written.set()
+        print(f"run {live.run_id} ended at t = {live.sim.t_end:g} s{where} (the page replays "
+              "it; Ctrl-C to stop)", flush=True)
+
+    threading.Thread(target=at_the_end, name="abm-live-end", daemon=True).start()
+    print(f"live: run {live.run_id} ({spec.experiment}, seed {spec.seed}) at {server.url} "
+          f"({speed:g} simulated s per s; the run starts when the page is opened; "
+          "Ctrl-C to stop)", flush=True)
+    previous = None
+    if threading.current_thread() is threading.main_thread():  # SIGTERM stops it as Ctrl-C
+        previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        print("stopped", file=sys.stderr)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+        live.close()
+        server.server_close()
+    if db is not None and live.done and not live.error:
+        written.wait(60)  # a write under way is finished, not cut
+    if db is not None and not written.is_set():
+        print(f"the run did not end: nothing written to {db}", file=sys.stderr)
+        return 130
     return 0

@@ -4,8 +4,10 @@ One self-contained HTML file (all JavaScript, CSS and data inline; no network, n
 server) replays a run from its motion segments at the display's frame rate: the arena to
 scale, the robots coloured by commitment with their words (or categories), the games as
 short-lived lines, contacts and communication ranges on demand, live counters and the
-snapshots' time series. ``data.py`` reads the store, ``encode.py`` packs the columns,
-``assets/`` holds the page.
+snapshots' time series, with any number of sources (drawn where they are at each
+instant), depletion and failed robots. ``data.py`` reads the store, ``encode.py`` packs
+the columns, ``assets/`` holds the page, ``live.py`` streams a run being simulated to it
+(``abm run CONFIG --live``, served by ``analysis.serve``).
 """
 
 from __future__ import annotations

@@ -123,7 +123,7 @@ def run_chunk(con: duckdb.DuckDBPyConnection, run_id: str, compress: bool = True
               ) -> dict[str, Any]:
     """The recorded run ``run_id`` as one chunk (a JSON-ready dict): the whole run, or
     with ``window`` the segments and events starting in [t_from, t_to), a piece that the
-    page appends to what it holds (the live mode's format)."""
+    page appends to what it holds (the live mode's format, ``live.py``)."""
     r = _Reader(con, run_id, window)
     runs = r.df("SELECT * FROM runs WHERE run_id = ?")
     if runs.empty:

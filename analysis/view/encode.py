@@ -2,8 +2,8 @@
 
 A *chunk* is what the page's data model ingests (``Model.append`` in ``view.js``): named
 tables of equal-length columns packed into one binary blob, plus a little JSON. The
-initial page embeds one chunk holding the whole run; a later live mode can push more
-chunks of the same format (segments and events appended in time order).
+initial page embeds one chunk holding the whole run; the live mode (``live.py``) sends
+more chunks of the same format (segments and events appended in time order).
 
 Each column is stored as integers of the smallest fitting type: physical value =
 integer * ``scale`` (after a running sum when ``delta``). ``shuffle`` stores the bytes of

@@ -1,8 +1,13 @@
 /* abm view: replays one recorded run of the swarm in a canvas, from its motion segments.
  *
  * Self-contained: the data is the JSON of <script id="abm-data">, one *chunk* (see
- * analysis/view/encode.py). The model ingests chunks with Model.append, so a later live
- * mode can push further chunks (segments and events appended in time order).
+ * analysis/view/encode.py). The model ingests chunks with Model.append: in live mode
+ * (abm run --live, the chunk's "live" field) the page fetches the chunks of the run being
+ * simulated as they come (segments and events appended in time order) and sends its
+ * pause and speed to the simulation (analysis/view/live.py, analysis/serve.py).
+ *
+ * Any number of sources (A..L), drawn where they are at each instant (meta.source_epochs),
+ * robots and words in their source's colour, failed robots hollow and crossed.
  *
  * Positions are exact closed forms of the segments, evaluated at the display's frame
  * rate: straight: (x0, y0) + v (t - t0) (cos h0, sin h0); rotate: (x0, y0), heading
@@ -520,7 +525,10 @@
     $("title").textContent = title;
     document.title = "abm view: run " + meta.run_id;
     var parts = [meta.n_robots + " robots", "seed " + meta.seed, "t_end = " + fmt(meta.t_end, 1) + " s"];
-    if (!meta.custom_sources) {
+    if (meta.status === "running") { // a live run, before its end
+      parts = [meta.n_robots + " robots", "seed " + meta.seed, "t_max = " + fmt(meta.t_max, 1) + " s"];
+      if (meta.custom_sources) parts.push(this.m.K + " sources" + this.sourceChanges());
+    } else if (!meta.custom_sources) {
       parts.push("|P_A| / |P_B| / |P_U| at the end: " + meta.n_a_end + " / " + meta.n_b_end + " / " +
         meta.n_u_end);
     } else {
@@ -536,7 +544,9 @@
         parts.push("at the end: " + ends.join(", "));
       }
     }
-    if (meta.game === "classic" || meta.game === "spatial") {
+    if (meta.status === "running") {
+      parts.push("simulated while shown");
+    } else if (meta.game === "classic" || meta.game === "spatial") {
       parts.push(meta.converged ? "converged at t* = " + fmt(meta.t_conv, 1) + " s on word " +
         meta.w_f + " (" + meta.w_f_source + "), class " + meta["class"] : "not converged");
     } else if (meta.game === "category") {
@@ -611,7 +621,8 @@
     $("play").addEventListener("click", function () { self.toggle(); });
     $("step").addEventListener("click", function () { self.step(1); });
     $("back").addEventListener("click", function () { self.step(-1); });
-    $("speed").addEventListener("change", function (e) { self.speed = Number(e.target.value); });
+    $("speed").addEventListener("change", function (e) { self.setSpeed(e.target.value); });
+    $("to-live").addEventListener("click", function () { self.setTime(self.m.tEnd); self.follow = true; });
     $("stepsize").addEventListener("change", function (e) { self.stepSize = Number(e.target.value); });
     $("slider").addEventListener("input", function (e) { self.setTime(Number(e.target.value)); });
     ["range", "contacts", "games", "labels", "categories"].forEach(function (name) {
@@ -737,25 +748,44 @@
     var slider = $("slider");
     slider.max = String(this.m.tEnd);
     slider.value = String(this.t);
-    this.chartCache = null;
-    if (this.replay) this.replay.reset();
+    this.chartCache = null; // (the replays go on: appended events come later in time)
+    if (this.shownMeta !== this.m.meta) { // a live run's last chunk: its final description
+      this.shownMeta = this.m.meta;
+      this.header();
+    }
     this.dirty = true;
   };
 
   View.prototype.setTime = function (t) {
     this.t = Math.max(0, Math.min(this.m.tEnd, Number(t)));
+    this.follow = false; // live: a chosen instant, no longer the one being simulated
     this.dirty = true;
   };
-  View.prototype.play = function () {
-    if (this.t >= this.m.tEnd) this.t = 0;
+  View.prototype.play = function (local) {
+    if (this.t >= this.m.tEnd && !this.live) this.t = 0;
     this.playing = true;
     this.lastNow = null;
     $("play").innerHTML = "&#10074;&#10074; pause";
+    if (this.live && !local) this.live.control({ pause: false });
   };
-  View.prototype.pause = function () {
+  View.prototype.pause = function (local) {
     this.playing = false;
     $("play").innerHTML = "&#9654; play";
     this.dirty = true;
+    if (this.live && !local) this.live.control({ pause: true });
+  };
+  View.prototype.setSpeed = function (speed, local) {
+    speed = Number(speed);
+    var select = $("speed");
+    if (!Array.prototype.some.call(select.options, function (o) { return Number(o.value) === speed; })) {
+      var option = document.createElement("option");
+      option.value = String(speed);
+      option.textContent = speed + "\u00d7";
+      select.appendChild(option);
+    }
+    select.value = String(speed);
+    this.speed = speed;
+    if (this.live && !local) this.live.control({ speed: speed });
   };
   View.prototype.toggle = function () { if (this.playing) this.pause(); else this.play(); };
   View.prototype.step = function (sign) {
@@ -768,7 +798,9 @@
     if (this.playing) {
       if (this.lastNow !== null) {
         this.t = Math.min(this.m.tEnd, this.t + (now - this.lastNow) / 1000 * this.speed);
-        if (this.t >= this.m.tEnd) this.pause();
+        if (this.t >= this.m.tEnd && !this.live) this.pause(); // live: waits for the data
+        // live, following: at most 0.6 s of the wall clock behind what was simulated
+        if (this.live && this.follow) this.t = Math.max(this.t, this.m.tEnd - 0.6 * this.speed);
       }
       this.lastNow = now;
       this.dirty = true;
@@ -1055,7 +1087,8 @@
   View.prototype.drawChart = function () {
     var m = this.m, dpr = this.transform.dpr, W = this.chart.width / dpr, H = this.chart.height / dpr;
     var ctx = this.cctx, sn = m.snap, c = sn.c, n = sn.n;
-    var g = { left: 44, right: 44, top: 10, bottom: 22, t0: 0, t1: Math.max(m.tEnd, 1e-9) };
+    var span = this.live ? Math.max(m.tEnd, m.meta.t_max || 0) : m.tEnd; // live: up to t_max
+    var g = { left: 44, right: 44, top: 10, bottom: 22, t0: 0, t1: Math.max(span, 1e-9) };
     g.w = W - g.left - g.right;
     g.h = H - g.top - g.bottom;
     this.chartGeometry = g;
@@ -1129,6 +1162,79 @@
     ctx.stroke();
   };
 
+  // ------------------------------------------------------------------ live mode
+  /** A run being simulated (abm run --live): chunks fetched as they come, the page's
+   * pause and speed sent to the simulation, so that what is shown is what runs now. */
+  function Live(view, spec) {
+    this.view = view;
+    this.spec = spec;
+    this.next = 0;
+    this.status = spec.status;
+    this.done = false;
+    this.polls = 0;
+  }
+  Live.prototype.start = function () {
+    var v = this.view;
+    $("live-status").style.display = "";
+    $("to-live").style.display = "";
+    v.setSpeed(this.status.speed, true);
+    v.follow = true;
+    if (!this.status.paused) v.play(true);
+    this.show();
+    this.poll();
+  };
+  Live.prototype.show = function () {
+    var st = this.status, text;
+    if (st.error) text = "live: the run failed: " + st.error;
+    else if (this.lost) text = "live: " + this.lost;
+    else if (this.done) text = "live: the run ended at " + fmt(this.view.m.tEnd, 1) + " s";
+    else if (st.paused) text = "live: paused at " + fmt(st.t, 1) + " s";
+    else text = "live: simulating, " + fmt(st.t, 1) + " s";
+    setText("live-status", text);
+  };
+  Live.prototype.poll = function () {
+    var self = this, m = this.view.m;
+    fetch(this.spec.chunks_url + "?from=" + this.next + "&wait=5", { cache: "no-store" })
+      .then(function (r) {
+        if (!r.ok) throw new Error("the server answered " + r.status);
+        return r.json();
+      })
+      .then(function (answer) {
+        var chain = Promise.resolve();
+        answer.chunks.forEach(function (c) {
+          chain = chain.then(function () { return m.append(c); }).then(function () { self.next++; });
+        });
+        return chain.then(function () {
+          self.polls++;
+          self.status = answer.status;
+          if (answer.status.done && self.next >= answer.status.chunks) self.finish();
+          self.show();
+          if (!self.done) setTimeout(function () { self.poll(); }, 20);
+        });
+      })
+      .catch(function (err) {
+        self.lost = "the server stopped (" + (err && err.message ? err.message : err) +
+          "): what came can be replayed";
+        self.finish();
+        self.show();
+      });
+  };
+  Live.prototype.finish = function () {
+    this.done = true;
+    this.view.live = null; // a recorded run from now on
+    this.view.chartCache = null;
+    this.view.dirty = true;
+    $("to-live").style.display = "none";
+  };
+  Live.prototype.control = function (what) {
+    var self = this;
+    return fetch(this.spec.control_url, { method: "POST", cache: "no-store",
+      headers: { "Content-Type": "application/json" }, body: JSON.stringify(what) })
+      .then(function (r) { return r.json(); })
+      .then(function (status) { if (status && status.run_id) { self.status = status; self.show(); } })
+      .catch(function () { /* the poll reports a lost server */ });
+  };
+
   // ------------------------------------------------------------------ the API
   function frameRecord(view) {
     var n = view.m.meta.n_robots, out = { t: view.last.t, frame: view.last.frame, robots: [] };
@@ -1145,13 +1251,13 @@
     ready: false,
     error: null,
     model: model,
-    /** Add a chunk (the format of the embedded data): for a later live mode. */
+    /** Add a chunk (the format of the embedded data; live mode fetches them). */
     append: function (chunk) { return model.append(chunk); },
     setTime: function (t) { view.setTime(t); view.tick(performance.now()); return view.t; },
     play: function () { view.play(); },
     pause: function () { view.pause(); },
     step: function (sign) { view.step(sign === undefined ? 1 : sign); view.tick(performance.now()); },
-    setSpeed: function (speed) { view.speed = speed; },
+    setSpeed: function (speed) { view.setSpeed(speed); },
     toPixel: function (x, y) { return view.toPixel(x, y); },
     /** Where robot r is at time t, computed exactly as the frame loop does. */
     poseAt: function (r, t) { return model.tracks[r].pose(t, model.meta.v, {}); },
@@ -1161,6 +1267,11 @@
     get lastFrame() { return view ? frameRecord(view) : null; },
     get counts() { return view ? view.counts : null; },
     get stats() { return view ? Object.assign({}, view.stats) : null; },
+    /** Live mode: chunks received, the simulation's last status (null: a recorded run). */
+    get live() {
+      var l = view && (view.live || view.wasLive);
+      return l ? { received: l.next, done: l.done, status: l.status } : null;
+    },
     get meta() { return model.meta; },
     get view() { return view; }
   };
@@ -1180,6 +1291,10 @@
       view = new View(model);
       view.stats.decodeMs = performance.now() - started;
       view.start();
+      if (chunk.live) {
+        view.live = view.wasLive = new Live(view, chunk.live);
+        view.live.start();
+      }
       api.ready = true;
     }).catch(fail);
   } catch (err) {
