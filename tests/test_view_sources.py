@@ -26,18 +26,13 @@ from abm.store import Store
 from abm.sweep import sweep
 from analysis.trajectories import failed_robots, source_epochs
 from analysis.view import page_html, run_chunk
+from analysis.view.__main__ import SOURCES_RUN
 from analysis.view.data import CAUSES, STATE_CODES
 from analysis.view.encode import decode_column
 from tests.test_view import canvas_pixel, check_frame, open_page, quiet_snapshots
 
-SOURCES = [[-2.5, 0.0, 0.3], [2.5, 0.0, 0.3], [0.0, 2.5, 0.3]]
-EVENTS = [{"t": 600.0, "action": "remove", "source": "B"},
-          {"t": 700.0, "action": "add", "x": 0.0, "y": -2.5, "radius": 0.3},
-          {"t": 800.0, "action": "move", "source": "A", "x": -2.0, "y": 1.0, "radius": 0.4}]
-SPEC = {"experiment": "k3", "game": "spatial", "p_s": 0.002, "t_max": 1200.0,
-        "stop_at_convergence": False, "sources": SOURCES, "source_events": EVENTS,
-        "source_capacity": 50.0, "source_regrowth": 0.05, "failure_fraction": 0.1,
-        "failure_at": 500.0, "record_trajectories": True}
+# three sources, B removed at 600 s, D added at 700 s, A moved at 800 s, stocks, failures
+SPEC = SOURCES_RUN
 PALETTE = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d",
            "#1f78b4", "#e31a1c", "#6a3d9a", "#17becf", "#fb9a99"]
 RGB = {"U": (0x8C, 0x8C, 0x8C), **{SOURCE_NAMES[k]: tuple(int(c[i:i + 2], 16)

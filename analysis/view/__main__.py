@@ -7,7 +7,8 @@ while playing (requestAnimationFrame callbacks and frames drawn over a few secon
 the cost of one frame; prints a table and writes results/view_bench.json.
 
 --screenshot: the view of one run (default: the demo's replay run, simulated into a
-temporary database) at one instant, as a PNG.
+temporary database) at one instant, as a PNG; with --sources, of a run of three sources
+whose B is removed, D added and A moved, with stocks and failures (docs/view_sources.png).
 """
 
 from __future__ import annotations
@@ -24,6 +25,19 @@ from typing import Any
 BENCH_RUN = {"experiment": "view_bench", "game": "spatial", "p_s": 0.002, "p_sigma": 0.1,
              "stop_at_convergence": False, "record_trajectories": True,
              "record_contacts": True}
+
+# three sources, B removed, D added, A moved; stocks that deplete; 5 robots fail at 500 s
+SOURCES_RUN = {
+    "experiment": "k3", "game": "spatial", "p_s": 0.002, "t_max": 1200.0,
+    "stop_at_convergence": False, "record_trajectories": True,
+    "sources": [[-2.5, 0.0, 0.3], [2.5, 0.0, 0.3], [0.0, 2.5, 0.3]],
+    "source_events": [{"t": 600.0, "action": "remove", "source": "B"},
+                      {"t": 700.0, "action": "add", "x": 0.0, "y": -2.5, "radius": 0.3},
+                      {"t": 800.0, "action": "move", "source": "A", "x": -2.0, "y": 1.0,
+                       "radius": 0.4}],
+    "source_capacity": 50.0, "source_regrowth": 0.05, "failure_fraction": 0.1,
+    "failure_at": 500.0,
+}
 
 # counts requestAnimationFrame callbacks and the view's drawn frames for `seconds`
 MEASURE_JS = """
@@ -158,14 +172,17 @@ def print_bench(r: dict[str, Any]) -> None:
 
 
 def screenshot(out: Path, db: str | None = None, run: str | None = None, t: float = 650.0,
-               width: int = 1140, height: int = 990) -> Path:
+               width: int = 1140, height: int = 990, sources: bool = False) -> Path:
     import duckdb
 
     from analysis.view import write_view
     from analysis.view.browser import chromium, wait_ready
 
     with tempfile.TemporaryDirectory(prefix="abm-view-shot-") as tmp:
-        if db is None:
+        if db is None and sources:
+            db = str(Path(tmp) / "sources.duckdb")
+            run = _simulate(Path(db), dict(SOURCES_RUN))
+        elif db is None:
             import yaml
 
             spec = yaml.safe_load(Path("configs/demo_replay.yaml").read_text())
@@ -197,7 +214,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--screenshot", metavar="PNG", help="write a screenshot of the view")
     parser.add_argument("--db", help="--screenshot: database (default: simulate the demo run)")
     parser.add_argument("--run", help="--screenshot: run id")
-    parser.add_argument("--t", type=float, default=650.0, help="--screenshot: the instant")
+    parser.add_argument("--t", type=float, default=None,
+                        help="--screenshot: the instant (default 650 s; --sources: 850 s)")
+    parser.add_argument("--sources", action="store_true",
+                        help="--screenshot: of a run of three sources that change (see above)")
     args = parser.parse_args(argv)
     from analysis.view.browser import BrowserMissingError
 
@@ -206,7 +226,10 @@ def main(argv: list[str] | None = None) -> int:
             print_bench(bench(Path(args.bench_out), seconds=args.seconds))
             print(f"wrote {args.bench_out}")
         if args.screenshot:
-            print(screenshot(Path(args.screenshot), args.db, args.run, args.t))
+            t = args.t if args.t is not None else (850.0 if args.sources else 650.0)
+            size = {"height": 1290} if args.sources else {}
+            print(screenshot(Path(args.screenshot), args.db, args.run, t,
+                             sources=args.sources, **size))
     except BrowserMissingError as exc:
         print(f"python -m analysis.view: error: {exc}", file=sys.stderr)
         return 2
