@@ -360,18 +360,30 @@ MAX_BODY = 4096
 
 
 class LiveHandler(Handler):
-    """The live page, its chunks and its controls (``LiveRun``)."""
+    """The live page, its chunks and its controls (``LiveRun``). Requests must name this
+    machine's loopback as their host (a page of another site whose name is made to point
+    here, DNS rebinding, is refused)."""
 
     server: LiveServer
 
+    def _local_host(self) -> bool:
+        port = self.server.server_address[1]
+        if self.headers.get("Host") in {f"127.0.0.1:{port}", f"localhost:{port}"}:
+            return True
+        self._json(403, {"error": "this server answers requests for 127.0.0.1 only"})
+        return False
+
     def do_GET(self) -> None:  # noqa: N802
+        if not self._local_host():
+            return
         url = urlsplit(self.path)
         query = {k: v[-1] for k, v in parse_qs(url.query).items()}
         live = self.server.live
         if url.path in ("/", "/index.html"):
             from analysis.view import page_html
 
-            live.start()  # the run starts when its page is first opened
+            if self.command == "GET":
+                live.start()  # the run starts when its page is first opened
             self._page(200, page_html(live.page_chunk()))
         elif url.path == "/api/chunks":
             try:
@@ -396,6 +408,8 @@ class LiveHandler(Handler):
         """``/api/control`` {pause: bool, speed: simulated seconds per second}: JSON only
         (a cross-site form cannot send it without the browser asking first), from this
         page's origin."""
+        if not self._local_host():
+            return
         if urlsplit(self.path).path != "/api/control":
             self._json(404, {"error": f"no such endpoint: {self.path}"})
             return

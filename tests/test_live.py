@@ -232,11 +232,16 @@ def test_pausing_stops_the_simulated_time(served):
             ({"stop": True}, "application/json", {}, 400),
             (b"pause=true", "application/x-www-form-urlencoded", {}, 415),
             (b"{not json", "application/json", {}, 400),
-            ({"pause": True}, "application/json", {"Origin": "http://evil.example"}, 403)]:
+            ({"pause": True}, "application/json", {"Origin": "http://evil.example"}, 403),
+            ({"pause": True}, "application/json", {"Host": "evil.example"}, 403)]:
         status, answer = post_json(url + "api/control", body, kind, headers)
         assert status == code and answer["error"], (body, status, answer)
     assert get_json(url + "api/status")[1]["paused"] is False
     assert get_json(url + "api/chunks?from=x")[0] == 400
+    rebound = urllib.request.Request(url + "api/status", headers={"Host": "evil.example:80"})
+    with pytest.raises(urllib.error.HTTPError) as refused:  # a name made to point here
+        urllib.request.urlopen(rebound, timeout=60)
+    assert refused.value.code == 403
 
 
 def test_abm_run_live_serves_the_run_and_writes_it_with_db(tmp_path):

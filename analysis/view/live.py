@@ -38,6 +38,7 @@ from analysis.view.data import run_chunk
 CHUNK_TABLES = {"runs": None, "segments": "t1", "words": "t_created", "games": "t",
                 "categories": "t", "commitment_events": "t", "snapshots": "t"}
 MAX_SPEED = 1e6
+MAX_CHUNKS = 64  # chunks in one answer (a page opened late catches up in several)
 
 
 class LiveRun:
@@ -131,7 +132,7 @@ class LiveRun:
                 if left <= 0:
                     break
                 self._cond.wait(left)
-            out = self.chunks[k:]
+            out = self.chunks[k:k + MAX_CHUNKS]
         return out, self.status()
 
     def wait(self, timeout: float | None = None) -> bool:
@@ -152,6 +153,8 @@ class LiveRun:
             self._cond.notify_all()
         if self._thread is not None:
             self._thread.join(timeout)
+        if self._thread is None or not self._thread.is_alive():
+            self._con.close()
 
     # ------------------------------------------------------------------ the thread
     def _loop(self) -> None:
