@@ -39,7 +39,7 @@ def test_with_three_sources_each_is_discovered_at_its_edge_and_recruited_to(thre
     ev, seg = t["commitment_events"], t["segments"]
     disc = ev[ev.cause == "discovery"]
     assert set(disc.new_state) == {"A", "B", "C"}
-    for row in disc.groupby("new_state").head(3).itertuples():
+    for row in disc.groupby("new_state", observed=True).head(3).itertuples():
         cx, cy, r = THREE["ABC".index(row.new_state)]
         x, y = positions_of(seg, row.robot, [row.t])
         assert math.hypot(x[0] - cx, y[0] - cy) == pytest.approx(r, abs=1e-9)
@@ -152,8 +152,9 @@ def test_failed_robots_stop_and_play_no_more():
                       failure_fraction=0.2, failure_at=800.0, record_trajectories=True)
     result, t = tables(cfg, 6)
     seg, games, msg, snap = t["segments"], t["games"], t["messages"], t["snapshots"]
-    moving_after = seg[(seg.t0 >= 800.0)].groupby("robot").apply(
-        lambda g: bool(((g.x1 - g.x0).abs() + (g.y1 - g.y0).abs()).max() > 0))
+    late = seg[seg.t0 >= 800.0]
+    moving_after = ((late.x1 - late.x0).abs() + (late.y1 - late.y0).abs()).groupby(
+        late.robot).max() > 0
     stopped = set(moving_after.index[~moving_after])
     assert len(stopped) == 10  # 20 % of 50
     late = games[games.t > 800.0]
