@@ -8,7 +8,9 @@ instant the distance reaches the avoidance distance is a root of a quadratic.
 
 Predictions cover a short horizon (``SCAN_S``): every ``SCAN_S`` seconds all pairs that
 could meet within it are checked, and a robot that gets a new plan is checked again
-against every other. Each prediction carries the plan generations of its two robots; a
+against every other that could meet it. Candidate pairs come from a cell grid (the
+swarm's spatial index for one robot), and the approaches of all candidates are solved
+together with numpy. Each prediction carries the plan generations of its two robots; a
 prediction whose robots have re-planned since is stale and never acts.
 
 Reads: the swarm's plans (it listens to every new plan). Emits: ``Avoid`` re-plans.
@@ -23,9 +25,11 @@ import simpy
 
 from abm.context import Avoid, Replanner, RunContext
 from abm.motion import T0, T1, VX, VY, X0, Y0
+from abm.spatial import pairs_within
 from abm.swarm import Swarm
 
 SCAN_S = 0.5  # prediction horizon (s): short, so that few pairs are candidates
+SCALAR_PAIRS = 12  # a scan with at most this many candidate pairs solves them one by one
 
 
 class Avoidance:
@@ -67,32 +71,113 @@ class Avoidance:
     # ------------------------------------------------------------------ prediction
     def scan(self, t: float, robot: int | None) -> None:
         """Schedule the first approach, before the horizon, of every pair that could meet
-        (all pairs, or those of one robot)."""
+        (all pairs, or those of one robot). Candidate pairs come from a cell grid (all
+        pairs) or the swarm's spatial index (one robot), then the exact reach test; the
+        approaches of all candidates are solved at once (``first_approaches``)."""
         t_end = self.horizon_end
-        x, y = self.swarm.positions(t)
+        swarm = self.swarm
         reach = self.distance + 2.0 * self.v * (t_end - t) + 1e-9
         if robot is None:
-            close = (x[:, None] - x) ** 2 + (y[:, None] - y) ** 2 <= reach * reach
-            pairs = np.argwhere(np.triu(close, k=1))
+            x, y = swarm.positions(t)
+            a, b = pairs_within(x, y, reach)
         else:
-            close = (x - x[robot]) ** 2 + (y - y[robot]) ** 2 <= reach * reach
-            close[robot] = False
-            pairs = [(robot, j) for j in np.flatnonzero(close)]
-        generation = self.swarm.generation
+            rx, ry = swarm.positions(t, np.array([robot]))
+            ids = swarm.near(t, rx, ry, reach)
+            x, y = swarm.positions(t, ids)
+            close = (x - rx[0]) ** 2 + (y - ry[0]) ** 2 <= reach * reach
+            close &= ids != robot
+            b = ids[close]
+            a = np.full(len(b), robot, dtype=np.int64)
+        if len(a) == 0:
+            return
+        if len(a) <= SCALAR_PAIRS:
+            when = self._first_approaches_scalar(a, b, t, t_end)
+        else:
+            when = self.first_approaches(a, b, t, t_end)
+        hit = np.flatnonzero(~np.isnan(when))
+        if len(hit) == 0:
+            return
+        generation = swarm.generation
+        for w, ra, rb in zip(when[hit].tolist(), a[hit].tolist(), b[hit].tolist(),
+                             strict=True):
+            self._schedule(w, ra, rb, int(generation[ra]), int(generation[rb]))
+
+    def first_approaches(self, a: np.ndarray, b: np.ndarray, t0: float,
+                         t1: float) -> np.ndarray:
+        """For each pair ``(a[k], b[k])``: the first instant in [t0, t1] at which the two
+        robots, following their current plans, are within the avoidance distance and
+        getting closer (NaN: never).
+
+        The pairs advance together through their pieces: on each piece both robots move
+        linearly (a robot past its plan's end holds its final pose), the piece ends at
+        the first breakpoint of either, and a pair stops at its first hit or at t1. Every
+        piece is evaluated as ``first_approach`` evaluates it, zero-length ones included,
+        so the instants are the same to the last bit."""
+        swarm = self.swarm
+        C = swarm.C
+        d2 = self.distance * self.distance
+        n = len(a)
+        when = np.full(n, np.nan)
+        if not t0 < t1:
+            return when
+        ia = swarm._slots(t0, np.unique(a))
+        ib = swarm._slots(t0, np.unique(b))
+        # slots of each pair's robots at t0 (the first slot ending at or after t0)
+        slot_a = ia[np.searchsorted(np.unique(a), a)]
+        slot_b = ib[np.searchsorted(np.unique(b), b)]
+        live = np.arange(n)
+        s0 = np.full(n, t0)
+        while len(live):
+            ra, rb = a[live], b[live]
+            sa, sb = slot_a[live], slot_b[live]
+            t1a, t1b = C[T1, ra, sa], C[T1, rb, sb]
+            s_0 = s0[live]
+            s1 = np.minimum(np.minimum(t1a, t1b), t1)
+            vxa, vya = C[VX, ra, sa], C[VY, ra, sa]
+            vxb, vyb = C[VX, rb, sb], C[VY, rb, sb]
+            dta = s_0 - C[T0, ra, sa]
+            dtb = s_0 - C[T0, rb, sb]
+            px = (C[X0, ra, sa] + vxa * dta) - (C[X0, rb, sb] + vxb * dtb)
+            py = (C[Y0, ra, sa] + vya * dta) - (C[Y0, rb, sb] + vyb * dtb)
+            vx, vy = vxa - vxb, vya - vyb
+            b_lin = px * vx + py * vy  # half the rate of change of the squared distance
+            c = px * px + py * py - d2
+            a_q = vx * vx + vy * vy
+            disc = b_lin * b_lin - a_q * c
+            inside = c <= 0.0
+            with np.errstate(invalid="ignore", divide="ignore"):
+                s = (-b_lin - np.sqrt(np.where(disc > 0.0, disc, 0.0))) / a_q
+            later = ~inside & (a_q > 0.0) & (disc > 0.0) & (b_lin < 0.0) & (s <= s1 - s_0)
+            now = inside & (b_lin < 0.0)
+            found = np.where(now, s_0, s_0 + np.maximum(s, 0.0))
+            hit = now | later
+            when[live[hit]] = found[hit]
+            go_on = ~hit & (s1 < t1)
+            # each robot whose segment ends at s1 moves to its next slot
+            slot_a[live] = sa + (t1a <= s1)
+            slot_b[live] = sb + (t1b <= s1)
+            s0[live] = s1
+            live = live[go_on]
+        return when
+
+    def _first_approaches_scalar(self, a: np.ndarray, b: np.ndarray, t0: float,
+                                 t1: float) -> np.ndarray:
+        """``first_approaches`` pair by pair in plain Python (cheaper for a few pairs)."""
         plans = self.swarm.plans
         rows: dict[int, list] = {}
-        for a, b in pairs:
-            a, b = int(a), int(b)
-            for r in (a, b):
+        out = []
+        for ra, rb in zip(a.tolist(), b.tolist(), strict=True):
+            for r in (ra, rb):
                 if r not in rows:
-                    rows[r] = _rows(plans[r], t, t_end)
-            when = self.first_approach(rows[a], rows[b], t, t_end)
-            if when is not None:
-                self._schedule(when, a, b, int(generation[a]), int(generation[b]))
+                    rows[r] = _rows(plans[r], t0, t1)
+            when = self.first_approach(rows[ra], rows[rb], t0, t1)
+            out.append(math.nan if when is None else when)
+        return np.array(out, dtype=float)
 
     def first_approach(self, rows_a: list, rows_b: list, t0: float, t1: float) -> float | None:
-        """First instant in [t0, t1] at which two robots following these plan rows (see
-        ``_rows``) are within the avoidance distance and getting closer (None: never)."""
+        """The reference of ``first_approaches`` for one pair, on plan rows as lists (see
+        ``_rows``): first instant in [t0, t1] within the avoidance distance and getting
+        closer (None: never)."""
         d2 = self.distance * self.distance
         ia = ib = 0
         s0 = t0

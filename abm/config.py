@@ -126,6 +126,35 @@ def _registered(registry):
 
 
 _NO_NEUTRAL = object()
+PAPER_N = 50  # the paper's swarm: the density that arena_scale: density keeps
+
+
+@dataclass(frozen=True)
+class World:
+    """The geometry a run uses (docs/model.md §1.1): area radius, source distance, side
+    of the start square, and the factor they were scaled by."""
+
+    area_radius: float
+    source_distance: float
+    start_square: float
+    factor: float
+
+
+def world_geometry(cfg: Config) -> World:
+    """``arena_scale: none``: the keys as given. ``density``: with ``k = sqrt(N / 50)``,
+    the radius of the nest and of both sources and the side of the start square are
+    multiplied by ``k`` (the robots per unit area in each area and at the start stay the
+    paper's), and the source distance grows, if it must, just enough that every source
+    stays at least ``d_comm`` away from the nest and from the start square:
+    ``d = max(source_distance, 2 R k + d_comm, R k + start_square k / 2 + d_comm)``."""
+    if cfg.arena_scale == "none":
+        return World(cfg.area_radius, cfg.source_distance, cfg.start_square, 1.0)
+    k = math.sqrt(cfg.n_robots / PAPER_N)
+    radius = cfg.area_radius * k
+    square = cfg.start_square * k
+    distance = max(cfg.source_distance, 2.0 * radius + cfg.d_comm,
+                   radius + square / 2.0 + cfg.d_comm)
+    return World(radius, distance, square, k)
 
 
 def _key(check, doc: str, neutral: Any = _NO_NEUTRAL):
@@ -150,6 +179,9 @@ class Config:
     d_comm: float = _key(_nonnegative, "d_I, communication range (m)")
     tau_c: float = _key(_positive, "control step (s)")
     start_square: float = _key(_nonnegative, "side of the starting square around the nest (m)")
+    arena_scale: str = _key(_choice("none", "density"), "none: the world as given; density: "
+                            "nest, source radii and start square grow with sqrt(N / 50)",
+                            neutral="none")
     # time
     t_max: float = _key(_positive, "end of a run (s)")
     t_warmup: float = _key(_nonnegative, "blind warm-up walk (s)")
@@ -206,6 +238,11 @@ class Config:
     @property
     def avoid_distance(self) -> float:
         return 2.0 * self.body_radius + self.avoid_gap
+
+    @property
+    def world(self) -> World:
+        """The world's geometry after option ``arena_scale`` (docs/model.md §1.1)."""
+        return world_geometry(self)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

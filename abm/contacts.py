@@ -4,10 +4,12 @@ Found from the executed segments, never by sampling. Between consecutive breakpo
 two robots' trajectories both move linearly, so their squared distance is a quadratic in
 time and the in-range part of each piece is the interval between its two roots.
 
-To avoid solving every pair on every piece, a coarse pass first evaluates all pairwise
+To avoid solving every pair on every piece, a coarse pass first evaluates pairwise
 distances on a grid of step ``window``: a robot moves at most ``v`` per second, so within
 a window the distance of a pair is at least ``(d_k + d_k+1) / 2 - v * window`` (``d_k``,
-``d_k+1`` the distances at the window's ends). Only the (pair, window) candidates that
+``d_k+1`` the distances at the window's ends). Only pairs that a cell grid puts near each
+other at a window's start are evaluated (abm/spatial.py), so the pass costs what the
+neighbourhoods hold, not N^2. Only the (pair, window) candidates that
 bound allows are solved exactly, all at once with numpy, in (pair, time) order: a run of
 consecutive candidate windows of a pair is one span, cut only at the robots' own segment
 breakpoints. The in-range pieces are then joined into maximal contacts.
@@ -20,6 +22,7 @@ import pyarrow as pa
 
 from abm.context import CommitmentEvent
 from abm.motion import T0, T1, VX, VY, X0, Y0
+from abm.spatial import pairs_in_frames
 
 _MERGE_EPS = 1e-9
 
@@ -91,9 +94,8 @@ def contact_intervals(tracks: list[np.ndarray] | _Tracks, t_end: float, d: float
         return empty
     grid = np.append(np.arange(0.0, t_end, window), t_end)
     rows = data.grid_index(grid)
-    pair_i, pair_j = np.triu_indices(n, k=1)
     n_windows = len(grid) - 1
-    code = _candidates(data, grid, rows, pair_i, pair_j, d + v * window)
+    code = _candidates(data, grid, rows, d + v * window)
     if len(code) == 0:
         return empty
     # consecutive candidate windows of a pair form one span, solved in one go: its pieces
@@ -104,40 +106,53 @@ def contact_intervals(tracks: list[np.ndarray] | _Tracks, t_end: float, d: float
     span_last = np.append(span_first[1:] - 1, len(code) - 1)
     pair, w0 = np.divmod(code[span_first], n_windows)
     w1 = code[span_last] - pair * n_windows + 1
-    starts, ends, span = _exact(data, grid, rows, pair_i[pair], pair_j[pair], w0, w1, d)
-    return pair_i[pair[span]], pair_j[pair[span]], starts, ends
+    pair_i, pair_j = np.divmod(pair, n)
+    starts, ends, span = _exact(data, grid, rows, pair_i, pair_j, w0, w1, d)
+    return pair_i[span], pair_j[span], starts, ends
 
 
-def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, pair_i: np.ndarray,
-                pair_j: np.ndarray, reach: float, chunk: int = 512) -> np.ndarray:
-    """Sorted codes ``pair * n_windows + window`` of the (pair, window) couples whose
-    distance bound allows a contact within the window."""
+def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
+                chunk: int = 64) -> np.ndarray:
+    """Sorted codes ``(i * n + j) * n_windows + window`` (i < j) of the (pair, window)
+    couples whose distance bound allows a contact within the window.
+
+    A candidate needs both ends of its window within ``2 reach``, so only the pairs a
+    cell grid of side ``2 reach`` puts in the same or adjacent cells at the window's start
+    are tested: the cost grows with the pairs near each other, not with N^2. The test
+    itself is the single-precision one of the all-pairs pass it replaces (the same
+    candidates, to the bit)."""
     n = data.n
     n_windows = len(grid) - 1
-    # index of pair (i, i + 1) in the triu_indices order of (pair_i, pair_j)
-    first_pair = np.concatenate(([0], np.cumsum(np.arange(n - 1, 0, -1))))
+    limit = np.float32((2.0 * reach + 1e-6) ** 2)
+    cell = 2.0 * reach + 1e-3  # float32 positions are within 1e-4 m of the float64 ones
     codes = []
     for k0 in range(0, n_windows, chunk):
         k1 = min(k0 + chunk + 1, len(grid))
         times = np.broadcast_to(grid[k0:k1], (n, k1 - k0))
         robots = np.broadcast_to(np.arange(n)[:, None], times.shape)
-        x, y = data.positions(robots.ravel(), times.ravel(), rows[:, k0:k1].ravel())
+        x64, y64 = data.positions(robots.ravel(), times.ravel(), rows[:, k0:k1].ravel())
+        x64 = x64.reshape(n, k1 - k0)
+        y64 = y64.reshape(n, k1 - k0)
         # single precision is ample for a bound padded by a micrometre
-        x = x.reshape(n, k1 - k0).astype(np.float32)
-        y = y.reshape(n, k1 - k0).astype(np.float32)
-        limit = np.float32((2.0 * reach + 1e-6) ** 2)
-        for i in range(n - 1):  # pairs (i, j > i): contiguous slices, no gathers
-            dx = x[i + 1:] - x[i]
-            dy = y[i + 1:] - y[i]
-            sq = dx * dx + dy * dy  # (n - i - 1, times)
-            # d_k + d_k+1 <= 2 reach needs both ends within 2 reach: test squares first
-            near = sq <= limit
-            p, w = np.nonzero(near[:, :-1] & near[:, 1:])
-            if len(p) == 0:
-                continue
-            ok = np.sqrt(sq[p, w]) + np.sqrt(sq[p, w + 1]) <= 2.0 * reach + 1e-6
-            pair = first_pair[i] + p[ok]
-            codes.append(pair * n_windows + (w[ok] + k0))
+        x = x64.astype(np.float32)
+        y = y64.astype(np.float32)
+        frames = k1 - k0 - 1  # windows of this chunk: their start columns 0 .. frames - 1
+        frame = np.broadcast_to(np.arange(frames), (n, frames)).ravel()
+        label = np.broadcast_to(np.arange(n)[:, None], (n, frames)).ravel()
+        i, j, w = pairs_in_frames(x64[:, :frames].ravel(), y64[:, :frames].ravel(), frame,
+                                  label, cell)
+        if len(i) == 0:
+            continue
+        dx0 = x[j, w] - x[i, w]
+        dy0 = y[j, w] - y[i, w]
+        dx1 = x[j, w + 1] - x[i, w + 1]
+        dy1 = y[j, w + 1] - y[i, w + 1]
+        sq0 = dx0 * dx0 + dy0 * dy0
+        sq1 = dx1 * dx1 + dy1 * dy1
+        near = (sq0 <= limit) & (sq1 <= limit)
+        i, j, w, sq0, sq1 = i[near], j[near], w[near], sq0[near], sq1[near]
+        ok = np.sqrt(sq0) + np.sqrt(sq1) <= 2.0 * reach + 1e-6
+        codes.append((i[ok] * n + j[ok]) * n_windows + (w[ok] + k0))
     if not codes:
         return np.empty(0, dtype=np.int64)
     return np.sort(np.concatenate(codes))

@@ -39,7 +39,8 @@ class NestCommunication:
         self.emit = emit
         self.nest_u = ctx.streams.nest
         self.active = cfg.locked == "none"
-        self.r_nest2 = cfg.area_radius**2
+        self.nest_r = ctx.arena.radius
+        self.r_nest2 = ctx.arena.radius**2
         self.nest_x, self.nest_y = ctx.arena.centres[0]
         self.d2 = cfg.d_comm**2
         self.reads = 0
@@ -49,16 +50,22 @@ class NestCommunication:
             self.env.process(self.every_step())
 
     # ------------------------------------------------------------------ neighbours
-    def nest_neighbours(self, r: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """The senders robot ``r`` can read: robots within ``d_comm`` of it, inside the nest
-        (option ``sender_anywhere``: wherever they are), itself excluded."""
-        near = (x - x[r]) ** 2 + (y - y[r]) ** 2 < self.d2
+    def nest_neighbours(self, r: int, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The senders robot ``r`` can read at ``t``, in robot order, with their positions:
+        robots within ``d_comm`` of it, inside the nest (option ``sender_anywhere``:
+        wherever they are), itself excluded. Only the reader's neighbourhood is evaluated
+        (the swarm's spatial index gives the candidates; the exact tests decide)."""
+        swarm = self.swarm
+        rx, ry = swarm.positions(t, np.array([r]))
+        ids = swarm.near(t, rx, ry, self.cfg.d_comm)
+        x, y = swarm.positions(t, ids)
+        near = (x - rx[0]) ** 2 + (y - ry[0]) ** 2 < self.d2
         if not self.cfg.sender_anywhere:
             dx = x - self.nest_x
             dy = y - self.nest_y
             near &= dx * dx + dy * dy < self.r_nest2
-        near[r] = False
-        return np.flatnonzero(near)
+        near &= ids != r
+        return ids[near], x[near], y[near]
 
     def _in_nest(self, x: float, y: float) -> bool:
         return (x - self.nest_x) ** 2 + (y - self.nest_y) ** 2 < self.r_nest2
@@ -78,14 +85,14 @@ class NestCommunication:
         message of a robot inside the nest within range, chosen uniformly."""
         if not reads:
             return
-        x, y = self.swarm.positions(t)
-        senders = self.nest_neighbours(r, x, y)
+        senders, x, y = self.nest_neighbours(r, t)
         if len(senders) == 0:
             return
-        sender = int(senders[self.nest_u[r].index(len(senders))])
+        k = self.nest_u[r].index(len(senders))
+        sender = int(senders[k])
         state = self.swarm.state
         self.read(r, sender, int(state[r]), int(state[sender]), t, replan=False,
-                  sender_in_nest=self._in_nest(float(x[sender]), float(y[sender])))
+                  sender_in_nest=self._in_nest(float(x[k]), float(y[k])))
 
     def read(self, reader: int, sender: int, reader_state: int, sender_state: int, t: float,
              replan: bool, sender_in_nest: bool = True) -> str:
@@ -121,17 +128,24 @@ class NestCommunication:
             n += 1
             t = clock.time_of(n)
             yield env.timeout(max(0.0, t - env.now))
-            x, y = swarm.positions(t)
+            # the robots that may be in the nest, or in range of one there (the index's
+            # candidates, in robot order; the exact tests decide)
+            reach = self.nest_r + (self.cfg.d_comm if self.cfg.sender_anywhere else 0.0)
+            ids = swarm.near(t, np.array([self.nest_x]), np.array([self.nest_y]), reach)
+            x, y = swarm.positions(t, ids)
             dx = x - self.nest_x
             dy = y - self.nest_y
             is_in = dx * dx + dy * dy < self.r_nest2
-            inside = np.flatnonzero(is_in)
-            if len(inside) < (1 if self.cfg.sender_anywhere else 2):
+            local_in = np.flatnonzero(is_in)
+            if len(local_in) < (1 if self.cfg.sender_anywhere else 2):
                 continue
+            inside = ids[local_in]
             # readers: robots inside the nest; senders: inside too, or anywhere in range
-            senders = np.arange(len(x)) if self.cfg.sender_anywhere else inside
-            px, py = x[inside], y[inside]
-            close = (px[:, None] - x[senders]) ** 2 + (py[:, None] - y[senders]) ** 2 < self.d2
+            local_senders = np.arange(len(ids)) if self.cfg.sender_anywhere else local_in
+            senders = ids[local_senders]
+            px, py = x[local_in], y[local_in]
+            sx, sy = x[local_senders], y[local_senders]
+            close = (px[:, None] - sx) ** 2 + (py[:, None] - sy) ** 2 < self.d2
             close[np.arange(len(inside)), np.searchsorted(senders, inside)] = False
             reader_states = swarm.state[inside].copy()  # messages carry step-start states
             sender_states = swarm.state[senders].copy()
@@ -141,4 +155,4 @@ class NestCommunication:
                 b = int(choices[self.nest_u[reader].index(len(choices))])
                 self.read(reader, int(senders[b]), int(reader_states[a]),
                           int(sender_states[b]), t, replan=True,
-                          sender_in_nest=bool(is_in[senders[b]]))
+                          sender_in_nest=bool(is_in[local_senders[b]]))

@@ -54,8 +54,9 @@ class Arena:
 
     @classmethod
     def from_config(cls, cfg) -> Arena:
-        d = cfg.source_distance
-        return cls(np.array([[0.0, 0.0], [-d, 0.0], [d, 0.0]]), cfg.area_radius)
+        world = cfg.world  # option arena_scale (docs/model.md §1.1)
+        d = world.source_distance
+        return cls(np.array([[0.0, 0.0], [-d, 0.0], [d, 0.0]]), world.area_radius)
 
     def area_of(self, x, y):
         """Index of the area containing each point (NO_AREA outside all)."""

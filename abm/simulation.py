@@ -11,7 +11,7 @@ import pyarrow as pa
 import simpy
 
 from abm import CODE_VERSION
-from abm.avoidance import Avoidance
+from abm.avoidance import SCAN_S, Avoidance
 from abm.commitments import Commitments
 from abm.config import Config
 from abm.contacts import contacts_table
@@ -24,6 +24,8 @@ from abm.registry import BEHAVIOURS, GAMES
 from abm.speaking import Speaking
 from abm.streams import Streams
 from abm.swarm import Swarm
+
+INDEX_PERIOD_S = 1.0  # the neighbour index is rebuilt at most once per simulated second
 
 
 @dataclass
@@ -55,7 +57,12 @@ class Simulation:
             keep_trajectories=config.record_trajectories or config.record_contacts,
             write_segments=config.record_trajectories,
         )
-        self.swarm = Swarm(config.n_robots, trajectory_log=self.records.trajectory_log)
+        # cells of the neighbour index: the widest range a query asks for (speaking and
+        # nest reads: d_comm; avoidance: its reach over a scan), plus a period's travel
+        cell = max(config.d_comm, config.avoid_distance + 2.0 * config.v * SCAN_S, 0.05)
+        self.swarm = Swarm(config.n_robots, trajectory_log=self.records.trajectory_log,
+                           index_cell=cell + config.v * INDEX_PERIOD_S,
+                           index_period=INDEX_PERIOD_S)
         self.commitments = Commitments(self.swarm.state)
         self.game = GAMES.get(config.game)(self.ctx, self.swarm, self.commitments, self)
         self.nest = NestCommunication(self.ctx, self.env, self.swarm, self.commitments,
@@ -73,7 +80,7 @@ class Simulation:
         """Uniform positions in the starting square around the nest, uniform headings."""
         cfg = self.config
         rng = self.streams.placement
-        half = cfg.start_square / 2.0
+        half = cfg.world.start_square / 2.0
         n = cfg.n_robots
         x = self.arena.centres[0, 0] + rng.uniform(-half, half, n)
         y = self.arena.centres[0, 1] + rng.uniform(-half, half, n)
@@ -168,7 +175,7 @@ class Simulation:
         if cfg.record_contacts:
             records.add_table("contacts", contacts_table(
                 records.trajectory_log, self.commitments.events, cfg.n_robots, self.t_end,
-                cfg.d_comm, cfg.v, cfg.area_radius, self.initial_state))
+                cfg.d_comm, cfg.v, self.arena.radius, self.initial_state))
         return records.tables(run_id, summary, self.arena, self.commitments.events)
 
     def _finish(self) -> None:

@@ -43,8 +43,9 @@ class Speaking:
         self.uncommitted_hear = cfg.uncommitted_play != "none"
         self.p = cfg.p_s
         self.n = cfg.n_robots
+        self.d_comm = cfg.d_comm
         self.d2 = cfg.d_comm**2
-        self.r2 = cfg.area_radius**2
+        self.r2 = ctx.arena.radius**2
         self.u = Uniforms(ctx.streams.speaking)
         self.rng = ctx.streams.speaking
         self.log: list[tuple] = []
@@ -103,30 +104,40 @@ class Speaking:
             self.control.on_converged(t)
 
     def deliver(self, t: float, said: list[tuple[int, object]]) -> None:
-        x, y = self.swarm.positions(t)
+        """Each robot within ``d_comm`` of a speaker hears one message. Only the speakers'
+        neighbourhoods are evaluated (the swarm's spatial index gives the candidates, in
+        robot order; the exact range test decides), so a step costs what those
+        neighbourhoods hold, whatever N."""
+        swarm = self.swarm
+        who = np.array([s for s, _ in said], dtype=np.int64)
+        wx, wy = swarm.positions(t, who)
+        ids = np.union1d(swarm.near(t, wx, wy, self.d_comm), who)  # sorted robots
+        x, y = swarm.positions(t, ids)
+        loc = np.searchsorted(ids, who)  # each speaker's place in ids
         if len(said) == 1:  # the common case: every robot in range hears the one speaker
-            s = said[0][0]
+            s = loc[0]
             reach = (x - x[s]) ** 2 + (y - y[s]) ** 2 < self.d2
             reach[s] = False
             if not self.uncommitted_hear:
-                reach &= self.swarm.state != UNCOMMITTED
+                reach &= swarm.state[ids] != UNCOMMITTED
             hearers = reach.nonzero()[0].tolist()
             choice = None
         else:
-            who = np.array([s for s, _ in said])
-            reach2 = (x[who, None] - x) ** 2 + (y[who, None] - y) ** 2 < self.d2
-            reach2[np.arange(len(who)), who] = False
+            reach2 = (x[loc, None] - x) ** 2 + (y[loc, None] - y) ** 2 < self.d2
+            reach2[np.arange(len(who)), loc] = False
             if not self.hear_while_speaking:
-                reach2[:, who] = False
+                reach2[:, loc] = False
             if not self.uncommitted_hear:
-                reach2[:, self.swarm.state == UNCOMMITTED] = False
+                reach2[:, swarm.state[ids] == UNCOMMITTED] = False
             hearers = np.flatnonzero(reach2.any(axis=0)).tolist()
             choice = reach2
         if not hearers:
             return
         xs, ys = x.tolist(), y.tolist()
+        robot = ids.tolist()
+        where = loc.tolist()
         r2 = self.r2
-        state = self.swarm.state.tolist()
+        state = swarm.state[ids].tolist()
         game = self.game
         log = self.log
         for h in hearers:
@@ -137,9 +148,11 @@ class Speaking:
                 k = int(options[0]) if len(options) == 1 else int(
                     options[self.u.index(len(options))])
             s, message = said[k]
-            word, outcome = game.hear(h, message, s, t)
-            sx, sy, hx, hy = xs[s], ys[s], xs[h], ys[h]
-            log.append((t, s, h, word, outcome, state[s], state[h], sx * sx + sy * sy < r2,
+            hr = robot[h]
+            word, outcome = game.hear(hr, message, s, t)
+            i = where[k]
+            sx, sy, hx, hy = xs[i], ys[i], xs[h], ys[h]
+            log.append((t, s, hr, word, outcome, state[i], state[h], sx * sx + sy * sy < r2,
                         hx * hx + hy * hy < r2, sx, sy, hx, hy))
 
     def table(self) -> dict:

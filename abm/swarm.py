@@ -1,20 +1,23 @@
 """The swarm's kinematic state: every robot's current plan, evaluated for all at once.
 
 Each robot's plan (a few closed-form segments, see ``abm.motion``) is copied into one row
-of padded column arrays ``C[column, robot, slot]``, so the positions of the whole swarm
-at any instant are a handful of numpy operations: find each robot's active segment,
-evaluate it. One slot past the end of its plan holds the plan's final pose (a segment
-that never ends and does not move), so a query at the very instant a robot replans is
-exact whichever of the two happens first.
+of padded column arrays ``C[column, robot, slot]``, so the positions of the whole swarm,
+or of the few robots an event concerns, at any instant are a handful of numpy operations:
+find each robot's active segment, evaluate it. Neighbour queries go through a spatial
+index (``near``) that costs what a neighbourhood holds. One slot past the end of its plan
+holds the plan's final pose (a segment that never ends and does not move), so a query at
+the very instant a robot replans is exact whichever of the two happens first.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
 
 from abm.motion import H0, N_COLUMNS, ROTATE, T0, T1, VX, VY, X0, Y0, W, cut
+from abm.spatial import MovingIndex
 
 UNCOMMITTED, COMMITTED_A, COMMITTED_B = 0, 1, 2
 STATE_NAMES = ("U", "A", "B")
@@ -24,7 +27,8 @@ PLAN_SLOTS = 128  # K: at most K - 1 segments per plan, one slot holds the final
 class Swarm:
     """Plans, commitment states and vectorised pose queries for ``n`` robots."""
 
-    def __init__(self, n: int, trajectory_log: list | None = None) -> None:
+    def __init__(self, n: int, trajectory_log: list | None = None, index_cell: float = 0.4,
+                 index_period: float = 1.0) -> None:
         self.n = n
         self.C = np.zeros((N_COLUMNS, n, PLAN_SLOTS))
         self.C[T1] = np.inf
@@ -38,6 +42,12 @@ class Swarm:
         self.generation = np.zeros(n, dtype=np.int64)  # plans installed so far, per robot
         self.trajectory_log = trajectory_log  # None: do not keep executed segments
         self.plan_listeners: list[Callable[[int, float], None]] = []  # (robot, now)
+        # neighbour queries (``near``): a cell grid rebuilt every index_period seconds; no
+        # robot moves faster than the fastest segment planned so far
+        self.index_cell = index_cell
+        self.index_period = index_period
+        self.index: MovingIndex | None = None
+        self.max_speed = 0.0
 
     # ----------------------------------------------------------------- plans
     def set_plan(self, r: int, seg: np.ndarray, now: float) -> None:
@@ -53,6 +63,9 @@ class Swarm:
         self.plans[r] = seg
         self.plan_state[r] = self.state[r]
         self.generation[r] += 1
+        speed2 = float(np.max(seg[:, VX] * seg[:, VX] + seg[:, VY] * seg[:, VY]))
+        if speed2 > self.max_speed * self.max_speed:
+            self.max_speed = math.sqrt(speed2)
         C = self.C
         C[:, r, :n] = seg.T
         last = seg[-1]
@@ -77,25 +90,38 @@ class Swarm:
                 self.plans[r] = None
 
     # ----------------------------------------------------------------- queries
-    def _active(self, t: float) -> np.ndarray:
-        """Each robot's segment at ``t``, as columns ``(N_COLUMNS, n)``: the first slot
+    def _slots(self, t: float, rows: np.ndarray) -> np.ndarray:
+        """The active slot at ``t`` of each robot of ``rows`` (distinct): the first slot
         ending at or after ``t`` (slots past a plan are inf-padded, so one exists).
 
-        Queries never go back in time, so each robot's slot of the last query is kept and
-        only robots whose segment has ended since are searched again."""
-        at = self._at
+        Queries never go back in time, so each robot's slot of its last query is kept and
+        only the queried robots whose segment has ended since are searched again: a query
+        touches its own robots' rows, never all N."""
         if t < self._last_query:  # a query back in time (analysis code): search afresh
-            at[:] = 0
+            self._at[:] = 0
         self._last_query = t
+        at = self._at[rows]
         t1 = self.C[T1]
-        stale = np.flatnonzero(t1[self._rows, at] < t)
+        stale = np.flatnonzero(t1[rows, at] < t)
         if len(stale):
-            at[stale] = np.argmax(t1[stale] >= t, axis=1)
-        return self.C[:, self._rows, at]
+            moved = rows[stale]
+            found = np.argmax(t1[moved] >= t, axis=1)
+            at[stale] = found
+            self._at[moved] = found
+        return at
 
-    def positions(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Positions of all robots at time ``t`` (not before their plans' starts)."""
-        a = self._active(t)
+    def _active(self, t: float, rows: np.ndarray | None = None) -> np.ndarray:
+        """The active segment at ``t`` of every robot (or of ``rows``), as columns
+        ``(N_COLUMNS, len(rows))``."""
+        if rows is None:
+            rows = self._rows
+        return self.C[:, rows, self._slots(t, rows)]
+
+    def positions(self, t: float, robots: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """Positions at time ``t`` (not before their plans' starts) of all robots, or of
+        the distinct robots ``robots`` in that order."""
+        a = self._active(t, None if robots is None else np.asarray(robots, dtype=np.int64))
         dt = t - a[T0]
         return a[X0] + a[VX] * dt, a[Y0] + a[VY] * dt
 
@@ -104,6 +130,14 @@ class Swarm:
         a = self._active(t)
         dt = t - a[T0]
         return a[X0] + a[VX] * dt, a[Y0] + a[VY] * dt, a[H0] + a[W] * dt
+
+    def near(self, t: float, x: np.ndarray, y: np.ndarray, radius: float) -> np.ndarray:
+        """Sorted robots that may be within ``radius`` of one of the points ``(x, y)`` at
+        ``t``: a superset from the spatial index (abm/spatial.py); callers apply their own
+        exact test to the candidates' positions."""
+        if self.index is None:
+            self.index = MovingIndex(self.positions, self.index_cell, self.index_period)
+        return self.index.near(t, x, y, radius, self.max_speed)
 
     def pose(self, r: int, t: float) -> tuple[float, float, float]:
         """Position and heading of one robot at time ``t``."""

@@ -62,6 +62,7 @@ CREATE TABLE IF NOT EXISTS runs (
     d_comm DOUBLE,
     tau_c DOUBLE,
     start_square DOUBLE,
+    arena_scale VARCHAR,
     t_max DOUBLE,
     t_warmup DOUBLE,
     crw_rho DOUBLE,

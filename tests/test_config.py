@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -118,3 +119,47 @@ def test_config_error_is_a_value_error_with_one_line():
     with pytest.raises(ConfigError) as info:
         default_config().replace(p_s=3)
     assert "\n" not in str(info.value)
+
+
+# ---------------------------------------------------------------------------------------
+# arena_scale (docs/model.md §1.1)
+# ---------------------------------------------------------------------------------------
+def test_arena_scale_none_keeps_the_world_and_the_run_ids():
+    from abm.config import identity
+
+    cfg = default_config()
+    assert cfg.arena_scale == "none"
+    assert "arena_scale" not in identity(cfg)  # neutral: stored run ids do not change
+    w = cfg.replace(n_robots=5000).world
+    assert (w.area_radius, w.source_distance, w.start_square) == (0.3, 2.5, 0.8)
+    with pytest.raises(ConfigError, match="arena_scale"):
+        cfg.replace(arena_scale="area")
+
+
+@pytest.mark.parametrize("n, radius, distance", [(50, 0.3, 2.5), (200, 0.6, 2.5),
+                                                 (1000, 1.3416, 3.3305), (5000, 3.0, 7.2),
+                                                 (10000, 4.2426, 10.0995)])
+def test_density_scaling_keeps_the_density_and_parts_the_areas(n, radius, distance):
+    cfg = default_config().replace(n_robots=n, arena_scale="density")
+    w = cfg.world
+    assert w.area_radius == pytest.approx(radius, abs=1e-4)
+    assert w.source_distance == pytest.approx(distance, abs=1e-4)
+    # robots per area as at N = 50, in the areas and in the start square
+    assert n / w.area_radius**2 == pytest.approx(50 / 0.3**2)
+    assert n / w.start_square**2 == pytest.approx(50 / 0.8**2)
+    # sources at least d_comm from the nest and from the start square
+    assert w.source_distance - 2 * w.area_radius >= cfg.d_comm - 1e-12
+    assert w.source_distance - w.area_radius - w.start_square / 2 >= cfg.d_comm - 1e-12
+
+
+def test_a_scaled_run_places_its_robots_in_the_scaled_square():
+    from abm.simulation import Simulation
+
+    cfg = default_config().replace(n_robots=800, arena_scale="density", t_max=300.0)
+    sim = Simulation(cfg, 0)
+    x, y, _ = sim.place_robots()
+    half = cfg.world.start_square / 2
+    assert np.abs(x).max() <= half and np.abs(y).max() <= half
+    assert np.abs(x).max() > 0.9 * half  # spread over the whole scaled square
+    assert sim.arena.radius == pytest.approx(0.3 * 4.0)
+    assert sim.arena.centres[2, 0] == pytest.approx(cfg.world.source_distance)

@@ -1,0 +1,135 @@
+"""The spatial index (abm/spatial.py) and the queries built on it equal brute force."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from abm import spatial
+from abm.config import default_config
+from abm.simulation import Simulation
+
+scenes = st.tuples(
+    st.integers(0, 2**31 - 1),             # seed
+    st.integers(0, 120),                   # points
+    st.floats(0.05, 3.0),                  # spread of the scene (m)
+    st.floats(0.01, 1.0),                  # query radius (m)
+    st.floats(0.01, 1.5),                  # cell side (m)
+)
+
+
+def _points(seed: int, n: int, spread: float):
+    rng = np.random.default_rng(seed)
+    # clustered and far-off points, negative coordinates, exact cell edges
+    x = rng.normal(0.0, spread, n)
+    y = rng.normal(0.0, spread, n)
+    if n > 3:
+        x[0], y[0] = 0.0, 0.0
+        x[1], y[1] = x[0] + spread, y[0]  # on a cell edge for some cells
+        x[2], y[2] = 1e4, -1e4            # far away
+    return x, y
+
+
+@settings(max_examples=200, deadline=None)
+@given(scenes)
+def test_near_holds_every_point_within_the_radius(scene):
+    seed, n, spread, radius, cell = scene
+    x, y = _points(seed, n, spread)
+    grid = spatial.CellGrid(x, y, cell)
+    rng = np.random.default_rng(seed + 1)
+    qx, qy = rng.normal(0.0, spread, 3), rng.normal(0.0, spread, 3)
+    found = grid.near(qx, qy, radius)
+    assert np.all(np.diff(found) > 0)  # sorted, distinct
+    d2 = (x[:, None] - qx) ** 2 + (y[:, None] - qy) ** 2
+    brute = np.flatnonzero((d2 <= radius * radius).any(axis=1))
+    assert set(brute) <= set(found)
+    # with the exact test applied to the candidates: exactly brute force
+    exact = found[((x[found, None] - qx) ** 2 + (y[found, None] - qy) ** 2
+                   <= radius * radius).any(axis=1)]
+    assert exact.tolist() == brute.tolist()
+    for k in range(3):  # the one-point query is the same query
+        one = grid.near_point(float(qx[k]), float(qy[k]), radius)
+        assert one.tolist() == grid.near(qx[k:k + 1], qy[k:k + 1], radius).tolist()
+        assert set(np.flatnonzero(d2[:, k] <= radius * radius)) <= set(one)
+
+
+@settings(max_examples=200, deadline=None)
+@given(scenes)
+def test_pairs_within_equals_all_pairs_in_triu_order(scene):
+    seed, n, spread, radius, _ = scene
+    x, y = _points(seed, n, spread)
+    i, j = spatial.pairs_within(x, y, radius)
+    close = (x[:, None] - x) ** 2 + (y[:, None] - y) ** 2 <= radius * radius
+    brute = np.argwhere(np.triu(close, k=1))
+    assert np.array_equal(np.column_stack((i, j)).reshape(-1, 2), brute.reshape(-1, 2))
+
+
+@settings(max_examples=100, deadline=None)
+@given(scenes, st.integers(1, 5))
+def test_pairs_in_frames_holds_every_close_pair_of_each_frame(scene, frames):
+    seed, n, spread, _, cell = scene
+    rng = np.random.default_rng(seed)
+    x = rng.normal(0.0, spread, (n, frames))
+    y = rng.normal(0.0, spread, (n, frames))
+    label = np.repeat(np.arange(n), frames)
+    frame = np.tile(np.arange(frames), n)
+    i, j, f = spatial.pairs_in_frames(x.ravel(), y.ravel(), frame, label, cell)
+    assert np.all(i < j)
+    got = set(zip(i.tolist(), j.tolist(), f.tolist(), strict=True))
+    assert len(got) == len(i)  # no pair twice
+    for k in range(frames):
+        d2 = (x[:, None, k] - x[:, k]) ** 2 + (y[:, None, k] - y[:, k]) ** 2
+        for a, b in np.argwhere(np.triu(d2 <= cell * cell, k=1)):
+            assert (a, b, k) in got
+
+
+@pytest.fixture(scope="module")
+def running():
+    """A crowded run stopped midway (avoidance on: plans change often)."""
+    cfg = default_config().replace(avoidance=True, t_max=300.0, game="spatial", p_s=0.01)
+    sim = Simulation(cfg, 3)
+    sim.run(until=230.0)
+    return sim
+
+
+def test_positions_of_some_robots_equal_those_of_all(running):
+    swarm = running.swarm
+    rng = np.random.default_rng(0)
+    t = running.env.now
+    for dt in np.sort(rng.uniform(0.0, 5.0, 20)):
+        robots = np.sort(rng.choice(swarm.n, rng.integers(1, 10), replace=False))
+        x, y = swarm.positions(t + dt, robots)
+        ax, ay = swarm.positions(t + dt)
+        assert np.array_equal(x, ax[robots]) and np.array_equal(y, ay[robots])
+
+
+def test_the_swarm_index_finds_every_robot_in_range(running):
+    swarm = running.swarm
+    rng = np.random.default_rng(1)
+    t0 = running.env.now
+    for t in np.sort(t0 + rng.uniform(0.0, 3.0, 30)):  # across rebuilds of the index
+        x, y = swarm.positions(float(t))
+        r = int(rng.integers(swarm.n))
+        radius = float(rng.uniform(0.05, 0.5))
+        found = swarm.near(float(t), x[r:r + 1], y[r:r + 1], radius)
+        brute = np.flatnonzero((x - x[r]) ** 2 + (y - y[r]) ** 2 <= radius * radius)
+        assert set(brute) <= set(found.tolist())
+
+
+def test_vectorised_approaches_equal_the_pairwise_loop(running):
+    from abm.avoidance import _rows
+
+    av = running.avoidance
+    swarm = running.swarm
+    t0 = running.env.now
+    t1 = t0 + 0.5
+    a, b = np.triu_indices(swarm.n, 1)
+    when = av.first_approaches(a, b, t0, t1)
+    ref = [av.first_approach(_rows(swarm.plans[i], t0, t1), _rows(swarm.plans[j], t0, t1),
+                             t0, t1) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
+    ref = np.array([np.nan if w is None else w for w in ref])
+    assert np.array_equal(np.isnan(when), np.isnan(ref))
+    assert np.array_equal(when[~np.isnan(ref)], ref[~np.isnan(ref)])  # to the bit
+    assert (~np.isnan(ref)).sum() > 0  # the crowded scene has approaches to find
