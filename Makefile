@@ -7,7 +7,7 @@ WORKERS ?= 2
 
 .DEFAULT_GOAL := help
 .PHONY: help demo test baseline bench lint paper fig-nss fig-cv fig-topology fig-cat variants clean \
-        view-bench view-screenshot
+        view-bench view-screenshot bench-scale scale-study
 
 help:  ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_.-]+:.*## / {printf "  make %-13s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -37,6 +37,15 @@ baseline: $(STAMP)  ## regenerate tests/baseline/ (table digests of seeded runs)
 
 bench: $(STAMP)  ## benchmark the engine (numbers in the README)
 	$(BIN)/python -m abm.bench
+
+bench-scale: $(STAMP)  ## the scaling study: wall, CPU and memory against N (50..10000) beside a time-stepped numpy peer; docs/performance.md
+	$(BIN)/python -m abm.bench_scale
+
+S := results/scale
+scale-study: $(STAMP)  ## naming games at N = 50..5000 on the scaled arena (~40 min on 2 cores; N = 200 on Dask), docs/results_scale.md
+	$(BIN)/abm run configs/scale/naming_n50.yaml configs/scale/naming_n1000.yaml configs/scale/naming_n5000.yaml --workers $(WORKERS) --db $(S)/scale.duckdb
+	$(BIN)/abm run configs/scale/naming_n200.yaml --dask local --workers $(WORKERS) --db $(S)/scale.duckdb
+	$(BIN)/python -m analysis.scale $(S)/scale.duckdb --out docs/results_scale.md --figures docs
 
 view-bench: $(STAMP)  ## the view of a 12000 s run in headless Chromium: HTML size, first frame, fps
 	$(BIN)/python -m analysis.view --bench

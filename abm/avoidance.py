@@ -81,10 +81,10 @@ class Avoidance:
             x, y = swarm.positions(t)
             a, b = pairs_within(x, y, reach)
         else:
-            rx, ry = swarm.positions(t, np.array([robot]))
-            ids = swarm.near(t, rx, ry, reach)
+            rx, ry = swarm.position(robot, t)
+            ids = swarm.near(t, np.array([rx]), np.array([ry]), reach)
             x, y = swarm.positions(t, ids)
-            close = (x - rx[0]) ** 2 + (y - ry[0]) ** 2 <= reach * reach
+            close = (x - rx) ** 2 + (y - ry) ** 2 <= reach * reach
             close &= ids != robot
             b = ids[close]
             a = np.full(len(b), robot, dtype=np.int64)

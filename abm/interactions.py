@@ -56,10 +56,10 @@ class NestCommunication:
         wherever they are), itself excluded. Only the reader's neighbourhood is evaluated
         (the swarm's spatial index gives the candidates; the exact tests decide)."""
         swarm = self.swarm
-        rx, ry = swarm.positions(t, np.array([r]))
-        ids = swarm.near(t, rx, ry, self.cfg.d_comm)
+        rx, ry = swarm.position(r, t)
+        ids = swarm.near(t, np.array([rx]), np.array([ry]), self.cfg.d_comm)
         x, y = swarm.positions(t, ids)
-        near = (x - rx[0]) ** 2 + (y - ry[0]) ** 2 < self.d2
+        near = (x - rx) ** 2 + (y - ry) ** 2 < self.d2
         if not self.cfg.sender_anywhere:
             dx = x - self.nest_x
             dy = y - self.nest_y

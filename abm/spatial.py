@@ -192,6 +192,10 @@ class MovingIndex:
             self.t_built = t
             self.rebuilds += 1
         slack = speed * (t - self.t_built) * (1.0 + 1e-9)
-        if len(px) == 1:
-            return self.grid.near_point(float(px[0]), float(py[0]), radius + slack)
-        return self.grid.near(px, py, radius + slack)
+        grid = self.grid
+        if len(px) <= 8:  # a few points (speakers of a step): one scalar query each
+            parts = [grid.near_point(qx, qy, radius + slack)
+                     for qx, qy in zip(np.asarray(px).tolist(), np.asarray(py).tolist(),
+                                       strict=True)]
+            return parts[0] if len(parts) == 1 else np.unique(np.concatenate(parts))
+        return grid.near(px, py, radius + slack)

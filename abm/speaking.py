@@ -110,8 +110,12 @@ class Speaking:
         neighbourhoods hold, whatever N."""
         swarm = self.swarm
         who = np.array([s for s, _ in said], dtype=np.int64)
-        wx, wy = swarm.positions(t, who)
-        ids = np.union1d(swarm.near(t, wx, wy, self.d_comm), who)  # sorted robots
+        if len(said) == 1:
+            sx, sy = swarm.position(said[0][0], t)
+            wx, wy = np.array([sx]), np.array([sy])
+        else:
+            wx, wy = swarm.positions(t, who)
+        ids = swarm.near(t, wx, wy, self.d_comm)  # sorted robots, the speakers among them
         x, y = swarm.positions(t, ids)
         loc = np.searchsorted(ids, who)  # each speaker's place in ids
         if len(said) == 1:  # the common case: every robot in range hears the one speaker

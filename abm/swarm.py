@@ -125,6 +125,21 @@ class Swarm:
         dt = t - a[T0]
         return a[X0] + a[VX] * dt, a[Y0] + a[VY] * dt
 
+    def position(self, r: int, t: float) -> tuple[float, float]:
+        """Position of one robot at ``t``: ``positions(t, [r])`` with scalar arithmetic
+        (the same operations, so the same floats)."""
+        if t < self._last_query:
+            self._at[:] = 0
+        self._last_query = t
+        C = self.C
+        at = int(self._at[r])
+        if C[T1, r, at] < t:
+            at = int(np.searchsorted(C[T1, r], t, side="left"))
+            self._at[r] = at
+        t0, x0, y0, vx, vy = C[(T0, X0, Y0, VX, VY), r, at].tolist()
+        dt = t - t0
+        return x0 + vx * dt, y0 + vy * dt
+
     def poses(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions and headings of all robots at time ``t``."""
         a = self._active(t)
