@@ -41,12 +41,13 @@ def simpy_floor(n_events: int, n_processes: int = 50) -> float:
 
 def bench_run(label: str, config, seeds: range) -> dict:
     """Wall-clock statistics of single runs (median, min, max over ``seeds``)."""
-    run(config, 1000)  # warm caches and imports
-    walls, events, t_ends = [], [], []
+    run(config.replace(t_max=max(config.t_warmup, 300.0)), 1000)  # warm caches, imports
+    walls, cpus, events, t_ends = [], [], [], []
     for seed in seeds:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         result = run(config, seed)
         walls.append(time.perf_counter() - start)
+        cpus.append(time.process_time() - cpu)
         events.append(result.summary["n_events"])
         t_ends.append(result.summary["t_end"])
     mean_events = statistics.mean(events)
@@ -60,6 +61,9 @@ def bench_run(label: str, config, seeds: range) -> dict:
         "wall_s_mean": statistics.mean(walls),
         "wall_s_min": min(walls),
         "wall_s_max": max(walls),
+        "cpu_s_median": statistics.median(cpus),
+        "cpu_s_min": min(cpus),
+        "cpu_s_max": max(cpus),
         "events_per_run": mean_events,
         "events_per_s": mean_events / wall,
         "simpy_floor_s": floor,
@@ -128,18 +132,34 @@ def main(argv: list[str] | None = None) -> int:
                           cfg.replace(game="category", r0=0.2, p_s=0.001, p_sigma=0.0,
                                       t_max=40000.0, stop_at_convergence=False),
                           range(3)))
+    rows.append(bench_run("foraging, 2000 s", cfg.replace(t_max=2000.0), range(3)))
     rows.append(bench_run("foraging, collision avoidance, 2000 s",
-                          cfg.replace(avoidance=True, t_max=2000.0), range(2)))
+                          cfg.replace(avoidance=True, t_max=2000.0), range(3)))
+    big = cfg.replace(n_robots=1000, arena_scale="density", game="spatial", p_s=0.001,
+                      stop_at_convergence=False, t_max=2000.0)
+    rows.append(bench_run("spatial game, N = 1000 scaled, P_s 0.001, 2000 s", big, range(2)))
+    rows.append(bench_run("same, contacts recorded", big.replace(record_contacts=True),
+                          range(2)))
     for row in rows:
         print(f"{row['benchmark']:<48} wall {row['wall_s_median']:.3f} s median "
-              f"(min {row['wall_s_min']:.3f}, max {row['wall_s_max']:.3f}) | "
+              f"(min {row['wall_s_min']:.3f}, max {row['wall_s_max']:.3f}), "
+              f"CPU {row['cpu_s_median']:.3f} s | "
               f"{row['events_per_run']:.0f} events, {row['events_per_s'] / 1e3:.0f} k events/s | "
               f"SimPy floor {row['simpy_floor_s']:.3f} s, overhead x{row['overhead_vs_simpy']:.1f}")
-    base = rows[0]["wall_s_median"]
-    contacts = next(r for r in rows if r["benchmark"].startswith("foraging, contacts"))
-    ratio = contacts["wall_s_median"] / base
-    rows.append({"benchmark": "contact recording overhead (same seeds)", "ratio": ratio})
-    print(f"{'contact recording overhead (same seeds)':<48} x{ratio:.2f} the run without contacts")
+    def named(label: str) -> dict:
+        return next(r for r in rows if r["benchmark"] == label)
+
+    # ratios of CPU medians over the same seeds (the machine's load moves wall clocks)
+    for label, num, den in (
+            ("contact recording overhead (same seeds)", "foraging, contacts recorded",
+             "foraging, 50 robots, 12000 s (strong)"),
+            ("contact recording overhead at N = 1000 (same seeds)", "same, contacts recorded",
+             "spatial game, N = 1000 scaled, P_s 0.001, 2000 s"),
+            ("collision avoidance overhead, N = 50 (same seeds)",
+             "foraging, collision avoidance, 2000 s", "foraging, 2000 s")):
+        ratio = named(num)["cpu_s_median"] / named(den)["cpu_s_median"]
+        rows.append({"benchmark": label, "ratio": ratio})
+        print(f"{label:<48} x{ratio:.2f} the run without (CPU)")
     if not args.no_scaling:
         condition = bench_condition()
         rows.append(condition)
@@ -154,6 +174,9 @@ def main(argv: list[str] | None = None) -> int:
     out.write_text(json.dumps({"machine": platform.platform(), "python": platform.python_version(),
                                "results": rows}, indent=2))
     print(f"-> {out}")
+    from abm.perf_report import write_report
+
+    print(f"-> {write_report(bench=out)}")
     return 0
 
 
