@@ -15,6 +15,7 @@ from pathlib import Path
 from abm.config import REPO_ROOT, Experiment, load_experiment
 from abm.store import Store
 from abm.sweep import SweepReport, sweep
+from analysis.breakdown import time_breakdown
 from analysis.figures import FIGURES, draw
 from analysis.report import write_report
 
@@ -74,5 +75,9 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
             f"Database: `{db.name}`; rerunning resumes and skips finished runs."
         )
         path = write_report(store, out, figures, header)
+        breakdown = time_breakdown(store)
+    with path.open("a") as f:  # where the time goes, per experiment
+        f.write("\n\n## Where the time goes\n\n" + breakdown + "\n")
+    print(breakdown)
     print(f"{len(drawn)} figure files in {figures}")
     return report, path

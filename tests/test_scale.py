@@ -1,0 +1,76 @@
+"""The scaled arena's study: a Dask sweep writes the pool's tables, and the generated
+results page (analysis/scale.py) says what the database holds."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from abm.config import build_experiment
+from abm.store import Store
+from abm.sweep import sweep
+from analysis import scale
+
+TABLES = ("runs", "games", "words", "word_events", "snapshots", "commitment_events",
+          "messages")
+VOLATILE = {"wall_s", "started_at", "host"}
+
+
+def small_study():
+    data = {"experiment": "scale_naming_n60", "n_robots": 60, "arena_scale": "density",
+            "p_s": 0.002, "t_max": 2500.0, "grid": {"game": ["classic", "spatial"]}}
+    return build_experiment(data, "scale_naming_n60", seeds=3)
+
+
+def dump(db) -> dict[str, pd.DataFrame]:
+    with Store(db, read_only=True) as store:
+        out = {}
+        for table in TABLES:
+            df = store.query(f"SELECT * FROM {table}")
+            df = df.drop(columns=[c for c in VOLATILE if c in df.columns])
+            out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
+        return out
+
+
+@pytest.fixture(scope="module")
+def pool_db(tmp_path_factory):
+    db = tmp_path_factory.mktemp("pool") / "s.duckdb"
+    report = sweep(small_study().run_specs(), db, workers=2, progress=False)
+    assert report.done == 6 and report.failed == 0
+    return db
+
+
+def test_a_dask_sweep_writes_the_same_tables_as_the_pool(pool_db, tmp_path):
+    pytest.importorskip("dask.distributed")
+    db = tmp_path / "d.duckdb"
+    report = sweep(small_study().run_specs(), db, workers=2, dask="local", progress=False)
+    assert report.done == 6 and report.failed == 0
+    pool, dask = dump(pool_db), dump(db)
+    assert len(pool["games"]) > 0
+    for table in TABLES:
+        pd.testing.assert_frame_equal(pool[table], dask[table], check_dtype=False)
+
+
+def test_the_scale_page_counts_what_the_database_holds(pool_db, tmp_path):
+    runs = scale.load_runs(pool_db)
+    summary = scale.summarise(runs)
+    with Store(pool_db, read_only=True) as store:
+        truth = store.query("SELECT game, count(*) AS runs, sum(converged::INT) AS conv, "
+                            "median(t_conv - t_warmup) FILTER (WHERE converged) AS med "
+                            "FROM runs GROUP BY game ORDER BY game")
+        games = store.query("SELECT count(*) AS n FROM games").n[0]
+    assert summary.game.tolist() == truth.game.tolist()
+    assert summary.runs.tolist() == truth.runs.tolist()
+    assert summary.converged.tolist() == truth.conv.tolist()
+    assert (summary.censored == summary.runs - summary.converged).all()
+    for got, want in zip(summary.t_conv_median, truth.med, strict=True):
+        assert got == pytest.approx(want) if pd.notna(want) else pd.isna(got)
+    assert runs.games.sum() == games
+    classed = summary.classed.to_numpy()
+    shares = summary[["oo", "ox", "xo", "xx"]].sum(axis=1).to_numpy()
+    assert ((classed == 0) | (abs(shares - 1.0) < 1e-9)).all()  # weights sum to one
+    page = scale.render(summary, pool_db, "fig.png")
+    for r in summary.itertuples():
+        assert f"| {r.game} | {r.n} | {r.runs} | {r.converged} | {r.censored} |" in page
+    scale.figure(summary, tmp_path / "fig.png")
+    assert (tmp_path / "fig.png").stat().st_size > 1000
