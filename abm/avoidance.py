@@ -26,7 +26,7 @@ import simpy
 from abm.context import Avoid, Replanner, RunContext
 from abm.motion import T0, T1, VX, VY, X0, Y0
 from abm.spatial import pairs_within
-from abm.swarm import Swarm
+from abm.swarm import BRUTE_FORCE_N, Swarm
 
 SCAN_S = 0.5  # prediction horizon (s): short, so that few pairs are candidates
 SCALAR_PAIRS = 12  # a scan with at most this many candidate pairs solves them one by one
@@ -81,9 +81,14 @@ class Avoidance:
             x, y = swarm.positions(t)
             a, b = pairs_within(x, y, reach)
         else:
-            rx, ry = swarm.position(robot, t)
-            ids = swarm.near(t, np.array([rx]), np.array([ry]), reach)
-            x, y = swarm.positions(t, ids)
+            if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
+                ids = swarm.all_robots
+                x, y = swarm.positions(t)
+                rx, ry = x[robot], y[robot]
+            else:
+                rx, ry = swarm.position(robot, t)
+                ids = swarm.near(t, np.array([rx]), np.array([ry]), reach)
+                x, y = swarm.positions(t, ids)
             close = (x - rx) ** 2 + (y - ry) ** 2 <= reach * reach
             close &= ids != robot
             b = ids[close]

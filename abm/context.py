@@ -107,6 +107,7 @@ class SwarmView(Protocol):
 
     n: int
     state: np.ndarray
+    all_robots: np.ndarray
 
     def positions(self, t: float, robots: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray]: ...

@@ -20,7 +20,7 @@ import simpy
 
 from abm.commitments import Commitments
 from abm.context import MessageRead, RunContext, SwarmView
-from abm.swarm import UNCOMMITTED
+from abm.swarm import BRUTE_FORCE_N, UNCOMMITTED
 
 RECRUITED, INHIBITED, NOTHING = "recruited", "inhibited", "nothing"
 
@@ -56,9 +56,14 @@ class NestCommunication:
         wherever they are), itself excluded. Only the reader's neighbourhood is evaluated
         (the swarm's spatial index gives the candidates; the exact tests decide)."""
         swarm = self.swarm
-        rx, ry = swarm.position(r, t)
-        ids = swarm.near(t, np.array([rx]), np.array([ry]), self.cfg.d_comm)
-        x, y = swarm.positions(t, ids)
+        if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
+            ids = swarm.all_robots
+            x, y = swarm.positions(t)
+            rx, ry = x[r], y[r]
+        else:
+            rx, ry = swarm.position(r, t)
+            ids = swarm.near(t, np.array([rx]), np.array([ry]), self.cfg.d_comm)
+            x, y = swarm.positions(t, ids)
         near = (x - rx) ** 2 + (y - ry) ** 2 < self.d2
         if not self.cfg.sender_anywhere:
             dx = x - self.nest_x

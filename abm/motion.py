@@ -246,7 +246,21 @@ def segment_entry(row: np.ndarray, cx: float, cy: float, radius: float,
 
 def first_entry(seg: np.ndarray, arena: Arena, areas: tuple[int, ...], after: float,
                 before: float = math.inf) -> tuple[float, int, float, float] | None:
-    """First entry into one of ``areas`` in (after, before]: (t, area, x, y)."""
+    """First entry into one of ``areas`` in (after, before]: (t, area, x, y), on a contiguous
+    segment array (each row starts where the previous one ends, as plans do)."""
+    # a path whose segments' starts and ends keep out of an area's bounding square (with a
+    # margin) never enters it: a cheap exact test that most walks pass
+    xs, ys = seg[:, X0], seg[:, Y0]
+    x_lo, x_hi, y_lo, y_hi = xs.min(), xs.max(), ys.min(), ys.max()
+    last = seg[-1]
+    dt = last[T1] - last[T0]
+    xe, ye = last[X0] + last[VX] * dt, last[Y0] + last[VY] * dt
+    x_lo, x_hi, y_lo, y_hi = min(x_lo, xe), max(x_hi, xe), min(y_lo, ye), max(y_hi, ye)
+    reach = arena.radius + 1e-6
+    centres = arena.centres
+    if all(x_hi < centres[a, 0] - reach or x_lo > centres[a, 0] + reach
+           or y_hi < centres[a, 1] - reach or y_lo > centres[a, 1] + reach for a in areas):
+        return None
     rows = seg[(seg[:, KIND] == STRAIGHT) & (seg[:, T1] > after) & (seg[:, T0] < before)]
     if len(rows) == 0:
         return None

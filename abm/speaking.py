@@ -23,7 +23,7 @@ import simpy
 from abm.context import RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame
 from abm.streams import Uniforms
-from abm.swarm import STATE_NAMES, UNCOMMITTED
+from abm.swarm import BRUTE_FORCE_N, STATE_NAMES, UNCOMMITTED
 
 
 class Speaking:
@@ -110,14 +110,19 @@ class Speaking:
         neighbourhoods hold, whatever N."""
         swarm = self.swarm
         who = np.array([s for s, _ in said], dtype=np.int64)
-        if len(said) == 1:
-            sx, sy = swarm.position(said[0][0], t)
-            wx, wy = np.array([sx]), np.array([sy])
+        if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
+            ids = swarm.all_robots
+            x, y = swarm.positions(t)
+            loc = who
         else:
-            wx, wy = swarm.positions(t, who)
-        ids = swarm.near(t, wx, wy, self.d_comm)  # sorted robots, the speakers among them
-        x, y = swarm.positions(t, ids)
-        loc = np.searchsorted(ids, who)  # each speaker's place in ids
+            if len(said) == 1:
+                sx, sy = swarm.position(said[0][0], t)
+                wx, wy = np.array([sx]), np.array([sy])
+            else:
+                wx, wy = swarm.positions(t, who)
+            ids = swarm.near(t, wx, wy, self.d_comm)  # sorted, the speakers among them
+            x, y = swarm.positions(t, ids)
+            loc = np.searchsorted(ids, who)  # each speaker's place in ids
         if len(said) == 1:  # the common case: every robot in range hears the one speaker
             s = loc[0]
             reach = (x - x[s]) ** 2 + (y - y[s]) ** 2 < self.d2

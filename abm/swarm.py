@@ -21,6 +21,7 @@ from abm.spatial import MovingIndex
 
 UNCOMMITTED, COMMITTED_A, COMMITTED_B = 0, 1, 2
 STATE_NAMES = ("U", "A", "B")
+BRUTE_FORCE_N = 150  # neighbour queries scan every robot up to this swarm size
 PLAN_SLOTS = 128  # K: at most K - 1 segments per plan, one slot holds the final pose
 
 
@@ -33,6 +34,7 @@ class Swarm:
         self.C = np.zeros((N_COLUMNS, n, PLAN_SLOTS))
         self.C[T1] = np.inf
         self._rows = np.arange(n)
+        self.all_robots = self._rows  # 0 .. n - 1
         self._len = np.zeros(n, dtype=np.int64)  # slots in use, the final-pose slot included
         self._at = np.zeros(n, dtype=np.int64)  # active slot at the last query
         self._last_query = -np.inf
@@ -149,7 +151,10 @@ class Swarm:
     def near(self, t: float, x: np.ndarray, y: np.ndarray, radius: float) -> np.ndarray:
         """Sorted robots that may be within ``radius`` of one of the points ``(x, y)`` at
         ``t``: a superset from the spatial index (abm/spatial.py); callers apply their own
-        exact test to the candidates' positions."""
+        exact test to the candidates' positions. A small swarm is its own candidate set
+        (below ``BRUTE_FORCE_N`` robots a scan of all costs less than an index)."""
+        if self.n <= BRUTE_FORCE_N:
+            return self._rows
         if self.index is None:
             self.index = MovingIndex(self.positions, self.index_cell, self.index_period)
         return self.index.near(t, x, y, radius, self.max_speed)
