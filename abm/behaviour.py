@@ -193,11 +193,12 @@ class Foraging:
         """Where and when straight segment ``run`` enters ``source`` in (after, before):
         (t, x, y), or None."""
         cx, cy = self.centre_xy[source]
-        te = motion.segment_entry(run, cx, cy, self.arena.radius, after=after)
+        row = run.tolist()  # plain floats: the same arithmetic, without numpy scalars
+        te = motion.segment_entry(row, cx, cy, self.arena.radius, after=after)
         if not te < before:
             return None
-        s = te - run[T0]
-        return te, float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
+        s = te - row[T0]
+        return te, row[X0] + row[VX] * s, row[Y0] + row[VY] * s
 
     def _discovery(self, run: np.ndarray, decision: DecisionPoint) -> DecisionPoint:
         """The first discovery on straight segment ``run`` before ``decision``, if any."""

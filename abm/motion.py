@@ -224,7 +224,7 @@ def go_to(t: float, x: float, y: float, h: float, tx: float, ty: float,
 # ---------------------------------------------------------------------------------------
 # area crossings
 # ---------------------------------------------------------------------------------------
-def segment_entry(row: np.ndarray, cx: float, cy: float, radius: float,
+def segment_entry(row: np.ndarray | list[float], cx: float, cy: float, radius: float,
                   after: float = -math.inf) -> float:
     """Instant a straight segment enters the disc ``(cx, cy, radius)`` (inf: never)."""
     vx, vy = row[VX], row[VY]

@@ -65,9 +65,10 @@ class Swarm:
         self.plans[r] = seg
         self.plan_state[r] = self.state[r]
         self.generation[r] += 1
-        speed2 = float(np.max(seg[:, VX] * seg[:, VX] + seg[:, VY] * seg[:, VY]))
-        if speed2 > self.max_speed * self.max_speed:
-            self.max_speed = math.sqrt(speed2)
+        if self.n > BRUTE_FORCE_N:  # the speed bound of the spatial index
+            speed2 = float(np.max(seg[:, VX] * seg[:, VX] + seg[:, VY] * seg[:, VY]))
+            if speed2 > self.max_speed * self.max_speed:
+                self.max_speed = math.sqrt(speed2)
         C = self.C
         C[:, r, :n] = seg.T
         last = seg[-1]
