@@ -12,7 +12,8 @@ __version__ = "0.1.0"
 # Modules that cannot change what a run produces (command line, benchmark, baseline,
 # provenance, sweep driver, store): editing them must not make every stored run look like
 # another engine's.
-NOT_ENGINE = frozenset({"__init__.py", "baseline.py", "bench.py", "cli.py", "provenance.py",
+NOT_ENGINE = frozenset({"__init__.py", "baseline.py", "bench.py", "bench_scale.py",
+                        "bench_stepped.py", "cli.py", "perf_report.py", "provenance.py",
                         "store.py", "sweep.py"})
 
 

@@ -16,14 +16,64 @@ Reads: the context, the swarm's positions and states. Emits: played games (its l
 from __future__ import annotations
 
 import math
+from array import array
 
 import numpy as np
+import pyarrow as pa
 import simpy
 
 from abm.context import RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame
 from abm.streams import Uniforms
 from abm.swarm import BRUTE_FORCE_N, STATE_NAMES, UNCOMMITTED
+
+
+class GamesLog:
+    """The played games in columns of machine numbers (about 60 bytes a game instead of a
+    Python tuple's 350: 10000 robots play millions of games). Reads as a sequence of
+    the rows ``(t, speaker, hearer, word, outcome, speaker_state, hearer_state,
+    speaker_in_nest, hearer_in_nest, speaker_x, speaker_y, hearer_x, hearer_y)``."""
+
+    TYPES = "diiqbbbbbdddd"
+
+    def __init__(self) -> None:
+        self.columns = [array(code) for code in self.TYPES]
+        self.outcomes: list[str] = []           # outcome names, by code
+        self._outcome_code: dict[str, int] = {}
+
+    def append(self, row: tuple) -> None:
+        outcome = row[4]
+        code = self._outcome_code.get(outcome)
+        if code is None:
+            code = self._outcome_code[outcome] = len(self.outcomes)
+            self.outcomes.append(outcome)
+        for column, value in zip(self.columns, (*row[:4], code, *row[5:]), strict=True):
+            column.append(value)
+
+    def __len__(self) -> int:
+        return len(self.columns[0])
+
+    def __getitem__(self, i: int) -> tuple:
+        row = [column[i] for column in self.columns]
+        row[4] = self.outcomes[row[4]]
+        for k in (7, 8):
+            row[k] = bool(row[k])
+        return tuple(row)
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self)))
+
+    def __eq__(self, other: object) -> bool:
+        return list(self) == list(other) if isinstance(other, list | GamesLog) else NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def array(self, k: int) -> np.ndarray:
+        """Column ``k`` as a numpy array (a copy: the log may grow on)."""
+        column = self.columns[k]
+        if not len(column):
+            return np.empty(0, dtype=column.typecode)
+        return np.frombuffer(column, dtype=column.typecode).copy()
 
 
 class Speaking:
@@ -48,7 +98,7 @@ class Speaking:
         self.r2 = ctx.arena.radius**2
         self.u = Uniforms(ctx.streams.speaking)
         self.rng = ctx.streams.speaking
-        self.log: list[tuple] = []
+        self.log = GamesLog()
         self.n_steps = 0
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
         self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
@@ -165,20 +215,25 @@ class Speaking:
                         hx * hx + hy * hy < r2, sx, sy, hx, hy))
 
     def table(self) -> dict:
-        cols = list(zip(*self.log, strict=True)) if self.log else [()] * 13
-        names = np.array(STATE_NAMES)
+        log = self.log
+        names = pa.array(list(STATE_NAMES))
+
+        def states(k: int) -> pa.DictionaryArray:
+            return pa.DictionaryArray.from_arrays(log.array(k).astype(np.int32), names)
+
         return {
-            "t": np.asarray(cols[0], dtype=float),
-            "speaker": np.asarray(cols[1], dtype=np.int32),
-            "hearer": np.asarray(cols[2], dtype=np.int32),
-            "word": np.asarray(cols[3], dtype=np.int64),
-            "outcome": list(cols[4]),
-            "speaker_state": names[np.asarray(cols[5], dtype=np.int64)],
-            "hearer_state": names[np.asarray(cols[6], dtype=np.int64)],
-            "speaker_in_nest": np.asarray(cols[7], dtype=bool),
-            "hearer_in_nest": np.asarray(cols[8], dtype=bool),
-            "speaker_x": np.asarray(cols[9], dtype=float),
-            "speaker_y": np.asarray(cols[10], dtype=float),
-            "hearer_x": np.asarray(cols[11], dtype=float),
-            "hearer_y": np.asarray(cols[12], dtype=float),
+            "t": log.array(0),
+            "speaker": log.array(1).astype(np.int32),
+            "hearer": log.array(2).astype(np.int32),
+            "word": log.array(3).astype(np.int64),
+            "outcome": pa.DictionaryArray.from_arrays(log.array(4).astype(np.int32),
+                                                      pa.array(log.outcomes, pa.string())),
+            "speaker_state": states(5),
+            "hearer_state": states(6),
+            "speaker_in_nest": log.array(7).astype(bool),
+            "hearer_in_nest": log.array(8).astype(bool),
+            "speaker_x": log.array(9),
+            "speaker_y": log.array(10),
+            "hearer_x": log.array(11),
+            "hearer_y": log.array(12),
         }
