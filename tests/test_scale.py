@@ -74,3 +74,20 @@ def test_the_scale_page_counts_what_the_database_holds(pool_db, tmp_path):
         assert f"| {r.game} | {r.n} | {r.runs} | {r.converged} | {r.censored} |" in page
     scale.figure(summary, tmp_path / "fig.png")
     assert (tmp_path / "fig.png").stat().st_size > 1000
+
+
+def test_the_time_breakdown_sums_the_runs_wall_clock_per_experiment(pool_db):
+    from analysis.breakdown import time_breakdown
+
+    with Store(pool_db, read_only=True) as store:
+        table = time_breakdown(store)
+        truth = store.query("SELECT experiment, count(*) AS n, sum(wall_s) AS w, "
+                            "sum(n_events) AS e FROM runs GROUP BY experiment")
+    lines = table.splitlines()
+    assert lines[0].startswith("| experiment | runs | simulation wall (s) |")
+    for r in truth.itertuples():
+        row = next(line for line in lines if line.startswith(f"| {r.experiment} |"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert int(cells[1]) == r.n and float(cells[2]) == pytest.approx(r.w, abs=0.05)
+        assert cells[3] == "100.0%" and int(cells[7]) == r.e
+    assert lines[-1].startswith(f"| total | {int(truth.n.sum())} |")
