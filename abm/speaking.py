@@ -30,30 +30,50 @@ from abm.swarm import BRUTE_FORCE_N, STATE_NAMES, UNCOMMITTED
 
 class GamesLog:
     """The played games in columns of machine numbers (about 60 bytes a game instead of a
-    Python tuple's 350: 10000 robots play millions of games). Reads as a sequence of
-    the rows ``(t, speaker, hearer, word, outcome, speaker_state, hearer_state,
-    speaker_in_nest, hearer_in_nest, speaker_x, speaker_y, hearer_x, hearer_y)``."""
+    Python tuple's 350: 10000 robots play millions of games). Rows are appended as tuples
+    and moved into the columns a block at a time. Reads as a sequence of the rows ``(t,
+    speaker, hearer, word, outcome, speaker_state, hearer_state, speaker_in_nest,
+    hearer_in_nest, speaker_x, speaker_y, hearer_x, hearer_y)``."""
 
     TYPES = "diiqbbbbbdddd"
+    BLOCK = 4096
 
     def __init__(self) -> None:
         self.columns = [array(code) for code in self.TYPES]
         self.outcomes: list[str] = []           # outcome names, by code
         self._outcome_code: dict[str, int] = {}
+        self._pending: list[tuple] = []
 
     def append(self, row: tuple) -> None:
-        outcome = row[4]
-        code = self._outcome_code.get(outcome)
-        if code is None:
-            code = self._outcome_code[outcome] = len(self.outcomes)
+        self._pending.append(row)
+        if len(self._pending) >= self.BLOCK:
+            self._flush()
+
+    def _flush(self) -> None:
+        rows, self._pending = self._pending, []
+        if not rows:
+            return
+        codes = self._outcome_code
+        for outcome in {row[4] for row in rows} - codes.keys():
+            codes[outcome] = len(self.outcomes)
             self.outcomes.append(outcome)
-        for column, value in zip(self.columns, (*row[:4], code, *row[5:]), strict=True):
-            column.append(value)
+        cols = list(zip(*rows, strict=True))
+        cols[4] = [codes[o] for o in cols[4]]
+        for column, values in zip(self.columns, cols, strict=True):
+            column.extend(values)
 
     def __len__(self) -> int:
-        return len(self.columns[0])
+        return len(self.columns[0]) + len(self._pending)
 
     def __getitem__(self, i: int) -> tuple:
+        n = len(self)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError("games log index out of range")
+        stored = len(self.columns[0])
+        if i >= stored:
+            return self._pending[i - stored]
         row = [column[i] for column in self.columns]
         row[4] = self.outcomes[row[4]]
         for k in (7, 8):
@@ -70,10 +90,15 @@ class GamesLog:
 
     def array(self, k: int) -> np.ndarray:
         """Column ``k`` as a numpy array (a copy: the log may grow on)."""
+        self._flush()
         column = self.columns[k]
         if not len(column):
             return np.empty(0, dtype=column.typecode)
         return np.frombuffer(column, dtype=column.typecode).copy()
+
+    def outcome_names(self) -> list[str]:
+        self._flush()
+        return self.outcomes
 
 
 class Speaking:
@@ -227,7 +252,7 @@ class Speaking:
             "hearer": log.array(2).astype(np.int32),
             "word": log.array(3).astype(np.int64),
             "outcome": pa.DictionaryArray.from_arrays(log.array(4).astype(np.int32),
-                                                      pa.array(log.outcomes, pa.string())),
+                                                      pa.array(log.outcome_names(), pa.string())),
             "speaker_state": states(5),
             "hearer_state": states(6),
             "speaker_in_nest": log.array(7).astype(bool),

@@ -1,0 +1,29 @@
+"""The games log (abm/speaking.GamesLog) keeps every row as it was appended."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from abm.speaking import GamesLog
+
+
+def test_rows_read_back_and_become_the_same_columns_across_blocks():
+    rng = np.random.default_rng(0)
+    log = GamesLog()
+    rows = []
+    for i in range(2 * GamesLog.BLOCK + 17):
+        row = (float(i) * 0.1, int(rng.integers(10000)), int(rng.integers(10000)),
+               int(rng.integers(2**40)), ["success", "failure", "merge_success"][i % 3],
+               i % 3, (i + 1) % 3, bool(i % 2), bool(i % 5 == 0), *rng.normal(size=4).tolist())
+        rows.append(row)
+        log.append(row)
+    assert len(log) == len(rows)
+    assert log[0] == rows[0] and log[-1] == rows[-1] and log[GamesLog.BLOCK] == rows[GamesLog.BLOCK]
+    assert log == rows
+    cols = list(zip(*rows, strict=True))
+    for k in (0, 1, 2, 3, 9, 10, 11, 12):
+        assert np.array_equal(log.array(k), np.asarray(cols[k]))
+    names = log.outcome_names()
+    assert [names[c] for c in log.array(4)] == list(cols[4])
+    log.append(rows[0])  # the log grows on after its columns were read
+    assert len(log) == len(rows) + 1 and log[-1] == rows[0]
