@@ -19,6 +19,7 @@ Reads: the swarm's plans (it listens to every new plan). Emits: ``Avoid`` re-pla
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 
 import numpy as np
 import simpy
@@ -48,6 +49,7 @@ class Avoidance:
         self.v = cfg.v
         self.horizon_end = -math.inf
         self.events = 0
+        self._rows_cache: dict[int, tuple[int, list[float], list[list[float]]]] = {}
 
     def start(self) -> None:
         if self.active:
@@ -168,16 +170,30 @@ class Avoidance:
     def _first_approaches_scalar(self, a: np.ndarray, b: np.ndarray, t0: float,
                                  t1: float) -> np.ndarray:
         """``first_approaches`` pair by pair in plain Python (cheaper for a few pairs)."""
-        plans = self.swarm.plans
         rows: dict[int, list] = {}
         out = []
         for ra, rb in zip(a.tolist(), b.tolist(), strict=True):
             for r in (ra, rb):
                 if r not in rows:
-                    rows[r] = _rows(plans[r], t0, t1)
+                    rows[r] = self._plan_rows(r, t0, t1)
             when = self.first_approach(rows[ra], rows[rb], t0, t1)
             out.append(math.nan if when is None else when)
         return np.array(out, dtype=float)
+
+    def _plan_rows(self, r: int, t0: float, t1: float) -> list[list[float]]:
+        """``_rows(plans[r], t0, t1)`` from robot ``r``'s plan as lists, converted once per
+        plan (a plan is scanned at every scan until it is replaced)."""
+        generation = int(self.swarm.generation[r])
+        cached = self._rows_cache.get(r)
+        if cached is None or cached[0] != generation:
+            rows = self.swarm.plans[r].tolist()
+            end = rows[-1]
+            dt = end[T1] - end[T0]
+            rows.append([end[T1], math.inf, end[X0] + end[VX] * dt, end[Y0] + end[VY] * dt,
+                         0.0, 0.0, 0.0, 0.0, 0.0])
+            cached = self._rows_cache[r] = (generation, [row[T1] for row in rows], rows)
+        _, ends, rows = cached
+        return rows[bisect_left(ends, t0):bisect_left(ends, t1) + 1]
 
     def first_approach(self, rows_a: list, rows_b: list, t0: float, t1: float) -> float | None:
         """The reference of ``first_approaches`` for one pair, on plan rows as lists (see

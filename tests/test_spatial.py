@@ -133,3 +133,14 @@ def test_vectorised_approaches_equal_the_pairwise_loop(running):
     assert np.array_equal(np.isnan(when), np.isnan(ref))
     assert np.array_equal(when[~np.isnan(ref)], ref[~np.isnan(ref)])  # to the bit
     assert (~np.isnan(ref)).sum() > 0  # the crowded scene has approaches to find
+
+
+def test_cached_plan_rows_equal_the_rows_of_the_plan(running):
+    from abm.avoidance import _rows
+
+    av, swarm = running.avoidance, running.swarm
+    t0 = running.env.now
+    for r in range(swarm.n):
+        for t in (t0, t0 + 0.3, t0 + 5.0):
+            for t1 in (t + 0.5, t + 50.0):
+                assert av._plan_rows(r, t, t1) == _rows(swarm.plans[r], t, t1)
