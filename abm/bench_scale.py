@@ -90,13 +90,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="simulated seconds of the scaling runs")
     parser.add_argument("--repeats", type=int, default=2, help="runs per N below 5000")
     parser.add_argument("--no-long", action="store_true", help="skip the 12000 s runs")
+    parser.add_argument("--long-sizes", default="1000,10000",
+                        help="N of the 12000 s runs")
+    parser.add_argument("--no-scaling", action="store_true", help="only the 12000 s runs")
+    parser.add_argument("--merge", action="store_true",
+                        help="keep the rows of --out that this invocation does not redo "
+                             "(pieces of the study run apart, e.g. in parallel)")
     parser.add_argument("--no-stepped", action="store_true")
     parser.add_argument("--out", default="results/bench_scale.json")
     parser.add_argument("--doc", default="docs/performance.md")
     args = parser.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",")]
     rows = []
-    for n in sizes:
+    for n in [] if args.no_scaling else sizes:
         kinds = ["engine"] + ([] if args.no_stepped else ["stepped"])
         for kind in kinds:
             for rep in range(args.repeats if n < 5000 else 1):
@@ -107,9 +113,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"cpu {row['sim_cpu_s']:.2f} s ({row['us_per_robot_s']:.2f} us CPU per "
                       f"robot-second), peak {row['peak_rss_bytes'] / 2**20:.0f} MiB", flush=True)
     if not args.no_long:
-        for n in (1000, 10000):
-            if n not in sizes:
-                continue
+        for n in [int(s) for s in args.long_sizes.split(",")]:
             row = in_child("engine", n, 12000.0)
             row["study"] = "long"
             rows.append(row)
@@ -118,6 +122,12 @@ def main(argv: list[str] | None = None) -> int:
                   flush=True)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    if args.merge and out.is_file():
+        def key(r: dict) -> tuple:
+            return r.get("study"), r["kind"], r["n"], r["seed"], r["t_max"]
+
+        new = {key(r) for r in rows}
+        rows = [r for r in json.loads(out.read_text())["results"] if key(r) not in new] + rows
     out.write_text(json.dumps({"machine": platform.platform(),
                                "python": platform.python_version(), "results": rows},
                               indent=1))
