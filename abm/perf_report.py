@@ -47,22 +47,26 @@ def _figure(rows: list[dict], out: Path) -> dict[str, float]:
 
     from abm.bench_scale import fit_exponent
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     slopes = {}
-    for kind, label, style in (("engine", "this engine (events)", "o-"),
-                               ("stepped", "time-stepped numpy peer", "s--")):
-        for ax, key, scale, unit in ((axes[0], "sim_cpu_s", 1.0, "CPU s"),
-                                     (axes[1], "peak_rss_bytes", 2.0**-20, "MiB")):
+    for kind, label, marker, colour in (("engine", "this engine (events)", "o", "C0"),
+                                        ("stepped", "time-stepped numpy peer", "s", "C3")):
+        for ax, key, scale, what, line in (
+                (axes[0], "sim_wall_s", 1.0, "wall", "-"),
+                (axes[0], "sim_cpu_s", 1.0, "CPU", ":"),
+                (axes[1], "peak_rss_bytes", 2.0**-20, "memory", "-")):
             data = _by_size(rows, kind, key)
             if len(data) < 2:
                 continue
             ns = list(data)
             med = [statistics.median(v) * scale for v in data.values()]
             slope = fit_exponent(ns, med)
-            slopes[f"{kind}_{key}"] = slope
-            ax.loglog(ns, med, style, label=f"{label}: N^{slope:.2f}")
+            slopes[f"{kind} {what}"] = slope
+            ax.loglog(ns, med, marker + line, color=colour,
+                      label=f"{label}, {what}: N^{slope:.2f}")
             ax.set_xlabel("robots N")
-            ax.set_ylabel(f"{unit} per run" if key != "peak_rss_bytes" else "peak memory (MiB)")
+    axes[0].set_ylabel("seconds per run")
+    axes[1].set_ylabel("peak resident memory (MiB)")
     t_max = next((r["t_max"] for r in rows if r.get("study") == "scaling"), 0)
     axes[0].set_title(f"cost of a {t_max:.0f} s run (scaled arena)")
     axes[1].set_title("peak resident memory, records written")
@@ -114,9 +118,10 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         if figure is not None:
             slopes = _figure(rows, figure)
             lines += [f"![cost and memory against N]({figure.name})", "",
-                      "Fitted exponents (least squares of log value on log N): " + ", ".join(
-                          f"{k.replace('_sim_cpu_s', ' CPU').replace('_peak_rss_bytes', ' memory')}"
-                          f" N^{v:.2f}" for k, v in slopes.items()) + ".", ""]
+                      "Fitted exponents (least squares of log median on log N): " + ", ".join(
+                          f"{k} N^{v:.2f}" for k, v in slopes.items()) + ". An exponent of 1 "
+                      "is a flat cost per robot; the wall-clock times carry the machine's "
+                      "load at the time (see the CPU seconds).", ""]
         per = eng["us_per_robot_s"]
         if 50 in per:
             base = statistics.median(per[50])
@@ -158,6 +163,26 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
                              f"2 workers {r['wall_s_2_workers']:.1f} | | | "
                              f"speed-up x{r['speedup']:.2f} |")
         lines.append("")
+    lines += [
+        "## How the cost follows the work", "",
+        "- Neighbour queries (the hearers of a speaker, the senders near a reader in the "
+        "nest, the nest's readers under `per_step`, collision-avoidance candidates) ask the "
+        "swarm's spatial index (`Swarm.near`, abm/spatial.py): a cell grid of the robots' "
+        "positions at an instant, reused for a second of simulated time with a margin of "
+        "the fastest planned speed times the time since, so that it always holds every "
+        "robot in range; the caller's exact test on the candidates decides, so a query "
+        "gives exactly what a scan of all robots gives. Below 150 robots a scan of all is "
+        "cheaper and is used.",
+        "- Positions are evaluated only for the robots a query needs "
+        "(`Swarm.positions(t, robots)`, `Swarm.position(r, t)`), each robot keeping its "
+        "active plan slot from its last query, so an event touches its own robots' rows.",
+        "- Collision avoidance takes its candidate pairs from the grid and solves them "
+        "together with numpy (`Avoidance.first_approaches`), piece by piece as the "
+        "pairwise loop does (to the bit; the loop stays the reference and serves scans "
+        "with few pairs). The contacts' coarse pass grids the robots at every window "
+        "start instead of testing all pairs.",
+        "- Every result is the one of the all-pairs engine: the golden baseline is "
+        "unchanged and tests compare each query with brute force on random scenes.", ""]
     if not bench and not scale:
         lines += ["No benchmark results yet: run `make bench` and `make bench-scale`.", ""]
     return "\n".join(lines)
