@@ -17,9 +17,10 @@ VOLATILE = {"wall_s", "started_at", "host"}
 
 
 def small_study():
-    data = {"experiment": "scale_naming_n60", "n_robots": 60, "arena_scale": "density",
-            "p_s": 0.002, "t_max": 2500.0, "grid": {"game": ["classic", "spatial"]}}
-    return build_experiment(data, "scale_naming_n60", seeds=3)
+    """200 robots: above BRUTE_FORCE_N, so the workers query the spatial index."""
+    data = {"experiment": "scale_naming_n200", "n_robots": 200, "arena_scale": "density",
+            "p_s": 0.01, "t_max": 700.0, "grid": {"game": ["classic", "spatial"]}}
+    return build_experiment(data, "scale_naming_n200", seeds=1)
 
 
 def dump(db) -> dict[str, pd.DataFrame]:
@@ -36,7 +37,7 @@ def dump(db) -> dict[str, pd.DataFrame]:
 def pool_db(tmp_path_factory):
     db = tmp_path_factory.mktemp("pool") / "s.duckdb"
     report = sweep(small_study().run_specs(), db, workers=2, progress=False)
-    assert report.done == 6 and report.failed == 0
+    assert report.done == 2 and report.failed == 0
     return db
 
 
@@ -44,7 +45,7 @@ def test_a_dask_sweep_writes_the_same_tables_as_the_pool(pool_db, tmp_path):
     pytest.importorskip("dask.distributed")
     db = tmp_path / "d.duckdb"
     report = sweep(small_study().run_specs(), db, workers=2, dask="local", progress=False)
-    assert report.done == 6 and report.failed == 0
+    assert report.done == 2 and report.failed == 0
     pool, dask = dump(pool_db), dump(db)
     assert len(pool["games"]) > 0
     for table in TABLES:
@@ -74,6 +75,25 @@ def test_the_scale_page_counts_what_the_database_holds(pool_db, tmp_path):
         assert f"| {r.game} | {r.n} | {r.runs} | {r.converged} | {r.censored} |" in page
     scale.figure(summary, tmp_path / "fig.png")
     assert (tmp_path / "fig.png").stat().st_size > 1000
+
+
+def test_summaries_count_censored_runs_and_weigh_the_classes():
+    nan = float("nan")
+    runs = pd.DataFrame({
+        "game": ["spatial"] * 4, "n_robots": [50] * 4, "seed": range(4),
+        "converged": [True, True, True, False], "t_conv": [1200.0, 1400.0, 3200.0, nan],
+        "t_warmup": [200.0] * 4, "t_end": [1200.0, 1400.0, 3200.0, 12000.0],
+        "w_oo": [1.0, 0.5, nan, nan], "w_ox": [0.0, 0.5, nan, nan],
+        "w_xo": [0.0, 0.0, nan, nan], "w_xx": [0.0, 0.0, nan, nan],
+        "wall_s": [1.0] * 4, "games": [100, 120, 300, 999]})
+    row = scale.summarise(runs).iloc[0]
+    assert (row.runs, row.converged, row.censored, row.classed) == (4, 3, 1, 2)
+    assert row.t_conv_median == 1200.0  # of 1000, 1200, 3000 s after warm-up
+    assert row.t_conv_median_censored == 2100.0  # 1000, 1200, 3000, > 12000
+    assert row.games_median == 120
+    assert (row.oo, row.ox, row.xo, row.xx) == (0.75, 0.25, 0.0, 0.0)
+    page = scale.render(scale.summarise(runs), "x.duckdb", "f.png")
+    assert "spatial N = 50: 1 of 4" in page  # censored runs are reported
 
 
 def test_the_time_breakdown_sums_the_runs_wall_clock_per_experiment(pool_db):
