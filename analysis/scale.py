@@ -88,8 +88,9 @@ def figure(summary: pd.DataFrame, out: Path) -> None:
                 title="games to convergence")
     width = 0.38
     colours = {"oo": "#1b9e77", "ox": "#7570b3", "xo": "#e7298a", "xx": "#d95f02"}
+    position = {n: i for i, n in enumerate(ns)}
     for k, (game, g) in enumerate(summary.groupby("game")):
-        x = np.arange(len(g)) + (k - 0.5) * width
+        x = np.array([position[float(n)] for n in g.n]) + (k - 0.5) * width
         bottom = np.zeros(len(g))
         for cls, colour in colours.items():
             vals = g[cls].fillna(0).to_numpy()
@@ -97,9 +98,8 @@ def figure(summary: pd.DataFrame, out: Path) -> None:
                         label=cls.upper() if k == 0 else None,
                         edgecolor="black" if game == "spatial" else None)
             bottom += vals
-        for xi, n in zip(x, g.n, strict=True):
-            axes[2].text(xi, 1.01, game[0], ha="center", fontsize=7)
-            del n
+        for xi in x:
+            axes[2].text(xi, 0.02, game[0], ha="center", fontsize=8, color="white")
     axes[2].set_xticks(np.arange(len(ns)), [str(int(n)) for n in ns])
     axes[2].set(xlabel="robots N (c: classic, s: spatial, outlined)",
                 ylabel="share of classed runs", title="class of the last two words")
@@ -158,14 +158,19 @@ def render(summary: pd.DataFrame, db: Path, figure_name: str) -> str:
         for n in common:
             po_s = s.loc[n, "oo"] + s.loc[n, "ox"]
             po_c = c.loc[n, "oo"] + c.loc[n, "ox"]
+            n_s, n_c = int(s.loc[n, "classed"]), int(c.loc[n, "classed"])
+            pooled = (po_s * n_s + po_c * n_c) / (n_s + n_c)
+            se = math.sqrt(pooled * (1 - pooled) * (1 / n_s + 1 / n_c)) if n_s and n_c else 0
+            z = (po_s - po_c) / se if se > 0 else math.nan
             parts.append(f"N = {n}: first letter O (w_f names the selected source) in "
-                         f"{po_s:.2f} of spatial against {po_c:.2f} of classic runs, OO "
+                         f"{po_s:.2f} of spatial against {po_c:.2f} of classic runs "
+                         f"(difference {po_s - po_c:+.2f}, z = {z:.1f}), OO "
                          f"{s.loc[n, 'oo']:.2f} against {c.loc[n, 'oo']:.2f} "
-                         f"({int(s.loc[n, 'classed'])} and {int(c.loc[n, 'classed'])} classed "
-                         "runs)")
+                         f"({n_s} and {n_c} classed runs)")
         lines.append("- The spatial game's bias (its final word names the selected source "
-                     "more often than the classic game's): " + "; ".join(parts) + ". With "
-                     "n classed runs a share has a standard error of about "
+                     "more often than the classic game's): " + "; ".join(parts) + ". z is the "
+                     "two-proportion z statistic (|z| > 2: a difference unlikely by chance); "
+                     "with n classed runs a share has a standard error of about "
                      "sqrt(p (1 - p) / n), 0.05 at n = 100 and 0.2 at n = 6.")
     censored = summary[summary.censored > 0]
     if len(censored):
