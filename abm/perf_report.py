@@ -72,7 +72,8 @@ def _figure(rows: list[dict], out: Path) -> dict[str, float]:
     axes[1].set_title("peak resident memory, records written")
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
