@@ -58,6 +58,9 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
             "censored": censored, "t_conv_median": float(np.median(t_since)) if len(conv)
             else math.nan, "t_conv_median_censored": med_all,
             "games_median": float(np.median(conv.games)) if len(conv) else math.nan,
+            # games a robot takes part in as hearer, per second of communication
+            "rate_median": float(np.median(conv.games / (n * (conv.t_conv - conv.t_warmup))))
+            if len(conv) else math.nan,
             "classed": len(classed),
             "oo": shares.get("w_oo", math.nan), "ox": shares.get("w_ox", math.nan),
             "xo": shares.get("w_xo", math.nan), "xx": shares.get("w_xx", math.nan),
@@ -150,6 +153,16 @@ def render(summary: pd.DataFrame, db: Path, figure_name: str) -> str:
               "Barrat and Loreto, Phys. Rev. E 73, 015102(R), 2006). Here every robot "
               "speaks at its own rate P_s per step, so games per second grow with N and a "
               "mean-field swarm would converge in a time growing as N^0.5."]
+    rates = "; ".join(
+        f"{game}: " + ", ".join(f"{r.rate_median:.3f} at N = {r.n}" for r in g.itertuples())
+        for game, g in summary.groupby("game"))
+    lines.append("- Games heard per robot and second until t* (median over converged runs): "
+                 + rates + ". Robots hear more often as N grows, which is why convergence "
+                 "time falls with N while the number of games grows (more slowly than in "
+                 "the mean-field game). A likely reason, not measured here: the density in "
+                 "each area is the paper's, but the areas grow faster than the trips between "
+                 "them (docs/model.md §1.1), so a robot spends more of its time in the "
+                 "crowded areas.")
     by_game = {game: g.set_index("n") for game, g in summary.groupby("game")}
     if {"classic", "spatial"} <= set(by_game):
         c, s = by_game["classic"], by_game["spatial"]
