@@ -121,8 +121,12 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
             lines += [f"![cost and memory against N]({figure.name})", "",
                       "Fitted exponents (least squares of log median on log N): " + ", ".join(
                           f"{k} N^{v:.2f}" for k, v in slopes.items()) + ". An exponent of 1 "
-                      "is a flat cost per robot; the wall-clock times carry the machine's "
-                      "load at the time (see the CPU seconds).", ""]
+                      "is a flat cost per robot. Wall-clock seconds carry the machine's load "
+                      "at the time of each run (other sessions' simulations share the 2 "
+                      "cores); CPU seconds depend on it less, though a saturated machine "
+                      "still inflates them (up to about 2x here). The engine's process also "
+                      "holds the store's libraries (DuckDB, pandas, pyarrow: about 190 MiB "
+                      "before the first robot); the peer holds only numpy.", ""]
         per = eng["us_per_robot_s"]
         if 50 in per:
             base = statistics.median(per[50])
