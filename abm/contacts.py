@@ -145,11 +145,13 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
             continue
         dx0 = x[j, w] - x[i, w]
         dy0 = y[j, w] - y[i, w]
+        sq0 = dx0 * dx0 + dy0 * dy0
+        near = sq0 <= limit  # the window's start first: most grid pairs end here
+        i, j, w, sq0 = i[near], j[near], w[near], sq0[near]
         dx1 = x[j, w + 1] - x[i, w + 1]
         dy1 = y[j, w + 1] - y[i, w + 1]
-        sq0 = dx0 * dx0 + dy0 * dy0
         sq1 = dx1 * dx1 + dy1 * dy1
-        near = (sq0 <= limit) & (sq1 <= limit)
+        near = sq1 <= limit
         i, j, w, sq0, sq1 = i[near], j[near], w[near], sq0[near], sq1[near]
         ok = np.sqrt(sq0) + np.sqrt(sq1) <= 2.0 * reach + 1e-6
         codes.append((i[ok] * n + j[ok]) * n_windows + (w[ok] + k0))

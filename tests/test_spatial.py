@@ -144,3 +144,40 @@ def test_cached_plan_rows_equal_the_rows_of_the_plan(running):
         for t in (t0, t0 + 0.3, t0 + 5.0):
             for t1 in (t + 0.5, t + 50.0):
                 assert av._plan_rows(r, t, t1) == _rows(swarm.plans[r], t, t1)
+
+
+def _all_pairs_candidates(data, grid, rows, reach):
+    """The coarse pass before the grid: every pair at every window (the reference)."""
+    n = data.n
+    n_windows = len(grid) - 1
+    times = np.broadcast_to(grid, (n, len(grid)))
+    robots = np.broadcast_to(np.arange(n)[:, None], times.shape)
+    x, y = data.positions(robots.ravel(), times.ravel(), rows.ravel())
+    x = x.reshape(n, len(grid)).astype(np.float32)
+    y = y.reshape(n, len(grid)).astype(np.float32)
+    limit = np.float32((2.0 * reach + 1e-6) ** 2)
+    codes = []
+    for i in range(n - 1):
+        sq = (x[i + 1:] - x[i]) ** 2 + (y[i + 1:] - y[i]) ** 2
+        near = sq <= limit
+        p, w = np.nonzero(near[:, :-1] & near[:, 1:])
+        ok = np.sqrt(sq[p, w]) + np.sqrt(sq[p, w + 1]) <= 2.0 * reach + 1e-6
+        codes.append((i * n + (p[ok] + i + 1)) * n_windows + w[ok])
+    return np.sort(np.concatenate(codes))
+
+
+@pytest.mark.parametrize("n", [40, 200])
+def test_the_gridded_coarse_pass_finds_the_all_pairs_candidates(n):
+    from abm import contacts
+
+    cfg = default_config().replace(n_robots=n, arena_scale="density", t_max=700.0,
+                                   record_contacts=True)
+    sim = Simulation(cfg, 5)
+    sim.run()
+    data = contacts._Tracks(contacts.robot_tracks(sim.records.trajectory_log, n), sim.t_end)
+    grid = np.append(np.arange(0.0, sim.t_end, 2.0), sim.t_end)
+    rows = data.grid_index(grid)
+    reach = cfg.d_comm + cfg.v * 2.0
+    got = contacts._candidates(data, grid, rows, reach)
+    want = _all_pairs_candidates(data, grid, rows, reach)
+    assert len(want) > 100 and np.array_equal(got, want)
