@@ -6,7 +6,7 @@ from abm.store import Store
 
 BREAKDOWN_SQL = """
 SELECT experiment, count(*) AS runs, sum(wall_s) AS wall_s, avg(wall_s) AS mean_s,
-       max(wall_s) AS max_s, sum(CASE WHEN converged THEN 0 ELSE 1 END) AS unconverged,
+       max(wall_s) AS max_s, count(*) FILTER (WHERE NOT converged) AS unconverged,
        sum(n_events) AS events
 FROM runs WHERE status = 'ok' GROUP BY experiment ORDER BY wall_s DESC
 """
@@ -15,7 +15,8 @@ FROM runs WHERE status = 'ok' GROUP BY experiment ORDER BY wall_s DESC
 def time_breakdown(store: Store) -> str:
     """A markdown table: per experiment, its runs, their summed and mean simulation
     wall-clock seconds (the runs table's ``wall_s``), its share of the total, and how
-    many of its runs did not converge (those run to t_max)."""
+    many of its runs did not converge (those run to t_max; runs without a language game
+    have no convergence and count in neither)."""
     df = store.query(BREAKDOWN_SQL)
     total = float(df.wall_s.sum()) or 1.0
     lines = ["| experiment | runs | simulation wall (s) | share | mean per run (s) | "
