@@ -14,7 +14,8 @@ __version__ = "0.1.0"
 # another engine's.
 # The data-only packages configs/ and sql/ sit inside abm/ once installed (a wheel): their
 # marker files are not engine either, so a wheel's fingerprint is the checkout's.
-NOT_ENGINE = frozenset({"__init__.py", "baseline.py", "bench.py", "cli.py", "provenance.py",
+NOT_ENGINE = frozenset({"__init__.py", "baseline.py", "bench.py", "bench_scale.py",
+                        "bench_stepped.py", "cli.py", "perf_report.py", "provenance.py",
                         "store.py", "sweep.py", "configs/__init__.py", "sql/__init__.py"})
 
 

@@ -232,12 +232,13 @@ class Foraging:
               before: float = math.inf) -> tuple[float, float, float] | None:
         """Where and when straight segment ``run`` enters ``source`` in (after, before):
         (t, x, y), or None."""
-        cx, cy = self.arena.centres[source]
-        te = motion.segment_entry(run, cx, cy, self.arena.radii[source], after=after)
+        cx, cy = self.arena.centres[source].tolist()
+        row = run.tolist()  # plain floats: the same arithmetic, without numpy scalars
+        te = motion.segment_entry(row, cx, cy, float(self.arena.radii[source]), after=after)
         if not te < before:
             return None
-        s = te - run[T0]
-        return te, float(run[X0] + run[VX] * s), float(run[Y0] + run[VY] * s)
+        s = te - row[T0]
+        return te, row[X0] + row[VX] * s, row[Y0] + row[VY] * s
 
     def _discovery(self, r: int, run: np.ndarray, decision: DecisionPoint) -> DecisionPoint:
         """Robot ``r``'s first discovery on straight segment ``run`` before ``decision``."""

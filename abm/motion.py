@@ -65,10 +65,11 @@ class Arena:
         """The arena at the start of a run; sources added later by ``source_events`` have
         their slots from the start, absent until they appear."""
         sources = source_list(cfg)
+        world = cfg.world  # option arena_scale (docs/model.md §1.1)
         added = [e for e in getattr(cfg, "source_events", None) or () if e["action"] == "add"]
         centres = [(0.0, 0.0), *[(x, y) for x, y, _ in sources],
                    *[(e["x"], e["y"]) for e in added]]
-        radii = [cfg.area_radius, *[r for *_, r in sources], *[e["radius"] for e in added]]
+        radii = [world.area_radius, *[r for *_, r in sources], *[e["radius"] for e in added]]
         present = [True] * (1 + len(sources)) + [False] * len(added)
         return cls(centres, radii, present)
 
@@ -131,11 +132,13 @@ class Arena:
 
 def source_list(cfg) -> list[tuple[float, float, float]]:
     """The sources at the start of a run, (x, y, radius) each: the option ``sources``, or
-    the paper's two, A at (-d, 0) and B at (+d, 0), of radius ``area_radius``."""
+    the paper's two, A at (-d, 0) and B at (+d, 0), of radius ``area_radius`` (both scaled
+    by option ``arena_scale``)."""
     sources = getattr(cfg, "sources", None)
     if sources:
         return [tuple(float(v) for v in s) for s in sources]
-    d, r = cfg.source_distance, cfg.area_radius
+    world = cfg.world  # the paper's two, scaled with the swarm under arena_scale: density
+    d, r = world.source_distance, world.area_radius
     return [(-d, 0.0, r), (d, 0.0, r)]
 
 
@@ -292,7 +295,7 @@ def go_to(t: float, x: float, y: float, h: float, tx: float, ty: float,
 # ---------------------------------------------------------------------------------------
 # area crossings
 # ---------------------------------------------------------------------------------------
-def segment_entry(row: np.ndarray, cx: float, cy: float, radius: float,
+def segment_entry(row: np.ndarray | list[float], cx: float, cy: float, radius: float,
                   after: float = -math.inf) -> float:
     """Instant a straight segment enters the disc ``(cx, cy, radius)`` (inf: never)."""
     vx, vy = row[VX], row[VY]
@@ -314,7 +317,21 @@ def segment_entry(row: np.ndarray, cx: float, cy: float, radius: float,
 
 def first_entry(seg: np.ndarray, arena: Arena, areas: tuple[int, ...], after: float,
                 before: float = math.inf) -> tuple[float, int, float, float] | None:
-    """First entry into one of ``areas`` in (after, before]: (t, area, x, y)."""
+    """First entry into one of ``areas`` in (after, before]: (t, area, x, y), on a contiguous
+    segment array (each row starts where the previous one ends, as plans do)."""
+    # a path whose segments' starts and ends keep out of an area's bounding square (with a
+    # margin) never enters it: a cheap exact test that most walks pass
+    xs, ys = seg[:, X0], seg[:, Y0]
+    x_lo, x_hi, y_lo, y_hi = xs.min(), xs.max(), ys.min(), ys.max()
+    last = seg[-1]
+    dt = last[T1] - last[T0]
+    xe, ye = last[X0] + last[VX] * dt, last[Y0] + last[VY] * dt
+    x_lo, x_hi, y_lo, y_hi = min(x_lo, xe), max(x_hi, xe), min(y_lo, ye), max(y_hi, ye)
+    reach = arena.radius + 1e-6
+    centres = arena.centres
+    if all(x_hi < centres[a, 0] - reach or x_lo > centres[a, 0] + reach
+           or y_hi < centres[a, 1] - reach or y_lo > centres[a, 1] + reach for a in areas):
+        return None
     rows = seg[(seg[:, KIND] == STRAIGHT) & (seg[:, T1] > after) & (seg[:, T0] < before)]
     if len(rows) == 0 or not areas:
         return None

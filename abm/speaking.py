@@ -16,14 +16,89 @@ Reads: the context, the swarm's positions and states. Emits: played games (its l
 from __future__ import annotations
 
 import math
+from array import array
 
 import numpy as np
+import pyarrow as pa
 import simpy
 
 from abm.context import RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame
 from abm.streams import Uniforms
-from abm.swarm import STATE_NAMES, UNCOMMITTED
+from abm.swarm import BRUTE_FORCE_N, STATE_NAMES, UNCOMMITTED
+
+
+class GamesLog:
+    """The played games in columns of machine numbers (about 60 bytes a game instead of a
+    Python tuple's 350: 10000 robots play millions of games). Rows are appended as tuples
+    and moved into the columns a block at a time. Reads as a sequence of the rows ``(t,
+    speaker, hearer, word, outcome, speaker_state, hearer_state, speaker_in_nest,
+    hearer_in_nest, speaker_x, speaker_y, hearer_x, hearer_y)``."""
+
+    TYPES = "diiqbbbbbdddd"
+    BLOCK = 4096
+
+    def __init__(self) -> None:
+        self.columns = [array(code) for code in self.TYPES]
+        self.outcomes: list[str] = []           # outcome names, by code
+        self._outcome_code: dict[str, int] = {}
+        self._pending: list[tuple] = []
+
+    def append(self, row: tuple) -> None:
+        self._pending.append(row)
+        if len(self._pending) >= self.BLOCK:
+            self._flush()
+
+    def _flush(self) -> None:
+        rows, self._pending = self._pending, []
+        if not rows:
+            return
+        codes = self._outcome_code
+        for outcome in {row[4] for row in rows} - codes.keys():
+            codes[outcome] = len(self.outcomes)
+            self.outcomes.append(outcome)
+        cols = list(zip(*rows, strict=True))
+        cols[4] = [codes[o] for o in cols[4]]
+        for column, values in zip(self.columns, cols, strict=True):
+            column.extend(values)
+
+    def __len__(self) -> int:
+        return len(self.columns[0]) + len(self._pending)
+
+    def __getitem__(self, i: int) -> tuple:
+        n = len(self)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError("games log index out of range")
+        stored = len(self.columns[0])
+        if i >= stored:
+            return self._pending[i - stored]
+        row = [column[i] for column in self.columns]
+        row[4] = self.outcomes[row[4]]
+        for k in (7, 8):
+            row[k] = bool(row[k])
+        return tuple(row)
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self)))
+
+    def __eq__(self, other: object) -> bool:
+        return list(self) == list(other) if isinstance(other, list | GamesLog) else NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def array(self, k: int) -> np.ndarray:
+        """Column ``k`` as a numpy array (a copy: the log may grow on)."""
+        self._flush()
+        column = self.columns[k]
+        if not len(column):
+            return np.empty(0, dtype=column.typecode)
+        return np.frombuffer(column, dtype=column.typecode).copy()
+
+    def outcome_names(self) -> list[str]:
+        self._flush()
+        return self.outcomes
 
 
 class Speaking:
@@ -46,11 +121,12 @@ class Speaking:
         self.failures = cfg.failure_fraction > 0 or cfg.failure_rate > 0
         self.p = cfg.p_s
         self.n = cfg.n_robots
+        self.d_comm = cfg.d_comm
         self.d2 = cfg.d_comm**2
-        self.r2 = cfg.area_radius**2
+        self.r2 = ctx.arena.radius**2
         self.u = Uniforms(ctx.streams.speaking)
         self.rng = ctx.streams.speaking
-        self.log: list[tuple] = []
+        self.log = GamesLog()
         self.n_steps = 0
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
         self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
@@ -108,39 +184,65 @@ class Speaking:
         if game.converged:
             self.control.on_converged(t)
 
+    def _lose(self, reach: np.ndarray) -> None:
+        """Option message_loss: drop each reception (a True of ``reach``) independently,
+        one draw per reception in (speaker, robot) order, whatever the candidates."""
+        hits = np.flatnonzero(reach)
+        lost = hits[self.loss_rng.random(len(hits)) < self.loss]
+        reach.flat[lost] = False
+
     def deliver(self, t: float, said: list[tuple[int, object]]) -> None:
-        x, y = self.swarm.positions(t)
+        """Each robot within ``d_comm`` of a speaker hears one message. Only the speakers'
+        neighbourhoods are evaluated (the swarm's spatial index gives the candidates, in
+        robot order; the exact range test decides), so a step costs what those
+        neighbourhoods hold, whatever N."""
+        swarm = self.swarm
+        who = np.array([s for s, _ in said], dtype=np.int64)
+        if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
+            ids = swarm.all_robots
+            x, y = swarm.positions(t)
+            loc = who
+        else:
+            if len(said) == 1:
+                sx, sy = swarm.position(said[0][0], t)
+                wx, wy = np.array([sx]), np.array([sy])
+            else:
+                wx, wy = swarm.positions(t, who)
+            ids = swarm.near(t, wx, wy, self.d_comm)  # sorted, the speakers among them
+            x, y = swarm.positions(t, ids)
+            loc = np.searchsorted(ids, who)  # each speaker's place in ids
         if len(said) == 1:  # the common case: every robot in range hears the one speaker
-            s = said[0][0]
+            s = loc[0]
             reach = (x - x[s]) ** 2 + (y - y[s]) ** 2 < self.d2
             reach[s] = False
             if not self.uncommitted_hear:
-                reach &= self.swarm.state != UNCOMMITTED
+                reach &= swarm.state[ids] != UNCOMMITTED
             if self.failures:
-                reach &= self.swarm.working
+                reach &= swarm.working[ids]
             if self.loss > 0.0:  # option message_loss: each reception lost independently
-                reach &= self.loss_rng.random(len(reach)) >= self.loss
+                self._lose(reach)
             hearers = reach.nonzero()[0].tolist()
             choice = None
         else:
-            who = np.array([s for s, _ in said])
-            reach2 = (x[who, None] - x) ** 2 + (y[who, None] - y) ** 2 < self.d2
-            reach2[np.arange(len(who)), who] = False
+            reach2 = (x[loc, None] - x) ** 2 + (y[loc, None] - y) ** 2 < self.d2
+            reach2[np.arange(len(who)), loc] = False
             if not self.hear_while_speaking:
-                reach2[:, who] = False
+                reach2[:, loc] = False
             if not self.uncommitted_hear:
-                reach2[:, self.swarm.state == UNCOMMITTED] = False
+                reach2[:, swarm.state[ids] == UNCOMMITTED] = False
             if self.failures:
-                reach2[:, ~self.swarm.working] = False
+                reach2[:, ~swarm.working[ids]] = False
             if self.loss > 0.0:
-                reach2 &= self.loss_rng.random(reach2.shape) >= self.loss
+                self._lose(reach2)
             hearers = np.flatnonzero(reach2.any(axis=0)).tolist()
             choice = reach2
         if not hearers:
             return
         xs, ys = x.tolist(), y.tolist()
+        robot = ids.tolist()
+        where = loc.tolist()
         r2 = self.r2
-        state = self.swarm.state.tolist()
+        state = swarm.state[ids].tolist()
         game = self.game
         log = self.log
         for h in hearers:
@@ -151,26 +253,33 @@ class Speaking:
                 k = int(options[0]) if len(options) == 1 else int(
                     options[self.u.index(len(options))])
             s, message = said[k]
-            word, outcome = game.hear(h, message, s, t)
-            sx, sy, hx, hy = xs[s], ys[s], xs[h], ys[h]
-            log.append((t, s, h, word, outcome, state[s], state[h], sx * sx + sy * sy < r2,
+            hr = robot[h]
+            word, outcome = game.hear(hr, message, s, t)
+            i = where[k]
+            sx, sy, hx, hy = xs[i], ys[i], xs[h], ys[h]
+            log.append((t, s, hr, word, outcome, state[i], state[h], sx * sx + sy * sy < r2,
                         hx * hx + hy * hy < r2, sx, sy, hx, hy))
 
     def table(self) -> dict:
-        cols = list(zip(*self.log, strict=True)) if self.log else [()] * 13
-        names = np.array(STATE_NAMES)
+        log = self.log
+        names = pa.array(list(STATE_NAMES))
+
+        def states(k: int) -> pa.DictionaryArray:
+            return pa.DictionaryArray.from_arrays(log.array(k).astype(np.int32), names)
+
         return {
-            "t": np.asarray(cols[0], dtype=float),
-            "speaker": np.asarray(cols[1], dtype=np.int32),
-            "hearer": np.asarray(cols[2], dtype=np.int32),
-            "word": np.asarray(cols[3], dtype=np.int64),
-            "outcome": list(cols[4]),
-            "speaker_state": names[np.asarray(cols[5], dtype=np.int64)],
-            "hearer_state": names[np.asarray(cols[6], dtype=np.int64)],
-            "speaker_in_nest": np.asarray(cols[7], dtype=bool),
-            "hearer_in_nest": np.asarray(cols[8], dtype=bool),
-            "speaker_x": np.asarray(cols[9], dtype=float),
-            "speaker_y": np.asarray(cols[10], dtype=float),
-            "hearer_x": np.asarray(cols[11], dtype=float),
-            "hearer_y": np.asarray(cols[12], dtype=float),
+            "t": log.array(0),
+            "speaker": log.array(1).astype(np.int32),
+            "hearer": log.array(2).astype(np.int32),
+            "word": log.array(3).astype(np.int64),
+            "outcome": pa.DictionaryArray.from_arrays(log.array(4).astype(np.int32),
+                                                      pa.array(log.outcome_names(), pa.string())),
+            "speaker_state": states(5),
+            "hearer_state": states(6),
+            "speaker_in_nest": log.array(7).astype(bool),
+            "hearer_in_nest": log.array(8).astype(bool),
+            "speaker_x": log.array(9),
+            "speaker_y": log.array(10),
+            "hearer_x": log.array(11),
+            "hearer_y": log.array(12),
         }

@@ -16,6 +16,7 @@ from pathlib import Path
 from abm.config import Experiment, load_experiment, packaged_config, packaged_experiments
 from abm.store import Store
 from abm.sweep import SweepReport, sweep
+from analysis.breakdown import time_breakdown
 from analysis.figures import FIGURES, draw
 from analysis.report import write_report, write_results
 
@@ -81,5 +82,9 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
         path = write_report(store, out, figures, header)
         if results is not None:
             print(f"measured results -> {write_results(store, Path(results))}")
+        breakdown = time_breakdown(store)
+    with path.open("a") as f:  # where the time goes, per experiment
+        f.write("\n\n## Where the time goes\n\n" + breakdown + "\n")
+    print(breakdown)
     print(f"{len(drawn)} figure files in {figures}")
     return report, path

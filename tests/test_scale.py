@@ -1,0 +1,113 @@
+"""The scaled arena's study: a Dask sweep writes the pool's tables, and the generated
+results page (analysis/scale.py) says what the database holds."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from abm.config import build_experiment
+from abm.store import Store
+from abm.sweep import sweep
+from analysis import scale
+
+TABLES = ("runs", "games", "words", "word_events", "snapshots", "commitment_events",
+          "messages")
+VOLATILE = {"wall_s", "started_at", "host"}
+
+
+def small_study():
+    """200 robots: above BRUTE_FORCE_N, so the workers query the spatial index."""
+    data = {"experiment": "scale_naming_n200", "n_robots": 200, "arena_scale": "density",
+            "p_s": 0.01, "t_max": 700.0, "grid": {"game": ["classic", "spatial"]}}
+    return build_experiment(data, "scale_naming_n200", seeds=1)
+
+
+def dump(db) -> dict[str, pd.DataFrame]:
+    with Store(db, read_only=True) as store:
+        out = {}
+        for table in TABLES:
+            df = store.query(f"SELECT * FROM {table}")
+            df = df.drop(columns=[c for c in VOLATILE if c in df.columns])
+            out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
+        return out
+
+
+@pytest.fixture(scope="module")
+def pool_db(tmp_path_factory):
+    db = tmp_path_factory.mktemp("pool") / "s.duckdb"
+    report = sweep(small_study().run_specs(), db, workers=2, progress=False)
+    assert report.done == 2 and report.failed == 0
+    return db
+
+
+def test_a_dask_sweep_writes_the_same_tables_as_the_pool(pool_db, tmp_path):
+    pytest.importorskip("dask.distributed")
+    db = tmp_path / "d.duckdb"
+    report = sweep(small_study().run_specs(), db, workers=2, dask="local", progress=False)
+    assert report.done == 2 and report.failed == 0
+    pool, dask = dump(pool_db), dump(db)
+    assert len(pool["games"]) > 0
+    for table in TABLES:
+        pd.testing.assert_frame_equal(pool[table], dask[table], check_dtype=False)
+
+
+def test_the_scale_page_counts_what_the_database_holds(pool_db, tmp_path):
+    runs = scale.load_runs(pool_db)
+    summary = scale.summarise(runs)
+    with Store(pool_db, read_only=True) as store:
+        truth = store.query("SELECT game, count(*) AS runs, sum(converged::INT) AS conv, "
+                            "median(t_conv - t_warmup) FILTER (WHERE converged) AS med "
+                            "FROM runs GROUP BY game ORDER BY game")
+        games = store.query("SELECT count(*) AS n FROM games").n[0]
+    assert summary.game.tolist() == truth.game.tolist()
+    assert summary.runs.tolist() == truth.runs.tolist()
+    assert summary.converged.tolist() == truth.conv.tolist()
+    assert (summary.censored == summary.runs - summary.converged).all()
+    for got, want in zip(summary.t_conv_median, truth.med, strict=True):
+        assert got == pytest.approx(want) if pd.notna(want) else pd.isna(got)
+    assert runs.games.sum() == games
+    classed = summary.classed.to_numpy()
+    shares = summary[["oo", "ox", "xo", "xx"]].sum(axis=1).to_numpy()
+    assert ((classed == 0) | (abs(shares - 1.0) < 1e-9)).all()  # weights sum to one
+    page = scale.render(summary, pool_db, "fig.png")
+    for r in summary.itertuples():
+        assert f"| {r.game} | {r.n} | {r.runs} | {r.converged} | {r.censored} |" in page
+    scale.figure(summary, tmp_path / "fig.png")
+    assert (tmp_path / "fig.png").stat().st_size > 1000
+
+
+def test_summaries_count_censored_runs_and_weigh_the_classes():
+    nan = float("nan")
+    runs = pd.DataFrame({
+        "game": ["spatial"] * 4, "n_robots": [50] * 4, "seed": range(4),
+        "converged": [True, True, True, False], "t_conv": [1200.0, 1400.0, 3200.0, nan],
+        "t_warmup": [200.0] * 4, "t_end": [1200.0, 1400.0, 3200.0, 12000.0],
+        "w_oo": [1.0, 0.5, nan, nan], "w_ox": [0.0, 0.5, nan, nan],
+        "w_xo": [0.0, 0.0, nan, nan], "w_xx": [0.0, 0.0, nan, nan],
+        "wall_s": [1.0] * 4, "games": [100, 120, 300, 999]})
+    row = scale.summarise(runs).iloc[0]
+    assert (row.runs, row.converged, row.censored, row.classed) == (4, 3, 1, 2)
+    assert row.t_conv_median == 1200.0  # of 1000, 1200, 3000 s after warm-up
+    assert row.t_conv_median_censored == 2100.0  # 1000, 1200, 3000, > 12000
+    assert row.games_median == 120
+    assert (row.oo, row.ox, row.xo, row.xx) == (0.75, 0.25, 0.0, 0.0)
+    page = scale.render(scale.summarise(runs), "x.duckdb", "f.png")
+    assert "spatial N = 50: 1 of 4" in page  # censored runs are reported
+
+
+def test_the_time_breakdown_sums_the_runs_wall_clock_per_experiment(pool_db):
+    from analysis.breakdown import time_breakdown
+
+    with Store(pool_db, read_only=True) as store:
+        table = time_breakdown(store)
+        truth = store.query("SELECT experiment, count(*) AS n, sum(wall_s) AS w, "
+                            "sum(n_events) AS e FROM runs GROUP BY experiment")
+    lines = table.splitlines()
+    assert lines[0].startswith("| experiment | runs | simulation wall (s) |")
+    for r in truth.itertuples():
+        row = next(line for line in lines if line.startswith(f"| {r.experiment} |"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert int(cells[1]) == r.n and float(cells[2]) == pytest.approx(r.w, abs=0.05)
+        assert cells[3] == "100.0%" and int(cells[7]) == r.e
+    assert lines[-1].startswith(f"| total | {int(truth.n.sum())} |")
