@@ -39,7 +39,9 @@ class UsageError(Exception):
 
 def _experiments(args) -> list:
     overrides = [parse_override(s) for s in args.set or []]
-    return [load_experiment(path, overrides, seeds=args.seeds) for path in args.config]
+    profile = getattr(args, "profile", None)
+    return [load_experiment(path, overrides, seeds=args.seeds, profile=profile)
+            for path in args.config]
 
 
 def _check_workers(workers: int) -> None:
@@ -371,16 +373,67 @@ def cmd_paper(args) -> int:
 
     _check_workers(args.workers)
     _dask_args(args)
-    out = Path(args.out) if args.out else RESULTS / ("paper-quick" if args.quick else "paper")
+    from abm.config import PROFILE_DEFAULT, load_profile
+
+    load_profile(args.profile)  # an unknown name: one line, exit 2
+    profile = None if args.profile in (None, PROFILE_DEFAULT) else args.profile
+    folder = "paper" + (f"-{profile}" if profile else "") + ("-quick" if args.quick else "")
+    out = Path(args.out) if args.out else RESULTS / folder
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out: {out} is a file, expected a folder")
     report, path = run_paper(out, quick=args.quick, workers=args.workers, dask=args.dask,
-                             progress=not args.quiet, dask_timeout=args.dask_timeout)
+                             progress=not args.quiet, dask_timeout=args.dask_timeout,
+                             profile=profile)
     if report.interrupted:
         print("interrupted: rerun the same command to resume", file=sys.stderr)
         return 130
     print(f"paper: {report.done} runs simulated, {report.skipped} already done, "
           f"{report.failed} failed -> {path}")
+    return 0
+
+
+def cmd_explore(args) -> int:
+    from analysis.explore import load_study, study_plan
+
+    _check_workers(args.workers)
+    _dask_args(args)
+    studies = [load_study(path) for path in args.spec]
+    names = [s.name for s in studies]
+    if len(set(names)) < len(names):
+        raise ConfigError(f"study names must differ, got {names}")
+    db = Path(args.db) if args.db else RESULTS / "explore" / f"{'+'.join(names)}.duckdb"
+    if db.is_dir():
+        raise UsageError(f"--db: expected a database file, got the folder {str(db)!r}")
+    out = Path(args.out) if args.out else db.parent / db.stem
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} is a file, expected a folder")
+    if args.dry_run:
+        from abm.sweep import plan
+
+        for study in studies:
+            pts, _, specs = study_plan(study)
+            look = plan(specs, db)
+            print(f"{study.name}: {study.design} design, {len(pts)} points x "
+                  f"{len(study.bases)} bases: {len(look.specs)} distinct runs, "
+                  f"{len(look.todo)} to simulate -> {db}")
+        return 0
+    from analysis.explore import run_study
+
+    total_done = 0
+    for study in studies:
+        report = run_study(study, db, workers=args.workers, dask=args.dask,
+                           progress=not args.quiet, dask_timeout=args.dask_timeout)
+        total_done += report.done
+        print(f"explore {study.name}: {report.done} runs simulated, {report.skipped} already "
+              f"in the database, {report.failed} failed, in {report.wall_s:.1f} s -> {db}")
+        if report.interrupted:
+            print("interrupted: rerun the same command to resume", file=sys.stderr)
+            return 130
+    if not args.no_analysis:
+        from analysis.explore import analyse_studies
+
+        for path in analyse_studies(db, names, out, progress=not args.quiet):
+            print(path)
     return 0
 
 
@@ -469,6 +522,12 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--set", action="append", metavar="KEY=VALUE",
                        help="override a key (a list value sweeps it); repeatable")
         q.add_argument("--seeds", help="seeds: N, A:B or a JSON list (overrides the file)")
+        profile_arg(q)
+
+    def profile_arg(q):
+        q.add_argument("--profile", metavar="NAME",
+                       help="a profile of configs/profiles/ applied over the defaults, before "
+                       "the experiment file's keys (default: the literal defaults)")
 
     def dask_args(q):
         q.add_argument("--dask", metavar="local|tcp://HOST:PORT|tls://HOST:PORT",
@@ -528,10 +587,27 @@ def build_parser() -> argparse.ArgumentParser:
     q = sub.add_parser("paper", help="every experiment of the paper, every figure, REPORT.md")
     q.add_argument("--quick", action="store_true", help="10 seeds per condition")
     q.add_argument("--workers", type=int, default=2)
-    q.add_argument("--out", help="output folder (default results/paper or results/paper-quick)")
+    q.add_argument("--out", help="output folder (default results/paper or results/paper-quick; "
+                   "with --profile NAME: results/paper-NAME)")
+    profile_arg(q)
     dask_args(q)
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     q.set_defaults(fn=cmd_paper)
+
+    q = sub.add_parser("explore", help="a sensitivity study over config keys (a spec of "
+                       "configs/explore/): runs, observables, claims per point, sensitivity")
+    q.add_argument("spec", nargs="+", help="study spec YAML file(s) (e.g. "
+                   "configs/explore/naming.yaml)")
+    q.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    q.add_argument("--db", help="database file (default results/explore/STUDY.duckdb)")
+    q.add_argument("--out", help="folder of the tables, figures and summary (default: beside "
+                   "the database, named after it)")
+    q.add_argument("--no-analysis", action="store_true",
+                   help="only simulate (the analysis can follow with the same command)")
+    q.add_argument("--dry-run", action="store_true", help="print the plan, write nothing")
+    q.add_argument("--quiet", action="store_true", help="no progress bar")
+    dask_args(q)
+    q.set_defaults(fn=cmd_explore)
 
     q = sub.add_parser("render", help="animate one recorded run (GIF, or MP4 with ffmpeg)")
     q.add_argument("db")

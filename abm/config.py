@@ -732,6 +732,41 @@ def build_experiment(
     )
 
 
+NOT_EXPERIMENTS = ("profiles", "explore")
+PROFILE_DEFAULT = "default"
+
+
+def profile_names() -> list[str]:
+    """The packaged profiles (``configs/profiles/NAME.yaml``), and ``default`` (the literal
+    defaults, nothing applied)."""
+    folder = config_files() / "profiles"
+    names = [e.name[:-5] for e in folder.iterdir() if e.name.endswith(".yaml")] \
+        if folder.is_dir() else []
+    return sorted({PROFILE_DEFAULT, *names})
+
+
+def load_profile(name: str | None) -> dict[str, Any]:
+    """A profile's keys, validated: a mapping of config keys applied over the defaults and
+    before an experiment file's keys (docs/model.md, "Profiles"). None or ``default``: the
+    literal defaults (an empty mapping)."""
+    if name is None or name == PROFILE_DEFAULT:
+        return {}
+    if not isinstance(name, str) or not NAME_RE.fullmatch(name) or name not in profile_names():
+        raise ConfigError(f"--profile {name}: no such profile (known: "
+                          f"{', '.join(profile_names())})")
+    source = config_files() / "profiles" / f"{name}.yaml"
+    data = _read_yaml(source)
+    try:
+        return {key: check_value(key, value) for key, value in data.items()}
+    except ConfigError as exc:
+        raise ConfigError(f"profiles/{name}.yaml: {exc}") from None
+
+
+def profile_defaults(name: str | None) -> dict[str, Any]:
+    """The defaults with a profile applied (``build_experiment``'s ``defaults``)."""
+    return {**load_defaults(), **load_profile(name)}
+
+
 def packaged_experiments() -> dict[str, list[str]]:
     """Experiment name -> the packaged files of that name (paths relative to configs/)."""
     found: dict[str, list[str]] = {}
@@ -739,6 +774,8 @@ def packaged_experiments() -> dict[str, list[str]]:
     def walk(folder: Traversable, prefix: str) -> None:
         for entry in sorted(folder.iterdir(), key=lambda e: e.name):
             if entry.is_dir() and not entry.name.startswith((".", "__")):
+                if not prefix and entry.name in NOT_EXPERIMENTS:
+                    continue  # profiles and study specs are no experiments
                 walk(entry, f"{prefix}{entry.name}/")
             elif entry.name.endswith(".yaml") and f"{prefix}{entry.name}" != "defaults.yaml":
                 found.setdefault(entry.name[:-5], []).append(f"{prefix}{entry.name}")
@@ -789,9 +826,12 @@ def load_experiment(
     path: str | Path,
     overrides: Iterable[tuple[str, Any]] = (),
     seeds: Any = None,
+    profile: str | None = None,
 ) -> Experiment:
     """Read an experiment YAML file (a path, or the name of a packaged experiment); every
-    error is a ConfigError naming its key."""
+    error is a ConfigError naming its key. Keys apply in the order defaults < ``profile``
+    < the file < ``overrides`` (``--set``)."""
+    defaults = profile_defaults(profile) if profile is not None else None
     source = resolve_config(path)
     data = _read_yaml(source)
     if not data:
@@ -799,6 +839,6 @@ def load_experiment(
                           "(an empty file would silently run the whole default experiment)")
     stem = source.name[:-5] if source.name.endswith(".yaml") else Path(source.name).stem
     try:
-        return build_experiment(data, stem, overrides, seeds)
+        return build_experiment(data, stem, overrides, seeds, defaults)
     except ConfigError as exc:
         raise ConfigError(f"{source}: {exc}") from None

@@ -29,13 +29,14 @@ PAPER_CONFIGS = (  # packaged configs (configs/ in the repository)
 QUICK_SEEDS = 10
 
 
-def paper_experiments(quick: bool = False) -> list[Experiment]:
-    """The experiments of docs/model.md §10 (with at most 10 seeds each when ``quick``)."""
+def paper_experiments(quick: bool = False, profile: str | None = None) -> list[Experiment]:
+    """The experiments of docs/model.md §10 (with at most 10 seeds each when ``quick``),
+    with a profile of configs/profiles/ applied over the defaults."""
     experiments = []
     packaged = sorted(p for paths in packaged_experiments().values() for p in paths)
     for pattern in PAPER_CONFIGS:
         for relative in (p for p in packaged if fnmatch.fnmatchcase(p, pattern)):
-            exp = load_experiment(packaged_config(relative))
+            exp = load_experiment(packaged_config(relative), profile=profile)
             if quick and len(exp.seeds) > QUICK_SEEDS:
                 exp = Experiment(exp.name, exp.base, exp.grid, exp.seeds[:QUICK_SEEDS],
                                  exp.description)
@@ -43,12 +44,31 @@ def paper_experiments(quick: bool = False) -> list[Experiment]:
     return experiments
 
 
+def other_profiles(out: Path, profile: str | None, quick: bool) -> dict[str, Path]:
+    """The databases of the paper under the other profiles, beside ``out`` (results/paper,
+    results/paper-NAME; -quick with ``quick``), that exist: profile name -> database."""
+    from abm.config import PROFILE_DEFAULT, profile_names
+
+    found = {}
+    for name in profile_names():
+        if name == (profile or PROFILE_DEFAULT):
+            continue
+        folder = "paper" + ("" if name == PROFILE_DEFAULT else f"-{name}") + (
+            "-quick" if quick else "")
+        db = out.parent / folder / "paper.duckdb"
+        if db.exists():
+            found[name] = db
+    return found
+
+
 def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None = None,
-              progress: bool = True, dask_timeout: float = 10.0) -> tuple[SweepReport, Path]:
-    """Run the paper's experiments into ``out/paper.duckdb``, draw every figure into
-    ``out/figures`` and write ``out/REPORT.md``."""
+              progress: bool = True, dask_timeout: float = 10.0,
+              profile: str | None = None) -> tuple[SweepReport, Path]:
+    """Run the paper's experiments (with ``profile`` applied) into ``out/paper.duckdb``,
+    draw every figure into ``out/figures`` and write ``out/REPORT.md`` (with the other
+    profile's claims beside when its database exists)."""
     out.mkdir(parents=True, exist_ok=True)
-    experiments = paper_experiments(quick)
+    experiments = paper_experiments(quick, profile)
     specs = [spec for exp in experiments for spec in exp.run_specs()]
     db = out / "paper.duckdb"
     started = time.perf_counter()
@@ -74,8 +94,11 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
             f"{report.failed} failed); sweep, figures and report in {wall / 60:.1f} min "
             f"({report.wall_s / 60:.1f} min of sweep) on {workers} workers, "
             f"{platform.platform()}, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC. "
-            f"Database: `{db.name}`; rerunning resumes and skips finished runs."
+            f"Database: `{db.name}`; rerunning resumes and skips finished runs. "
+            f"Profile: `{profile or 'default'}` (configs/profiles/; `default` is the literal "
+            "model)."
         )
-        path = write_report(store, out, figures, header)
+        path = write_report(store, out, figures, header,
+                            others=other_profiles(out, profile, quick))
     print(f"{len(drawn)} figure files in {figures}")
     return report, path
