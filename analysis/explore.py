@@ -48,6 +48,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -780,3 +781,258 @@ def top_keys(sens: pd.DataFrame, measure: str, k: int = 2) -> pd.DataFrame:
     """Per quantity, the ``k`` factors with the largest ``measure``."""
     s = sens[sens.measure == measure].sort_values("value", ascending=False)
     return s.groupby("quantity").head(k)
+
+
+# ---------------------------------------------------------------------------------------
+# the analysis of a study: tables, figures, summary
+# ---------------------------------------------------------------------------------------
+KEY_QUANTITIES = (  # the figures' panels, in this order, when the study measured them
+    "complete_OX+XO|spatial|strong", "complete_OX+XO|spatial|weak",
+    "class_OO|spatial|strong", "class_XX|spatial|weak", "complete_OX+XO|classic|weak",
+    "decided_at_conv|spatial|strong", "decided_at_conv|classic|strong",
+    "t_conv_median|spatial|strong", "split_12000|none|weak", "t_decision_median|none|strong",
+    "t_decision_ratio_weak/strong|none|weak/strong", "origin_Cr-Un|spatial|weak",
+    "word_converged|category|r0=0.2", "word_converged|category|r0=0.4",
+    "slope_position_error_vs_r0|category", "slope_relative_radius_vs_r0|category",
+    "t_word_conv_median|category|r0=0.3", "position_error|category|r0=0.2")
+
+
+def plan_run_ids(store, study: Study) -> dict[str, list[str]]:
+    """Point label -> the finished runs of its current plan (runs of the same experiment
+    names made with other configurations are left out)."""
+    pts, runs_map, specs = study_plan(study)
+    by_exp: dict[str, list[str]] = {}
+    for spec in specs:
+        by_exp.setdefault(spec.experiment, []).append(spec.run_id)
+    finished = set(store.query("SELECT run_id FROM runs WHERE status = 'ok' AND experiment IN "
+                               "(SELECT DISTINCT experiment FROM explore_point_runs WHERE "
+                               "study = ?)", [study.name]).run_id)
+    out: dict[str, list[str]] = {}
+    for row in runs_map.itertuples(index=False):
+        out.setdefault(row.point, []).extend(r for r in by_exp[row.experiment] if r in finished)
+    return out
+
+
+def analyse(store, study: Study, progress: bool = False
+            ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """(points, observables, claims, sensitivity) of a study, from its database."""
+    from tqdm import tqdm
+
+    pts = stored_points(store, study.name)
+    ids = plan_run_ids(store, study)
+    data = study_data(store, study.name)
+    obs, claims = [], []
+    cache: dict[tuple, pd.DataFrame] = {}
+    for p in tqdm(list(pts.itertuples(index=False)), desc=f"analyse {study.name}",
+                  disable=not progress, file=None):
+        run_ids = ids.get(p.point, [])
+        reading = json.loads(p.factors_json).get("second_letter_at", "t2")
+        obs.append(point_observables(data, run_ids, study.name, p.point, reading))
+        key = (tuple(sorted(run_ids)), reading)
+        if key not in cache:
+            cache[key] = point_claims(store, run_ids, reading)
+        c = cache[key].copy()
+        c.insert(0, "point", p.point)
+        c.insert(0, "study", study.name)
+        c["runs"] = len(run_ids)
+        claims.append(c)
+    table = pd.concat(obs, ignore_index=True) if obs else pd.DataFrame(columns=OBS_COLUMNS)
+    claims_table = pd.concat(claims, ignore_index=True) if claims else pd.DataFrame()
+    sens = sensitivity(study, pts, table)
+    return pts, table, claims_table, sens
+
+
+def write_tables(db: str | Path, study: str, tables: Mapping[str, pd.DataFrame]) -> None:
+    """Replace this study's rows of each ``explore_*`` table."""
+    from abm.store import Store
+
+    with Store(db) as store:
+        con = store.con
+        for name, frame in tables.items():
+            if frame is None or frame.empty:
+                continue
+            con.register("frame", frame)
+            have = con.execute("SELECT count(*) FROM duckdb_tables() WHERE table_name = ? AND "
+                               "database_name = current_database()", [name]).fetchone()[0]
+            if have:
+                con.execute(f"DELETE FROM {name} WHERE study = ?", [study])
+                con.execute(f"INSERT INTO {name} BY NAME SELECT * FROM frame")
+            else:
+                con.execute(f"CREATE TABLE {name} AS SELECT * FROM frame")
+            con.unregister("frame")
+
+
+def draw_observables(study: Study, pts: pd.DataFrame, table: pd.DataFrame, out: Path,
+                     name: str | None = None) -> Path:
+    """Each key observable per point with its 95 % interval (the extra points marked)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = table.assign(quantity=quantity(table))
+    present = [q for q in KEY_QUANTITIES if q in set(t.quantity)]
+    if not present:
+        present = sorted(set(t.quantity))[:12]
+    cols = 3
+    rows = max(1, math.ceil(len(present) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False)
+    extra = set(pts.point[pts.extra.astype(bool)])
+    order = list(pts.sort_values("idx").point)
+    for ax, q in zip(axes.ravel(), present, strict=False):
+        sel = t[t.quantity == q].set_index("point").reindex(order)
+        x = np.arange(len(order))
+        est, lo, hi = (sel[c].to_numpy(dtype=float) for c in ("estimate", "lo", "hi"))
+        hi_plot = np.where(np.isinf(hi), np.nan, hi)
+        colours = ["#d95f02" if p in extra else "#1b6ca8" for p in order]
+        for xi, e, a, b, c in zip(x, est, lo, hi_plot, colours, strict=True):
+            if np.isfinite(e):
+                ax.errorbar(xi, e, yerr=[[max(e - a, 0) if np.isfinite(a) else 0],
+                                         [max(b - e, 0) if np.isfinite(b) else 0]],
+                            fmt="o", ms=3, color=c, lw=0.8)
+        ax.set_title(q, fontsize=8)
+        ax.set_xlabel("point", fontsize=7)
+        ax.tick_params(labelsize=7)
+    for ax in axes.ravel()[len(present):]:
+        ax.axis("off")
+    fig.suptitle(f"{study.name}: observables per point, 95 % intervals (orange: the literal "
+                 "defaults and other extra points)", fontsize=9)
+    fig.tight_layout()
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{name or study.name + '_observables'}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def sensitivity_measure(study: Study) -> str:
+    return {"morris": "mu_star", "sobol": "ST", "factorial": "effect"}[study.design]
+
+
+def draw_sensitivity(study: Study, sens: pd.DataFrame, out: Path,
+                     name: str | None = None) -> Path | None:
+    """A heat map: for each key quantity, each factor's Morris mu* (or Sobol ST, or
+    factorial main effect) as a share of the largest factor's."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    measure = sensitivity_measure(study)
+    s = sens[sens.measure == measure]
+    if s.empty:
+        return None
+    present = [q for q in KEY_QUANTITIES if q in set(s.quantity)] or sorted(set(s.quantity))
+    wide = s.pivot_table(index="quantity", columns="factor", values="value").reindex(
+        index=present, columns=list(study.factors))
+    norm = wide.div(wide.max(axis=1).replace(0, np.nan), axis=0)
+    fig, ax = plt.subplots(figsize=(1.0 + 0.9 * len(study.factors), 0.9 + 0.33 * len(present)))
+    im = ax.imshow(norm.to_numpy(dtype=float), cmap="viridis", vmin=0, vmax=1, aspect="auto")
+    ax.set_xticks(range(len(norm.columns)), norm.columns, rotation=40, ha="right", fontsize=7)
+    ax.set_yticks(range(len(norm.index)), norm.index, fontsize=7)
+    for i in range(norm.shape[0]):
+        for j in range(norm.shape[1]):
+            v = wide.iloc[i, j]
+            if np.isfinite(v):
+                ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=5.5,
+                        color="white" if norm.iloc[i, j] < 0.6 else "black")
+    fig.colorbar(im, ax=ax, label=f"{measure} / largest {measure} of the row")
+    ax.set_title(f"{study.name}: sensitivity ({measure}; numbers: {measure} in the "
+                 "observable's units)", fontsize=8)
+    fig.tight_layout()
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{name or study.name + '_sensitivity'}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def claims_per_point(claims: pd.DataFrame) -> pd.DataFrame:
+    """Per point: how many claims hold, fail, are inconclusive, not measured, and which
+    hold."""
+    from analysis.claims import VERDICTS
+
+    rows = []
+    for point, g in claims.groupby("point", sort=False):
+        counts = g.verdict.value_counts()
+        row = {"point": point, "runs": int(g.runs.iloc[0])}
+        row.update({v: int(counts.get(v, 0)) for v in VERDICTS})
+        row["hold"] = " ".join(g.id[g.verdict == "holds"])
+        row["fail"] = " ".join(g.id[g.verdict == "does not hold"])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _markdown(frame: pd.DataFrame) -> str:
+    cols = list(frame.columns)
+    lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
+    for r in frame.itertuples(index=False):
+        lines.append("| " + " | ".join("" if (isinstance(v, float) and math.isnan(v))
+                                       else (f"{v:.3g}" if isinstance(v, float) else str(v))
+                                       for v in r) + " |")
+    return "\n".join(lines)
+
+
+def factor_text(values: Mapping[str, Any], study: Study) -> str:
+    return ", ".join(f"{k}={values[k]:g}" if isinstance(values[k], float) else
+                     f"{k}={values[k]}" for k in study.factors)
+
+
+def write_summary(study: Study, pts: pd.DataFrame, table: pd.DataFrame,
+                  claims: pd.DataFrame, sens: pd.DataFrame, out: Path,
+                  figures: Sequence[Path] = ()) -> Path:
+    """STUDY.md: per point its factors and the claims that hold on its runs; per
+    observable the keys that move it most."""
+    per = claims_per_point(claims) if len(claims) else pd.DataFrame()
+    lines = [f"# Study {study.name}", "", study.description, "",
+             f"Design {study.design}, {len(pts)} points, bases "
+             f"{', '.join(b.name for b in study.bases)}. Every number is computed from the "
+             "study's database by `analysis/explore.py`.", ""]
+    for f in figures:
+        if f is not None:
+            lines.append(f"![{f.stem}]({os.path.relpath(f, out)})")
+    lines += ["", "## Claims per point (each on its own runs)", ""]
+    if len(per):
+        values = {p: json.loads(j) for p, j in zip(pts.point, pts.factors_json, strict=True)}
+        per = per.assign(factors=[factor_text(values[p], study) for p in per.point])
+        lines.append(_markdown(per[["point", "factors", "runs", "holds", "does not hold",
+                                    "inconclusive", "not measured", "hold"]]))
+    measure = sensitivity_measure(study)
+    top = top_keys(sens, measure, 2)
+    lines += ["", f"## Which keys move which observables ({measure})", ""]
+    if len(top):
+        t = top.groupby("quantity").apply(
+            lambda g: ", ".join(f"{f} ({v:.3g})" for f, v in zip(g.factor, g.value,
+                                                                   strict=True)),
+            include_groups=False).rename("largest").reset_index()
+        lines.append(_markdown(t))
+    path = out / f"{study.name}.md"
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def analyse_studies(db: str | Path, studies: Sequence[Study], out: str | Path,
+                    progress: bool = True) -> list[Path]:
+    """Analyse each study of ``db``: the explore_* tables, CSV files, figures, STUDY.md."""
+    from abm.store import Store
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for study in studies:
+        with Store(db, read_only=True) as store:
+            pts, table, claims, sens = analyse(store, study, progress)
+        write_tables(db, study.name, {"explore_observables": table,
+                                      "explore_claims": claims,
+                                      "explore_sensitivity": sens})
+        for name, frame in (("observables", table), ("claims", claims),
+                            ("sensitivity", sens)):
+            path = out / f"{study.name}_{name}.csv"
+            frame.to_csv(path, index=False)
+            paths.append(path)
+        figs = [draw_observables(study, pts, table, out / "figures"),
+                draw_sensitivity(study, sens, out / "figures")]
+        paths += [f for f in figs if f is not None]
+        paths.append(write_summary(study, pts, table, claims, sens, out, figs))
+    return paths

@@ -99,6 +99,7 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
             "model)."
         )
         path = write_report(store, out, figures, header,
-                            others=other_profiles(out, profile, quick))
+                            others=other_profiles(out, profile, quick),
+                            profile=profile or "default")
     print(f"{len(drawn)} figure files in {figures}")
     return report, path

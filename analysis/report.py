@@ -335,9 +335,54 @@ def _section_tables(section: Section, data: ClaimData) -> list[str]:
         return [f"*Not measured: {exc}.*"]
 
 
+def profiles_side_by_side(claims: pd.DataFrame, profile: str,
+                          others: dict[str, Path]) -> list[str]:
+    """REPORT.md's section comparing the claims' verdicts of this database (made under
+    ``profile``) with those of the other profiles' databases (name -> path)."""
+    tables = {profile: claims}
+    for name, db in sorted(others.items()):
+        try:
+            with Store(db, read_only=True) as other:
+                tables[name] = evaluate_claims(other).set_index("id", drop=False)
+        except Exception as exc:  # a database being written, or of another schema
+            tables[name] = None
+            print(f"{db}: not compared: {exc}")
+    names = list(tables)
+    lines = ["## Profiles side by side", "",
+             "The same claims evaluated on the paper's runs made under each profile "
+             "(configs/profiles/; `default` is the literal model). Each cell: the verdict and "
+             "the deciding number with its simultaneous interval.", ""]
+    counts = []
+    for name in names:
+        t = tables[name]
+        counts.append("not readable" if t is None else
+                      ", ".join(f"{v} {k}" for k, v in summary_counts(t).items()))
+    lines += ["| profile | database | claims |", "|---|---|---|"]
+    for name, c in zip(names, counts, strict=True):
+        where = "this report" if name == profile else f"`{others[name]}`"
+        lines.append(f"| `{name}` | {where} | {c} |")
+    lines += ["", "| claim | " + " | ".join(f"`{n}`" for n in names) + " |",
+              "|---|" + "---|" * len(names)]
+    for cid in claims.index:
+        cells = []
+        for name in names:
+            t = tables[name]
+            if t is None or cid not in t.index:
+                cells.append("")
+                continue
+            row = t.loc[cid]
+            number = "" if math.isnan(row.estimate) else (
+                f" {stats.fmt_value(stats.Interval(row.estimate, row.lo, row.hi, row.n), 3)}")
+            cells.append(f"**{row.verdict}**{number}")
+        lines.append(f"| {cid} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
 def write_report(store: Store, out: Path, figures: Path, header: str = "",
-                 runs_filter_sql: str | None = None) -> Path:
-    """Write REPORT.md into ``out``, with images from ``figures`` (relative paths)."""
+                 runs_filter_sql: str | None = None, others: dict[str, Path] | None = None,
+                 profile: str = "default") -> Path:
+    """Write REPORT.md into ``out``, with images from ``figures`` (relative paths); with
+    ``others`` (profile name -> database), a section of the claims under each profile."""
     with runs_subset(store, runs_filter_sql):
         data = ClaimData(store)
         claims = evaluate(data).set_index("id", drop=False)
@@ -359,6 +404,8 @@ def write_report(store: Store, out: Path, figures: Path, header: str = "",
             lines += ["**Claims:**", ""]
             lines += [claim_line(claims.loc[c]) for c in section.claims if c in claims.index]
             lines.append("")
+        if others:
+            lines += profiles_side_by_side(claims, profile, others)
     path = out / "REPORT.md"
     path.write_text("\n".join(lines) + "\n")
     return path
