@@ -453,7 +453,12 @@ def stored_points(store, study: str) -> pd.DataFrame:
     """``explore_points`` of a study, with its factor values as columns."""
     pts = store.query("SELECT * FROM explore_points WHERE study = ? ORDER BY idx", [study])
     values = pd.DataFrame([json.loads(j) for j in pts.factors_json], index=pts.index)
-    return pd.concat([pts, values], axis=1)
+    defaults = load_defaults()
+    is_default = [all(v == defaults[k] for k, v in json.loads(j).items())
+                  for j in pts.factors_json]
+    out = pd.concat([pts, values], axis=1)
+    out["is_default"] = is_default
+    return out
 
 
 def point_run_ids(store, study: str) -> dict[str, list[str]]:
@@ -877,7 +882,7 @@ def draw_observables(study: Study, pts: pd.DataFrame, table: pd.DataFrame, out: 
     cols = 3
     rows = max(1, math.ceil(len(present) / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.8 * rows), squeeze=False)
-    extra = set(pts.point[pts.extra.astype(bool)])
+    extra = set(pts.point[pts.extra.astype(bool) | pts.is_default.astype(bool)])
     order = list(pts.sort_values("idx").point)
     for ax, q in zip(axes.ravel(), present, strict=False):
         sel = t[t.quantity == q].set_index("point").reindex(order)
@@ -896,7 +901,7 @@ def draw_observables(study: Study, pts: pd.DataFrame, table: pd.DataFrame, out: 
     for ax in axes.ravel()[len(present):]:
         ax.axis("off")
     fig.suptitle(f"{study.name}: observables per point, 95 % intervals (orange: the literal "
-                 "defaults and other extra points)", fontsize=9)
+                 "defaults, and extra points)", fontsize=9)
     fig.tight_layout()
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name or study.name + '_observables'}.png"

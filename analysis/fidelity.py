@@ -444,7 +444,7 @@ def study_section(study: Study, pts: pd.DataFrame, obs: pd.DataFrame, claims: pd
     if len(claims):
         per = best_points(claims)
         values = {p: json.loads(j) for p, j in zip(pts.point, pts.factors_json, strict=True)}
-        extra = set(pts.point[pts.extra.astype(bool)])
+        extra = set(pts.point[pts.is_default.astype(bool)])
         per = per.assign(factors=[explore.factor_text(values[p], study) for p in per.point],
                          default=["yes" if p in extra else "" for p in per.point])
         lines += ["### Claims per point (each on its own runs)", "",
@@ -607,7 +607,7 @@ def verdict_section(sections) -> list[str]:
         if claims.empty:
             continue
         per = best_points(claims)
-        extra = set(pts.point[pts.extra.astype(bool)])
+        extra = set(pts.point[pts.is_default.astype(bool)])
         best = per.iloc[0]
         values = json.loads(pts.set_index("point").loc[best.point, "factors_json"])
         d = per[per.point.isin(extra)]

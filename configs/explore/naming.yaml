@@ -1,6 +1,6 @@
 # The fidelity study, stage 1 (docs/fidelity.md): a Morris screening of the readings of
 # docs/model.md §12 and the walk and time-scale keys, on the naming game (spatial, strong
-# and weak cross-inhibition, P_s = 0.001) and on foraging only (strong and weak). 6 seeds
+# and weak cross-inhibition, P_s = 0.001) and on foraging only (strong and weak). 4 seeds
 # a point: a screening of effects, not a test of claims (stage 2, naming_fit.yaml, has
 # more seeds, the classic game, interaction (per_step costs ~10x a run) and the contacts
 # for the topology analysis). second_letter_at costs no runs (both class weight sets are
@@ -11,7 +11,7 @@ design: morris
 trajectories: 3
 levels: 4
 sample_seed: 7
-seeds: 6
+seeds: 4
 factors:
   p_read: {range: [0.1, 1.0]}
   p_return: {range: [0.0005, 0.02], log: true}

@@ -1,0 +1,280 @@
+"""abm explore: designs, resume, the tidy table's intervals, claims per point, the
+mean-field model, and profiles (their order and their errors)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from abm import cli
+from abm.config import ConfigError, load_experiment
+from abm.store import Store
+from analysis import explore, meanfield
+
+TINY = {
+    "study": "tiny",
+    "design": "factorial",
+    "seeds": 2,
+    "set": {"t_max": 700.0, "t_warmup": 100.0},
+    "factors": {"p_read": [0.3, 1.0], "second_letter_at": ["t2", "t_conv"]},
+    "bases": [
+        {"sp_strong": {"game": "spatial", "p_sigma": 0.7, "p_s": 0.01}},
+        {"sp_weak": {"game": "spatial", "p_sigma": 0.1, "p_s": 0.01}},
+        {"fo": {"game": "none", "grid": {"p_sigma": [0.7, 0.1]}}},
+    ],
+}
+
+
+@pytest.fixture(scope="module")
+def tiny_db(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("explore")
+    spec = folder / "tiny.yaml"
+    spec.write_text(yaml.safe_dump(TINY, sort_keys=False))
+    db = folder / "tiny.duckdb"
+    assert cli.main(["explore", str(spec), "--db", str(db), "--out", str(folder / "out"),
+                     "--workers", "1", "--quiet"]) == 0
+    return spec, db, folder
+
+
+# ---------------------------------------------------------------------- designs
+def test_factorial_design_has_every_cell_and_the_extra_points():
+    study = explore.parse_study({
+        "design": "factorial", "seeds": 1, "bases": [{"b": {}}],
+        "factors": {"p_read": [0.3, 0.6, 1.0], "visit": ["uniform", "depth"],
+                    "p_return": {"range": [0.001, 0.01], "log": True, "levels": 3}},
+        "extra_points": [{}]})
+    pts = explore.points(study)
+    assert len(pts) == 3 * 2 * 3 + 1
+    assert {p.values["p_return"] for p in pts[:-1]} == {0.001, 0.00316228, 0.01}
+    assert pts[-1].extra and pts[-1].values == {"p_read": 0.3, "visit": "uniform",
+                                                "p_return": 0.002}
+    combos = {tuple(p.values.values()) for p in pts[:-1]}
+    assert len(combos) == 18
+
+
+def test_morris_and_sobol_designs_have_salib_shapes():
+    from SALib.sample import morris, sobol
+
+    factors = {"p_read": {"range": [0.1, 1.0]}, "crw_alpha": {"range": [1.1, 2.0]},
+               "uncommitted_play": ["speak_hear", "hear", "none"]}
+    m = explore.parse_study({"design": "morris", "trajectories": 3, "levels": 4,
+                             "sample_seed": 5, "bases": [{"b": {}}], "factors": factors})
+    X = explore.design_matrix(m)
+    assert X.shape == (3 * (3 + 1), 3)
+    problem = explore.salib_problem(m)
+    assert np.array_equal(X, morris.sample(problem, 3, num_levels=4, seed=5))
+    assert len(explore.points(m)) == 12
+    s = explore.parse_study({"design": "sobol", "samples": 8, "bases": [{"b": {}}],
+                             "factors": factors})
+    Y = explore.design_matrix(s)
+    assert Y.shape == (8 * (3 + 2), 3)
+    assert np.array_equal(Y, sobol.sample(problem, 8, calc_second_order=False, seed=1))
+    values = [p.values["uncommitted_play"] for p in explore.points(s)]
+    assert set(values) <= {"speak_hear", "hear", "none"}
+
+
+def test_bad_specs_are_one_line_errors(tmp_path, capsys):
+    with pytest.raises(ConfigError, match="factors.p_reed: unknown key"):
+        explore.parse_study({"bases": [{"b": {}}], "factors": {"p_reed": [0.1, 0.2]}})
+    with pytest.raises(ConfigError, match="design: expected one of"):
+        explore.parse_study({"design": "lhs", "bases": [{"b": {}}],
+                             "factors": {"p_read": [0.1, 0.2]}})
+    spec = tmp_path / "bad.yaml"
+    spec.write_text("study: bad\nfactors: {p_read: [0.1, 2.0]}\nbases: [{b: {}}]\n")
+    assert cli.main(["explore", str(spec), "--db", str(tmp_path / "x.duckdb")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "p_read" in err
+
+
+def test_analysis_keys_and_ignored_keys_share_runs():
+    study = explore.parse_study(TINY, "tiny")
+    pts, runs_map, specs = explore.study_plan(study)
+    assert len(pts) == 4
+    # second_letter_at changes no run: 2 simulated points x (2 + 2 + 2 x 2) runs
+    assert len(specs) == 2 * (2 + 2 + 4)
+    by_point = runs_map.groupby("point").experiment.apply(tuple)
+    assert by_point["tiny-000"] == by_point["tiny-001"]  # t2 and t_conv: the same runs
+    assert by_point["tiny-000"] != by_point["tiny-002"]
+    assert all(name.startswith("tiny__") and name.count("__") == 2
+               for name in runs_map.experiment)
+
+
+# ---------------------------------------------------------------------- the study
+def test_a_second_explore_simulates_nothing(tiny_db, capsys):
+    spec, db, folder = tiny_db
+    assert cli.main(["explore", str(spec), "--db", str(db), "--out", str(folder / "out"),
+                     "--workers", "1", "--quiet", "--no-analysis"]) == 0
+    out = capsys.readouterr().out
+    assert "explore tiny: 0 runs simulated, 16 already in the database" in out
+    for name in ("tiny_observables.csv", "tiny_claims.csv", "tiny_sensitivity.csv",
+                 "tiny.md", "figures/tiny_observables.png", "figures/tiny_sensitivity.png"):
+        assert (folder / "out" / name).exists(), name
+
+
+def _point_runs(store, study, point):
+    return explore.plan_run_ids(store, explore.parse_study(study, "tiny"))[point]
+
+
+def test_the_tidy_table_intervals_are_bootstrap_and_wilson_of_the_point_runs(tiny_db):
+    _, db, _ = tiny_db
+    with Store(db, read_only=True) as store:
+        table = store.query("SELECT * FROM explore_observables WHERE point = 'tiny-001'")
+        ids = _point_runs(store, TINY, "tiny-001")
+        runs = store.query("SELECT * FROM runs WHERE run_id IN (SELECT unnest($ids))",
+                           {"ids": ids})
+    assert len(runs) == 8
+    # class OX+XO under spatial strong, t_conv reading: a bootstrap of the per-run weights
+    sp = runs[(runs.game == "spatial") & np.isclose(runs.p_sigma, 0.7)]
+    sp = sp[sp.converged.fillna(False) & sp.w_e.notna()]
+    w = (sp.w_ox_t_conv + sp.w_xo_t_conv).to_numpy(dtype=float)
+    row = table[(table.observable == "complete_OX+XO") & (table.game == "spatial")
+                & (table.condition == "strong")].iloc[0]
+    if len(w):
+        rng = np.random.default_rng(explore.BOOT_SEED)
+        boot = w[rng.integers(0, len(w), size=(explore.BOOT_B, len(w)))].mean(axis=1)
+        assert row.estimate == pytest.approx(w.mean())
+        assert row.lo == pytest.approx(np.quantile(boot, 0.025))
+        assert row.hi == pytest.approx(np.quantile(boot, 0.975))
+        assert row.n == len(w)
+    # converged share: Wilson's score interval
+    g = runs[(runs.game == "spatial") & np.isclose(runs.p_sigma, 0.1)]
+    x, n = float(g.converged.fillna(False).sum()), len(g)
+    z = 1.959963984540054
+    p = x / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    row = table[(table.observable == "converged") & (table.condition == "weak")].iloc[0]
+    assert (row.estimate, row.lo, row.hi, row.n) == pytest.approx(
+        (p, max(0.0, centre - half), min(1.0, centre + half), n))
+
+
+def test_the_claims_of_a_point_use_only_its_runs(tiny_db, monkeypatch):
+    _, db, _ = tiny_db
+    import analysis.claims as claims_mod
+
+    seen = []
+    original = claims_mod.evaluate
+
+    def spy(data, ids=None, alpha=claims_mod.ALPHA):
+        seen.append(set(data.store.query("SELECT run_id FROM runs").run_id))
+        return original(data, ids, alpha)
+
+    monkeypatch.setattr(claims_mod, "evaluate", spy)
+    study = explore.parse_study(TINY, "tiny")
+    with Store(db, read_only=True) as store:
+        ids = explore.plan_run_ids(store, study)
+        stored = store.query("SELECT * FROM explore_claims WHERE point = 'tiny-002'")
+        fresh = explore.point_claims(store, ids["tiny-002"])
+        everything = set(store.query("SELECT run_id FROM runs").run_id)
+    assert seen == [set(ids["tiny-002"])] and seen[0] < everything
+    assert list(stored.verdict) == list(fresh.verdict)
+    assert (stored.runs == len(ids["tiny-002"])).all()
+
+
+def test_the_t_conv_reading_reads_the_t_conv_weights(tiny_db):
+    _, db, _ = tiny_db
+    study = explore.parse_study(TINY, "tiny")
+    with Store(db, read_only=True) as store:
+        ids = explore.plan_run_ids(store, study)["tiny-001"]
+        with explore.reading_subset(store, ids, "t_conv"):
+            inside = store.query("SELECT run_id, w_oo, second_letter_at, game_kind FROM runs")
+        raw = store.query("SELECT run_id, w_oo_t_conv FROM runs")
+    both = inside.merge(raw, on="run_id")
+    assert len(both) == len(ids)
+    assert (both.w_oo.fillna(-1) == both.w_oo_t_conv.fillna(-1)).all()
+    assert (both.second_letter_at[both.game_kind == "naming"] == "t_conv").all()
+
+
+# ---------------------------------------------------------------------- mean field
+def test_without_recruitment_or_inhibition_the_uncommitted_decay_exponentially():
+    r = meanfield.Rates(gamma=0.002, rho=0.0, sigma=0.0, n=50.0)
+    t = np.array([0.0, 300.0, 1000.0, 4000.0])
+    sol = meanfield.solve(r, 4000.0, t_eval=t)
+    u = r.n - sol.y.sum(axis=0)
+    assert np.allclose(u, 50.0 * np.exp(-0.002 * t), rtol=1e-6)
+    assert np.allclose(sol.y[0], sol.y[1])
+    # decision: A = B = N (1 - e^-gamma t) / 2 never reaches 96 % of N by one source
+    assert meanfield.decision_time(r, asymmetry=0.0, t_end=1e5) == math.inf
+
+
+def test_the_symmetric_state_and_the_instability_rate_have_their_closed_forms():
+    for rho, sigma in ((1.0, 1.0), (0.3, 0.7), (2.0, 0.1)):
+        r = meanfield.Rates(0.0, rho, sigma)
+        assert meanfield.symmetric_uncommitted(r) == pytest.approx(sigma / (2 * rho + sigma))
+    for x in (0.25, 1.0, 4.0):
+        assert meanfield.ratio_for(x) == pytest.approx((14 * x + 1) / (2 * x + 1))
+    assert meanfield.needed_recruit_over_sigma(5.0) == pytest.approx(1.0)
+
+
+def test_exposures_integrate_the_piecewise_constant_counts():
+    events = pd.DataFrame({"t": [10.0, 20.0, 30.0, 50.0],
+                           "old_state": ["U", "U", "A", "U"],
+                           "new_state": ["A", "B", "U", "A"],
+                           "cause": ["discovery", "recruitment", "cross_inhibition",
+                                     "recruitment"]})
+    e = meanfield.exposures(events, 4, 0.0, 60.0)
+    # U: 4 on [0,10), 3 on [10,20), 2 on [20,30), 3 on [30,50), 2 on [50,60)
+    assert e["u_s"] == pytest.approx(40 + 30 + 20 + 60 + 20)
+    # U (A + B) / N: 0, 3*1/4*10, 2*2/4*10, 3*1/4*20, 2*2/4*10
+    assert e["ua_s"] == pytest.approx(7.5 + 10 + 15 + 10)
+    # 2 A B / N: A = B = 1 on [20, 30), then A = 1, B = 1 on [50, 60) (A back, B still)
+    assert e["ab_s"] == pytest.approx(2 * 1 * 1 / 4 * 10 + 2 * 1 * 1 / 4 * 10)
+    assert (e["discoveries"], e["recruitments"], e["inhibitions"]) == (1, 2, 1)
+
+
+# ---------------------------------------------------------------------- profiles
+@pytest.fixture
+def packaged_profile(tmp_path, monkeypatch):
+    import abm.config as config_mod
+
+    real = config_mod.config_files()
+    (tmp_path / "profiles").mkdir()
+    (tmp_path / "profiles" / "trial.yaml").write_text(
+        "p_read: 0.5\np_return: 0.01\nt_max: 500\n")
+    monkeypatch.setattr(config_mod, "config_files",
+                        lambda: _Overlay(real, tmp_path))
+    return tmp_path
+
+
+class _Overlay:
+    """configs/ with a profiles/ folder of the test's own."""
+
+    def __init__(self, real, extra):
+        self.real, self.extra = real, extra
+
+    def __truediv__(self, name):
+        return self.extra / name if name == "profiles" else self.real / name
+
+    def iterdir(self):
+        return self.real.iterdir()
+
+
+def test_profile_order_defaults_profile_file_set(packaged_profile, tmp_path):
+    exp_file = tmp_path / "exp.yaml"
+    exp_file.write_text("experiment: trial_exp\np_return: 0.005\n")
+    plain = load_experiment(exp_file)
+    assert (plain.base.p_read, plain.base.p_return, plain.base.t_max) == (0.3, 0.005, 12000.0)
+    exp = load_experiment(exp_file, [("t_max", 300)], profile="trial")
+    assert exp.base.p_read == 0.5          # the profile over the defaults
+    assert exp.base.p_return == 0.005      # the file over the profile
+    assert exp.base.t_max == 300.0         # --set over everything
+    assert exp.base.visit == "uniform"     # untouched keys keep their default
+    assert exp.run_specs()[0].run_id != plain.run_specs()[0].run_id
+    assert load_experiment(exp_file, profile="default").base == plain.base
+
+
+def test_an_unknown_profile_is_one_line_and_exit_2(tmp_path, capsys):
+    exp_file = tmp_path / "exp.yaml"
+    exp_file.write_text("experiment: trial_exp\nt_max: 300\n")
+    for command in (["run", str(exp_file), "--profile", "nope", "--db",
+                     str(tmp_path / "x.duckdb")], ["config", str(exp_file), "--profile", "nope"],
+                    ["paper", "--profile", "nope", "--out", str(tmp_path / "p")]):
+        assert cli.main(command) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "--profile nope: no such profile" in err, err
+    assert not (tmp_path / "x.duckdb").exists() and not (tmp_path / "p").exists()
+    assert cli.main(["config", str(exp_file), "--profile", "default"]) == 0
