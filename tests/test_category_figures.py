@@ -91,16 +91,29 @@ def test_cat_evo_and_s6_plot_the_mean_curves(small_paper_db, tmp_path, figures, 
 def test_cat_box_counts_the_converged_runs(small_paper_db, tmp_path, figures):
     with Store(small_paper_db, read_only=True) as store:
         paths = draw("catBox", store, tmp_path)
-        runs = store.query("SELECT r0, p_s, t_cat_conv, t_word_conv FROM runs "
+        runs = store.query("SELECT r0, p_s, t_cat_conv, t_word_conv, t_end FROM runs "
                            "WHERE game_kind = 'category'")
     assert any(p.suffix == ".png" and p.stat().st_size > 20_000 for p in paths)
     axes = figures["catBox"].axes
+    from analysis import stats
+
     for ax, column in ((axes[0], "t_cat_conv"), (axes[1], "t_word_conv")):
-        counts = runs.groupby(["r0", "p_s"])[column].count()
-        want = "  ".join(f"$r_0$={r0:g}: " + ",".join(str(int(counts.loc[(r0, p)]))
-                                                     for p in (0.001, 0.002))
-                         for r0 in (0.3, 0.4))
-        assert ax.get_title() == f"converged runs per $P_s$: {want}"
+        counts = runs.groupby(["r0", "p_s"])[column].agg(["count", "size"])
+        want = "  ".join(f"$r_0$={r0:g}: " + ",".join(
+            f"{int(counts.loc[(r0, p), 'count'])}/{int(counts.loc[(r0, p), 'size'])}"
+            for p in (0.001, 0.002)) for r0 in (0.3, 0.4))
+        assert ax.get_title() == ("black: Kaplan-Meier median (triangle: above t_max); "
+                                  f"converged/runs per $P_s$: {want}")
+        # the black marks are the KM medians of every run, the unconverged censored
+        marks = [line for line in ax.lines if line.get_marker() in ("D", "^")]
+        assert len(marks) == 4
+        for line, (r0, p) in zip(marks, [(0.3, 0.001), (0.3, 0.002), (0.4, 0.001),
+                                         (0.4, 0.002)], strict=True):
+            g = runs[np.isclose(runs.r0, r0) & np.isclose(runs.p_s, p)]
+            done = g[column].notna().to_numpy()
+            m = stats.km_median(np.where(done, g[column], g.t_end), done).median.estimate
+            y = float(line.get_ydata()[0])
+            assert (y == pytest.approx(m)) if np.isfinite(m) else line.get_marker() == "^"
     # the final-radius panel marks r0 itself
     segments = np.concatenate([c.get_segments() for c in axes[3].collections
                                if hasattr(c, "get_segments") and len(c.get_segments())])

@@ -5,10 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 import seaborn as sns
 
 from abm.store import Store, read_sql_file
+from analysis import stats
 from analysis.figures.style import save, setup
 
 PAPER_P_S = 0.001
@@ -75,9 +77,39 @@ def draw_s6(store: Store, out: Path) -> list[Path]:
     return save(fig, out, "S6")
 
 
+def km_medians(ax, data: pd.DataFrame, column: str, order: list, hue_order: list) -> dict:
+    """On a catBox time panel, each (r0, P_s) cell's Kaplan-Meier median of ``column``
+    with the unconverged runs censored at their end (black diamonds; a triangle at t_max
+    where half the runs or more never converged), and in the title the converged runs
+    over all runs of each cell. Returns {(r0, P_s): median}."""
+    h = len(hue_order)
+    out, texts = {}, []
+    for k, r in enumerate(order):
+        cells = []
+        for j, p in enumerate(hue_order):
+            sel = data[(data.r0 == r) & (data.P_s == p)]
+            if sel.empty:
+                continue
+            done = sel[column].notna().to_numpy()
+            km = stats.km_median(np.where(done, sel[column], sel.t_end), done)
+            x = k + (j - (h - 1) / 2) * 0.8 / h
+            m = km.median.estimate
+            out[(r, p)] = m
+            if np.isfinite(m):
+                ax.plot(x, m, "D", color="black", ms=4, zorder=5)
+            else:
+                ax.plot(x, float(sel.t_max.max()), "^", color="black", ms=5, zorder=5)
+            cells.append(f"{int(done.sum())}/{len(sel)}")
+        texts.append(f"$r_0$={r}: " + ",".join(cells))
+    ax.set_title("black: Kaplan-Meier median (triangle: above t_max); converged/runs per "
+                 "$P_s$: " + "  ".join(texts), fontsize=6)
+    return out
+
+
 def draw_cat_box(store: Store, out: Path) -> list[Path]:
     """Fig. catBox: convergence times, position error and final radius against r0 and P_s
-    (convergence times over the converged runs; counts of those under each box)."""
+    (boxes: the converged runs' times; black marks: the Kaplan-Meier median of every run,
+    the unconverged ones censored at their end; the title gives converged / all runs)."""
     setup()
     data = outcome_table(store)
     data = data.assign(P_s=data.p_s.map(lambda p: f"{p:g}"), r0=data.r0.map(lambda r: f"{r:g}"))
@@ -94,11 +126,7 @@ def draw_cat_box(store: Store, out: Path) -> list[Path]:
         ax.set_xlabel("$r_0$ (m)")
         ax.set_ylabel(label)
         if column.startswith("t_"):
-            counts = data.groupby(["r0", "P_s"])[column].agg(["count", "size"])
-            text = "  ".join(f"$r_0$={r}: " + ",".join(
-                f"{int(counts.loc[(r, p), 'count'])}" for p in hue_order if (r, p) in counts.index)
-                for r in order)
-            ax.set_title(f"converged runs per $P_s$: {text}", fontsize=7)
+            km_medians(ax, data, column, order, hue_order)
         if column == "final_radius":
             for k, r in enumerate(order):
                 ax.hlines(float(r), k - 0.45, k + 0.45, colors="black", linestyles="dotted")
