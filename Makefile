@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test baseline bench lint paper fig-nss fig-cv fig-topology fig-cat variants clean \
+.PHONY: help demo test baseline bench lint paper explore fig-nss fig-cv fig-topology fig-cat variants clean \
         view-bench view-screenshot
 
 help:  ## list the targets
@@ -47,8 +47,16 @@ view-screenshot: $(STAMP)  ## docs/view.png: the view of the demo's replay run, 
 lint: $(STAMP)  ## ruff
 	$(BIN)/ruff check abm analysis tests
 
-paper: $(STAMP)  ## the whole paper: every experiment, figure and results/paper/REPORT.md (QUICK=1: 10 seeds each)
-	$(BIN)/abm paper --workers $(WORKERS) $(if $(QUICK),--quick,)
+paper: $(STAMP)  ## the whole paper: every experiment, figure and results/paper/REPORT.md (QUICK=1: 10 seeds each; PROFILE=NAME: results/paper-NAME/)
+	$(BIN)/abm paper --workers $(WORKERS) $(if $(QUICK),--quick,) $(if $(PROFILE),--profile $(PROFILE),)
+
+EXPLORE_DB    := results/explore/explore.duckdb
+EXPLORE_SPECS := configs/explore/naming.yaml configs/explore/naming_fit.yaml \
+                 configs/explore/interaction.yaml configs/explore/category.yaml
+explore: $(STAMP)  ## the fidelity study (configs/explore/, ~1 h on 2 cores): runs, tables, figures, docs/fidelity.md
+	$(BIN)/abm explore $(EXPLORE_SPECS) --workers $(WORKERS) --db $(EXPLORE_DB) --out results/explore
+	$(BIN)/python -m analysis.fidelity $(EXPLORE_DB) $(EXPLORE_SPECS) --doc docs/fidelity.md \
+	    --figures docs/figures/fidelity
 
 fig-nss: $(STAMP)  ## paper Fig. nss_end: 100 runs each of strong and weak cross-inhibition
 	$(BIN)/abm run configs/paper/nss_end.yaml --workers $(WORKERS) --db results/paper/nss_end.duckdb

@@ -419,20 +419,20 @@ def cmd_explore(args) -> int:
         return 0
     from analysis.explore import run_study
 
-    total_done = 0
-    for study in studies:
+    for study in studies if not args.analysis_only else ():
         report = run_study(study, db, workers=args.workers, dask=args.dask,
                            progress=not args.quiet, dask_timeout=args.dask_timeout)
-        total_done += report.done
         print(f"explore {study.name}: {report.done} runs simulated, {report.skipped} already "
               f"in the database, {report.failed} failed, in {report.wall_s:.1f} s -> {db}")
         if report.interrupted:
             print("interrupted: rerun the same command to resume", file=sys.stderr)
             return 130
+    if args.analysis_only and not db.exists():
+        raise UsageError(f"--analysis-only: {db}: no such database")
     if not args.no_analysis:
         from analysis.explore import analyse_studies
 
-        for path in analyse_studies(db, names, out, progress=not args.quiet):
+        for path in analyse_studies(db, studies, out, progress=not args.quiet):
             print(path)
     return 0
 
@@ -604,6 +604,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "the database, named after it)")
     q.add_argument("--no-analysis", action="store_true",
                    help="only simulate (the analysis can follow with the same command)")
+    q.add_argument("--analysis-only", action="store_true",
+                   help="simulate nothing: analyse the runs the database already holds")
     q.add_argument("--dry-run", action="store_true", help="print the plan, write nothing")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     dask_args(q)

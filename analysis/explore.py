@@ -745,7 +745,10 @@ def point_claims(store, run_ids: Sequence[str], reading: str = "t2") -> pd.DataF
 def sensitivity(study: Study, pts: pd.DataFrame, table: pd.DataFrame) -> pd.DataFrame:
     """Per quantity and factor: Morris mu* and sigma (SALib, over the design's points),
     Sobol S1 and ST, or for a factorial the main effect (the range of the factor's
-    marginal means). Rows: study, quantity, factor, measure, value."""
+    marginal means). Rows: study, quantity, factor, measure, value. A censored median (an
+    infinite estimate: more than half the runs never had the event) enters as the largest
+    finite value of its quantity, a lower bound; a quantity undefined at some point is left
+    out."""
     design = pts[~pts.extra.astype(bool)].sort_values("idx")
     factors = list(study.factors)
     table = table.assign(quantity=quantity(table))
@@ -757,6 +760,9 @@ def sensitivity(study: Study, pts: pd.DataFrame, table: pd.DataFrame) -> pd.Data
     X = np.array([json.loads(u) for u in design.unit_json], dtype=float)
     for q in wide.columns:
         Y = wide[q].to_numpy(dtype=float)
+        finite = Y[np.isfinite(Y)]
+        if len(finite) and np.isposinf(Y).any():
+            Y = np.where(np.isposinf(Y), finite.max(), Y)  # censored: its lower bound
         if not np.isfinite(Y).all() or np.ptp(Y) == 0 and study.design != "factorial":
             continue
         if study.design == "morris":

@@ -382,6 +382,7 @@ def write_fidelity(db: str | Path, studies: Sequence[Study], doc: Path, figures:
                            "status = 'ok'").iloc[0]
         lines += [f"The database holds {int(info.runs)} finished runs ({info.wall / 60:.0f} "
                   f"min of simulation summed over the workers), engine {info.code}.", ""]
+        lines += sweeps_section(store)
         all_mf, point_of = [], {}
         sections = []
         for study in studies:
@@ -408,6 +409,23 @@ def write_fidelity(db: str | Path, studies: Sequence[Study], doc: Path, figures:
     doc.parent.mkdir(parents=True, exist_ok=True)
     doc.write_text("\n".join(lines) + "\n")
     return doc
+
+
+def sweeps_section(store) -> list[str]:
+    """The sweeps that made the runs, with their wall times (``sweep_progress``): the
+    study's cost as measured, interrupted sweeps included."""
+    sweeps = store.query("SELECT label, total, skipped, done, failed, status, started_at, "
+                         "updated_at FROM sweep_progress WHERE label LIKE 'explore %' "
+                         "ORDER BY started_at")
+    if sweeps.empty:
+        return []
+    wall = (sweeps.updated_at - sweeps.started_at).dt.total_seconds()
+    shown = sweeps.assign(started=sweeps.started_at.dt.strftime("%Y-%m-%d %H:%M"),
+                          wall_min=(wall / 60).round(1))
+    return ["The sweeps that made them (an interrupted sweep kept its finished runs, and "
+            f"its successor skipped them); wall time in all: {wall.sum() / 60:.1f} min:", "",
+            _table(shown[["label", "started", "total", "skipped", "done", "failed", "status",
+                          "wall_min"]]), ""]
 
 
 def study_section(study: Study, pts: pd.DataFrame, obs: pd.DataFrame, claims: pd.DataFrame,

@@ -278,3 +278,28 @@ def test_an_unknown_profile_is_one_line_and_exit_2(tmp_path, capsys):
         assert err.count("\n") == 1 and "--profile nope: no such profile" in err, err
     assert not (tmp_path / "x.duckdb").exists() and not (tmp_path / "p").exists()
     assert cli.main(["config", str(exp_file), "--profile", "default"]) == 0
+
+
+def test_the_report_shows_the_other_profile_side_by_side(tiny_db, tmp_path):
+    import shutil
+
+    from analysis.claims import evaluate_claims
+    from analysis.paper import other_profiles
+    from analysis.report import profiles_side_by_side
+
+    _, db, _ = tiny_db
+    (tmp_path / "paper").mkdir()
+    shutil.copy(db, tmp_path / "paper" / "paper.duckdb")
+    others = other_profiles(tmp_path / "paper-trial", "trial", quick=False)
+    assert others == {"default": tmp_path / "paper" / "paper.duckdb"}
+    assert other_profiles(tmp_path / "paper", None, quick=False) == {}
+    with Store(db, read_only=True) as store:
+        claims = evaluate_claims(store, "seed = 0").set_index("id", drop=False)
+        both = evaluate_claims(store).set_index("id", drop=False)
+    lines = profiles_side_by_side(claims, "trial", others)
+    assert lines[0] == "## Profiles side by side"
+    rows = [line for line in lines if line.startswith("| C")]
+    assert len(rows) == len(claims)
+    c26 = next(r for r in rows if r.startswith("| C26 |")).split(" | ")
+    assert c26[1].startswith(f"**{claims.loc['C26', 'verdict']}**")
+    assert c26[2].startswith(f"**{both.loc['C26', 'verdict']}**")
