@@ -898,16 +898,21 @@ def draw_observables(study: Study, pts: pd.DataFrame, table: pd.DataFrame, out: 
         colours = ["#d95f02" if p in extra else "#1b6ca8" for p in order]
         for xi, e, a, b, c in zip(x, est, lo, hi_plot, colours, strict=True):
             if np.isfinite(e):
+                open_above = not np.isfinite(b)
                 ax.errorbar(xi, e, yerr=[[max(e - a, 0) if np.isfinite(a) else 0],
                                          [max(b - e, 0) if np.isfinite(b) else 0]],
-                            fmt="o", ms=3, color=c, lw=0.8)
+                            fmt="^" if open_above else "o", ms=3, color=c, lw=0.8)
+            elif np.isposinf(e) and np.isfinite(a):  # a censored median: its lower bound
+                ax.plot(xi, a, "^", ms=6, color=c, mfc="none")
         ax.set_title(q, fontsize=8)
+        ax.set_xticks(x, [str(i) for i in range(len(order))], fontsize=6)
         ax.set_xlabel("point", fontsize=7)
         ax.tick_params(labelsize=7)
     for ax in axes.ravel()[len(present):]:
         ax.axis("off")
     fig.suptitle(f"{study.name}: observables per point, 95 % intervals (orange: the literal "
-                 "defaults, and extra points)", fontsize=9)
+                 "defaults, and extra points; a filled triangle: interval open above; an open "
+                 "triangle: a censored median, drawn at its lower bound)", fontsize=8)
     fig.tight_layout()
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name or study.name + '_observables'}.png"
@@ -937,7 +942,7 @@ def draw_sensitivity(study: Study, sens: pd.DataFrame, out: Path,
     wide = s.pivot_table(index="quantity", columns="factor", values="value").reindex(
         index=present, columns=list(study.factors))
     norm = wide.div(wide.max(axis=1).replace(0, np.nan), axis=0)
-    fig, ax = plt.subplots(figsize=(1.0 + 0.9 * len(study.factors), 0.9 + 0.33 * len(present)))
+    fig, ax = plt.subplots(figsize=(4.5 + 0.9 * len(study.factors), 1.5 + 0.33 * len(present)))
     im = ax.imshow(norm.to_numpy(dtype=float), cmap="viridis", vmin=0, vmax=1, aspect="auto")
     ax.set_xticks(range(len(norm.columns)), norm.columns, rotation=40, ha="right", fontsize=7)
     ax.set_yticks(range(len(norm.index)), norm.index, fontsize=7)

@@ -26,6 +26,7 @@ from abm.store import Store
 from analysis import explore, meanfield, stats
 from analysis.explore import Study
 
+MIN_RUNS = 12  # fewer runs: an effect is reported as not estimable
 TOPOLOGY_COLUMNS = ["run_id", "modularity", "between_share", "tree_depth", "tree_breadth",
                     "reachability"]
 
@@ -94,7 +95,7 @@ def _fit(kind: str, y: pd.Series, x: pd.Series, groups: pd.Series | None = None)
     frame = frame.dropna()
     out = {"n": len(frame), "estimate": math.nan, "lo": math.nan, "hi": math.nan,
            "p": math.nan}
-    if len(frame) < 8 or frame.x.std() == 0 or (kind == "cox" and frame.E.sum() < 5):
+    if len(frame) < MIN_RUNS or frame.x.std() == 0 or (kind == "cox" and frame.E.sum() < 5):
         return out
     try:
         with warnings.catch_warnings():
@@ -241,6 +242,7 @@ def meanfield_table(store, study: Study, ids: dict[str, list[str]],
                 row["ratio_sim"], row["ratio_sim_lo"], row["ratio_sim_hi"] = (
                     float(m.estimate.iloc[0]), float(m.lo.iloc[0]), float(m.hi.iloc[0]))
             row["rho_over_sigma"] = row["rho_strong"] / row["sigma_strong"]
+            row["sigma_ratio"] = row["sigma_strong"] / row["sigma_weak"]
             rows.append(row)
     return pd.DataFrame(rows)
 
@@ -478,10 +480,13 @@ def study_section(study: Study, pts: pd.DataFrame, obs: pd.DataFrame, claims: pd
                           f"defaults ({d.holds} hold at the defaults, {best.holds} at the best "
                           "point).", ""]
             else:
+                caveat = "" if study.design == "factorial" else (
+                    f" This design screens ({best.runs} runs a point): its claim counts are "
+                    "indicative, and the profile is chosen from the factorial studies.")
                 lines += [f"The best point, {best.point} ({best.factors}), reproduces "
                           f"{best.holds} claims against {d.holds} at the literal defaults "
                           f"({best['does not hold']} against {d['does not hold']} that do not "
-                          "hold).", ""]
+                          f"hold).{caveat}", ""]
         measured = claims[claims.verdict != "not measured"]
         never = sorted(set(measured.id) - set(measured.id[measured.verdict == "holds"]),
                        key=lambda c: int(c[1:]))
@@ -529,13 +534,17 @@ def meanfield_section(mf: pd.DataFrame, doc: Path, figures: Path) -> list[str]:
                                                     strict=True)],
         ratio=[f"{_iv(s, lo, hi)} / {o:.2f} / {lam:.2f}" for s, lo, hi, o, lam in
                zip(mf.ratio_sim, mf.ratio_sim_lo, mf.ratio_sim_hi, mf.ratio_ode,
-                   mf.ratio_lambda, strict=True)])
-    lines += ["Per point: rates per robot-second (gamma / rho / sigma, strong; sigma weak), "
-              "decision times (simulator / equations, s) and the ratio weak/strong "
-              "(simulator [95 % bootstrap] / equations / instability rates).", "",
+                   mf.ratio_lambda, strict=True)],
+        sigma_ratio_=[f"{v:.2f}" for v in mf.sigma_ratio])
+    lines += ["Per point: rates per robot-second (gamma / rho / sigma, strong; sigma weak; "
+              "nan: no robot ever committed to the second source, so no inhibition), their "
+              "ratio sigma strong / weak, decision times (simulator / equations, s) and the "
+              "ratio weak/strong (simulator [95 % bootstrap] / equations / instability "
+              "rates).", "",
               "<details><summary>every point</summary>", "",
-              _table(t[["study", "point", "rates_strong", "sigma_weak_", "T_strong", "T_weak",
-                        "ratio"]].rename(columns={"sigma_weak_": "sigma_weak"})),
+              _table(t[["study", "point", "rates_strong", "sigma_weak_", "sigma_ratio_",
+                        "T_strong", "T_weak", "ratio"]].rename(
+                  columns={"sigma_weak_": "sigma_weak", "sigma_ratio_": "sigma s/w"})),
               "", "</details>", ""]
     fin = mf[np.isfinite(mf.ratio_sim) & np.isfinite(mf.ratio_ode)]
     if len(fin) >= 3:
@@ -552,12 +561,24 @@ def meanfield_section(mf: pd.DataFrame, doc: Path, figures: Path) -> list[str]:
         lines += [f"The equations {agree} the simulator across the points: "
                   + ("the ratio is set mainly by the uncommitted share at the symmetric "
                      "state, as the equations say." if r > 0.5 else
-                     "what sets the simulator's ratio is not in the mean-field rates (finite-N "
-                     "noise, the spatial structure of who reads whom)."), ""]
+                     "what sets the simulator's ratio is not captured by the mean-field rates "
+                     "(candidates: the noise of 50 robots near the symmetric state, and who "
+                     "reads whom in the nest beyond the average rates)."), ""]
     n_cens = int((~np.isfinite(mf.ratio_sim)).sum())
     if n_cens:
         lines += [f"At {n_cens} points the weak median is censored at t_max (more than half "
                   "the weak runs never decide): their ratio is only bounded below.", ""]
+    sr = mf.sigma_ratio[np.isfinite(mf.sigma_ratio)]
+    if len(sr):
+        lo_pt = mf.loc[sr.idxmin()]
+        far = mf[np.isfinite(mf.sigma_ratio) & (mf.sigma_ratio < 3.5)]
+        lines += [f"The measured sigma_strong / sigma_weak ranges from {sr.min():.2f} "
+                  f"({lo_pt.point}) to {sr.max():.2f} (median {sr.median():.2f}); P_sigma's "
+                  "ratio is 7." + (
+                      f" It is below 3.5 at {len(far)} point(s) ({', '.join(far.point)}): "
+                      "there a committed robot meeting the other population in the nest is "
+                      "inhibited almost surely whatever P_sigma (several reads a visit), and "
+                      "the two conditions cannot differ by much." if len(far) else ""), ""]
     best = mf.loc[mf.ratio_lambda.idxmax()]
     x5 = meanfield.needed_recruit_over_sigma(5.0)
     lines += [f"The measured rho / sigma_strong spans {mf.rho_over_sigma.min():.2f} to "
@@ -616,6 +637,67 @@ def topology_section(topo: pd.DataFrame, point_of: dict[str, str], doc: Path,
             lines.append(f"- Segregation does not measurably predict completeness "
                          f"({row.scope}): odds ratio {_iv(row.estimate, row.lo, row.hi, 2)} "
                          f"per SD of modularity (n = {row.n}).")
+    m = models[(models.game == "naming") & (models.predictor == "between_share")
+               & (models.outcome.str.startswith("complete"))]
+    for row in m.itertuples():
+        if not np.isfinite(row.lo):
+            continue
+        what = ("more contact between the populations (less segregation) goes with "
+                "completeness, against the paper's argument" if row.lo > 1 else
+                "more contact between the populations goes with fewer complete runs, as the "
+                "paper's argument expects" if row.hi < 1 else
+                "the between-population share of contact does not measurably predict "
+                "completeness")
+        lines.append(f"- Between-population share ({row.scope}): odds ratio "
+                     f"{_iv(row.estimate, row.lo, row.hi, 2)} per SD: {what}.")
+    m = models[(models.game == "naming") & (models.outcome.str.startswith("convergence"))]
+    for row in m.itertuples():
+        if np.isfinite(row.lo) and (row.lo > 1 or row.hi < 1):
+            lines.append(f"- Convergence time and {row.predictor} ({row.scope}): hazard ratio "
+                         f"{_iv(row.estimate, row.lo, row.hi, 2)} per SD: runs with a larger "
+                         f"{row.predictor} converge {'faster' if row.lo > 1 else 'slower'}.")
+    return lines + [""]
+
+
+def suggested_profile(sections) -> dict:
+    """The keys of each study's best point that differ from the defaults, for the studies
+    whose best point reproduces more claims than their literal-defaults point."""
+    from abm.config import load_defaults
+
+    defaults = load_defaults()
+    keys: dict = {}
+    for study, pts, _obs, claims, _sens, _mf, _km in sections:
+        if claims.empty or not pts.is_default.any() or study.design != "factorial":
+            continue  # a sampled design screens; the factorial studies test the claims
+        per = best_points(claims)
+        d = per[per.point.isin(set(pts.point[pts.is_default.astype(bool)]))].iloc[0]
+        best = per.iloc[0]
+        if best.holds > d.holds:
+            values = json.loads(pts.set_index("point").loc[best.point, "factors_json"])
+            keys.update({k: v for k, v in values.items() if v != defaults[k]})
+    return keys
+
+
+def profile_lines(sections, profile_path: Path) -> list[str]:
+    keys = suggested_profile(sections)
+    if not keys:
+        return ["No point of any study reproduces more claims than the literal defaults: no "
+                "profile is suggested.", ""]
+    text = ", ".join(f"`{k}: {v}`" for k, v in keys.items())
+    lines = ["The profile is chosen from the factorial studies only (the sampled designs "
+             "screen the keys with few seeds per point): the readings whose best point beats "
+             f"the literal defaults there, combined: {text}."]
+    if profile_path.exists():
+        import yaml
+
+        shipped = yaml.safe_load(profile_path.read_text()) or {}
+        same = shipped == keys
+        lines.append(f"`{profile_path.as_posix()}` holds "
+                     + ("exactly these keys." if same else
+                        f"other keys ({', '.join(f'{k}: {v}' for k, v in shipped.items())}): "
+                        "it no longer matches the study."))
+    else:
+        lines.append(f"No profile file `{profile_path.as_posix()}` exists.")
     return lines + [""]
 
 
@@ -639,7 +721,7 @@ def verdict_section(sections) -> list[str]:
             verdict = f"reproduces {best.holds} claims"
         lines.append(f"- `{study.name}`: the best point {best.point} "
                      f"({explore.factor_text(values, study)}) {verdict}.")
-    return lines + [""]
+    return lines + [""] + profile_lines(sections, Path("configs/profiles/paper_fit.yaml"))
 
 
 def main(argv: list[str] | None = None) -> int:

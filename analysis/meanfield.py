@@ -133,6 +133,9 @@ def decision_time(r: Rates, asymmetry: float = 1.0, t_end: float = 1e7,
     """Time from the end of the warm-up until max(A, B) >= decided N, starting from
     (A, B) = (asymmetry, 0): one robot's worth of asymmetry, the first discovery. inf when
     it is not reached by ``t_end``."""
+    if not all(math.isfinite(v) for v in (r.gamma, r.rho, r.sigma)):
+        return math.nan
+
     def event(t, y, r):
         return max(y) - decided * r.n
 
@@ -148,6 +151,8 @@ def symmetric_uncommitted(r: Rates) -> float:
     def h(u: float) -> float:  # the equation divided by (1 - u): one root in (0, 1)
         return r.gamma * u / (1 - u) + r.rho * u - r.sigma * (1 - u) / 2
 
+    if not all(math.isfinite(v) for v in (r.gamma, r.rho, r.sigma)):
+        return math.nan
     if r.sigma <= 0:
         return 0.0
     if r.gamma + r.rho <= 0:
