@@ -303,3 +303,20 @@ def test_the_report_shows_the_other_profile_side_by_side(tiny_db, tmp_path):
     c26 = next(r for r in rows if r.startswith("| C26 |")).split(" | ")
     assert c26[1].startswith(f"**{claims.loc['C26', 'verdict']}**")
     assert c26[2].startswith(f"**{both.loc['C26', 'verdict']}**")
+
+
+def test_the_paper_under_the_paper_fit_profile_changes_only_its_keys():
+    import yaml as _yaml
+
+    from abm.config import config_files, load_profile
+    from analysis.paper import paper_experiments
+
+    shipped = _yaml.safe_load((config_files() / "profiles" / "paper_fit.yaml").read_text())
+    assert load_profile("paper_fit") == shipped
+    literal = {e.name: e for e in paper_experiments(quick=True)}
+    fitted = {e.name: e for e in paper_experiments(quick=True, profile="paper_fit")}
+    assert literal.keys() == fitted.keys()
+    for name, exp in fitted.items():
+        changed = {k for k, v in exp.base.to_dict().items()
+                   if v != literal[name].base.to_dict()[k]}
+        assert changed <= set(shipped), (name, changed)
