@@ -486,7 +486,8 @@ def study_data(store, study: str) -> StudyData:
                t_end, converged, t_conv, w_e, w_oo, w_ox, w_xo, w_xx, w_oo_t_conv,
                w_ox_t_conv, w_xo_t_conv, w_xx_t_conv, split_at_conv, t_cat_conv,
                t_word_conv, final_position_error, final_radius, record_contacts
-        FROM runs WHERE status = 'ok' AND experiment IN ({experiments})""", {"study": study})
+        FROM runs WHERE status = 'ok' AND experiment IN ({experiments})
+        ORDER BY run_id""", {"study": study})
     foraging = store.query(f"""
         SELECT r.run_id, r.p_sigma, r.n_robots, r.t_end,
                min(s.t) FILTER (WHERE greatest(s.n_a, s.n_b) >= 0.96 * r.n_robots) AS t_96,
@@ -495,7 +496,7 @@ def study_data(store, study: str) -> StudyData:
         FROM snapshots s JOIN runs r USING (run_id)
         WHERE r.status = 'ok' AND r.game_kind = 'none' AND r.locked = 'none'
           AND r.experiment IN ({experiments})
-        GROUP BY ALL""", {"study": study})
+        GROUP BY ALL ORDER BY r.run_id""", {"study": study})
     origins = store.query(f"""
         SELECT f.run_id, f.origin || '-' || f.state AS origin, count(*) AS robots
         FROM first_words f JOIN runs r USING (run_id)
@@ -790,7 +791,8 @@ def sensitivity(study: Study, pts: pd.DataFrame, table: pd.DataFrame) -> pd.Data
 
 def top_keys(sens: pd.DataFrame, measure: str, k: int = 2) -> pd.DataFrame:
     """Per quantity, the ``k`` factors with the largest ``measure``."""
-    s = sens[sens.measure == measure].sort_values("value", ascending=False)
+    s = sens[sens.measure == measure].sort_values(["value", "factor"], ascending=[False, True],
+                                                  kind="mergesort")
     return s.groupby("quantity").head(k)
 
 
@@ -965,7 +967,7 @@ def draw_sensitivity(study: Study, sens: pd.DataFrame, out: Path,
 
 def claims_per_point(claims: pd.DataFrame) -> pd.DataFrame:
     """Per point: how many claims hold, fail, are inconclusive, not measured, and which
-    hold."""
+    hold (rows in the order of the points)."""
     from analysis.claims import VERDICTS
 
     rows = []

@@ -363,7 +363,8 @@ def _obs(obs: pd.DataFrame, point: str, q: str) -> pd.Series | None:
 
 def best_points(claims: pd.DataFrame) -> pd.DataFrame:
     per = explore.claims_per_point(claims)
-    return per.sort_values(["holds", "does not hold"], ascending=[False, True])
+    return per.sort_values(["holds", "does not hold", "point"], ascending=[False, True, True],
+                           kind="mergesort")
 
 
 def write_fidelity(db: str | Path, studies: Sequence[Study], doc: Path, figures: Path,
@@ -390,11 +391,13 @@ def write_fidelity(db: str | Path, studies: Sequence[Study], doc: Path, figures:
         for study in studies:
             ids = explore.plan_run_ids(store, study)
             pts = explore.stored_points(store, study.name)
-            obs = store.query("SELECT * FROM explore_observables WHERE study = ?", [study.name])
+            obs = store.query("SELECT * FROM explore_observables WHERE study = ? ORDER BY "
+                              "point, observable, game, condition, r0", [study.name])
             obs = obs.assign(quantity=explore.quantity(obs))
-            claims = store.query("SELECT * FROM explore_claims WHERE study = ?", [study.name])
-            sens = store.query("SELECT * FROM explore_sensitivity WHERE study = ?",
-                               [study.name])
+            claims = store.query("SELECT * FROM explore_claims WHERE study = ? ORDER BY point, "
+                                 "id", [study.name])
+            sens = store.query("SELECT * FROM explore_sensitivity WHERE study = ? ORDER BY "
+                               "quantity, factor, measure", [study.name])
             _, runs_map, _ = explore.study_plan(study)
             for r in runs_map.itertuples(index=False):
                 point_of.setdefault(r.experiment, r.point)
@@ -495,7 +498,7 @@ def study_section(study: Study, pts: pd.DataFrame, obs: pd.DataFrame, claims: pd
             for cid in never:
                 g = measured[measured.id == cid]
                 fails = g[g.verdict == "does not hold"]
-                closest = g.sort_values("estimate").iloc[len(g) // 2]
+                closest = g.sort_values(["estimate", "point"], kind="mergesort").iloc[len(g) // 2]
                 lines.append(f"- **{cid}** ({g.text.iloc[0][:90]}): does not hold at "
                              f"{len(fails)} of {len(g)} points, inconclusive at "
                              f"{(g.verdict == 'inconclusive').sum()}; a typical point "
