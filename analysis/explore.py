@@ -599,7 +599,8 @@ def bootstrap_km_ratio(d1, e1, d0, e0, level: float = LEVEL, b: int = BOOT_B,
     boot = np.array([km_median_fast(d1[a], e1[a]) / km_median_fast(d0[c], e0[c])
                      for a, c in zip(i1, i0, strict=True)])
     boot = np.where(np.isnan(boot), math.inf, boot)
-    lo, hi = np.quantile(boot, [(1 - level) / 2, (1 + level) / 2])
+    # the empirical quantiles (no interpolation, which infinite ratios would turn into nan)
+    lo, hi = np.quantile(boot, [(1 - level) / 2, (1 + level) / 2], method="inverted_cdf")
     return float(est), float(lo), float(hi), len(d1) + len(d0)
 
 

@@ -336,7 +336,9 @@ def draw_topology(topo: pd.DataFrame, out: Path) -> Path | None:
 # ---------------------------------------------------------------------------------------
 def _iv(est: float, lo: float, hi: float, digits: int = 2, pct: bool = False) -> str:
     if est is None or not np.isfinite(est):
-        return "not estimable" if est is None or np.isnan(est) else "> t_max (censored)"
+        if est is None or np.isnan(est):
+            return "not estimable"
+        return "censored" + (f" (lower bound {lo:.{digits}f})" if np.isfinite(lo) else "")
     k = 100 if pct else 1
     unit = " %" if pct else ""
     hi_text = "inf" if not np.isfinite(hi) else f"{k * hi:.{digits}f}"
@@ -379,6 +381,20 @@ def write_fidelity(db: str | Path, studies: Sequence[Study], doc: Path, figures:
              "chosen by the generator from the data.", ""]
     if command:
         lines += [command, ""]
+    lines += ["Observables (`analysis/explore.py`, per point, from its runs only): "
+              "`class_OO` ... `class_XX` and `complete_OX+XO`, the class shares of the last two "
+              "words among the converged runs with a second-last word (docs/model.md §7.5; "
+              "the point's reading of `second_letter_at`); `decided_at_conv`, the share of runs "
+              "whose split at convergence is below 0.2 (docs/model.md §13's convention; "
+              "`decided_at_conv_0.1`: below 0.1); `split_12000`, foraging-only runs with "
+              "P_X / (P_O + P_X) >= 0.2 at 12000 s; `t_decision_median`, the Kaplan-Meier "
+              "median time to P_O >= 96 % of N (censored at t_max) and "
+              "`t_decision_ratio_weak/strong` the ratio of the two medians; `origin_*` the "
+              "final share of robots by first-word origin; `word_converged` and the "
+              "`t_*_conv_median` of the category game per r0; `slope_*`, least-squares trends "
+              "of the final position error and of final radius / r0 against r0 and "
+              "log10 P_s. Intervals: percentile bootstrap over runs (1000 resamples, seeded), "
+              "Wilson for shares of runs, Kaplan-Meier (log-log) for censored medians.", ""]
     with Store(db, read_only=True) as store:
         info = store.query("SELECT count(*) AS runs, sum(wall_s) AS wall, "
                            "string_agg(DISTINCT code_version, ', ') AS code FROM runs WHERE "
@@ -445,6 +461,17 @@ def study_section(study: Study, pts: pd.DataFrame, obs: pd.DataFrame, claims: pd
     for f in figs:
         if f is not None:
             lines += [f"![{f.stem}]({_rel(f, doc)})", ""]
+    if len(pts) <= 8 and len(obs):
+        present = [q for q in explore.KEY_QUANTITIES if q in set(obs.quantity)]
+        if present:
+            cells = obs[obs.quantity.isin(present)].assign(
+                value=lambda f: [_iv(e, lo, hi, 3 if abs(e if np.isfinite(e) else lo) < 10
+                                     else 0)
+                                 for e, lo, hi in zip(f.estimate, f.lo, f.hi, strict=True)])
+            wide = cells.pivot_table(index="quantity", columns="point", values="value",
+                                     aggfunc="first").reindex(present)
+            lines += ["### The key observables per point (95 % intervals)", "",
+                      _table(wide.reset_index()), ""]
     measure = explore.sensitivity_measure(study)
     top = explore.top_keys(sens, measure, 1)
     if len(top):
