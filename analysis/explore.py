@@ -748,23 +748,27 @@ def sensitivity(study: Study, pts: pd.DataFrame, table: pd.DataFrame) -> pd.Data
     """Per quantity and factor: Morris mu* and sigma (SALib, over the design's points),
     Sobol S1 and ST, or for a factorial the main effect (the range of the factor's
     marginal means). Rows: study, quantity, factor, measure, value. A censored median (an
-    infinite estimate: more than half the runs never had the event) enters as the largest
-    finite value of its quantity, a lower bound; a quantity undefined at some point is left
-    out."""
+    infinite estimate: more than half the runs never had the event) enters as a lower
+    bound: its interval's lower end, or the largest finite value of its quantity if that is
+    larger; a quantity undefined at some point is left out."""
     design = pts[~pts.extra.astype(bool)].sort_values("idx")
     factors = list(study.factors)
     table = table.assign(quantity=quantity(table))
     wide = table.pivot_table(index="point", columns="quantity", values="estimate",
                              aggfunc="first")
     wide = wide.reindex(design.point)
+    lows = table.pivot_table(index="point", columns="quantity", values="lo",
+                             aggfunc="first").reindex(design.point)
     rows = []
     problem = salib_problem(study)
     X = np.array([json.loads(u) for u in design.unit_json], dtype=float)
     for q in wide.columns:
         Y = wide[q].to_numpy(dtype=float)
         finite = Y[np.isfinite(Y)]
-        if len(finite) and np.isposinf(Y).any():
-            Y = np.where(np.isposinf(Y), finite.max(), Y)  # censored: its lower bound
+        if len(finite) and np.isposinf(Y).any():  # censored: a lower bound in its place
+            low = lows[q].to_numpy(dtype=float)
+            bound = np.where(np.isfinite(low), np.maximum(low, finite.max()), finite.max())
+            Y = np.where(np.isposinf(Y), bound, Y)
         if not np.isfinite(Y).all() or np.ptp(Y) == 0 and study.design != "factorial":
             continue
         if study.design == "morris":
