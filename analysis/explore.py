@@ -52,7 +52,7 @@ import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -85,6 +85,9 @@ SPEC_KEYS = ("study", "description", "design", "trajectories", "levels", "sample
 BOOT_B = 1000
 BOOT_SEED = 20240601
 LEVEL = 0.95
+
+if TYPE_CHECKING:
+    from abm.store import Store
 
 
 # ---------------------------------------------------------------------------------------
@@ -449,7 +452,7 @@ def condition_of(p_sigma: float) -> str:
                                                 f"p_sigma={float(p_sigma):g}")
 
 
-def stored_points(store, study: str) -> pd.DataFrame:
+def stored_points(store: Store, study: str) -> pd.DataFrame:
     """``explore_points`` of a study, with its factor values as columns."""
     pts = store.query("SELECT * FROM explore_points WHERE study = ? ORDER BY idx", [study])
     values = pd.DataFrame([json.loads(j) for j in pts.factors_json], index=pts.index)
@@ -461,7 +464,7 @@ def stored_points(store, study: str) -> pd.DataFrame:
     return out
 
 
-def point_run_ids(store, study: str) -> dict[str, list[str]]:
+def point_run_ids(store: Store, study: str) -> dict[str, list[str]]:
     """Point label -> the run ids of its finished runs (runs shared between points count
     for each)."""
     frame = store.query("""
@@ -479,7 +482,7 @@ class StudyData:
     origins: pd.DataFrame       # per naming run: the final share of robots of each origin
 
 
-def study_data(store, study: str) -> StudyData:
+def study_data(store: Store, study: str) -> StudyData:
     experiments = "SELECT DISTINCT experiment FROM explore_point_runs WHERE study = $study"
     runs = store.query(f"""
         SELECT run_id, experiment, seed, game, game_kind, p_sigma, p_s, r0, n_robots, t_max,
@@ -711,7 +714,7 @@ def quantity(frame: pd.DataFrame) -> pd.Series:
 # the claims of each point, on its runs only
 # ---------------------------------------------------------------------------------------
 @contextlib.contextmanager
-def reading_subset(store, run_ids: Sequence[str], reading: str = "t2") -> Iterator[Any]:
+def reading_subset(store: Store, run_ids: Sequence[str], reading: str = "t2") -> Iterator[Any]:
     """Like ``analysis.claims.runs_subset(store, run_ids=...)``, with the class weights read
     as ``second_letter_at = reading`` (t_conv: w_*_t_conv in place of w_*)."""
     db = store.query("SELECT current_database() AS d").d[0]
@@ -730,7 +733,7 @@ def reading_subset(store, run_ids: Sequence[str], reading: str = "t2") -> Iterat
         store.con.execute("DROP TABLE IF EXISTS temp.runs")
 
 
-def point_claims(store, run_ids: Sequence[str], reading: str = "t2") -> pd.DataFrame:
+def point_claims(store: Store, run_ids: Sequence[str], reading: str = "t2") -> pd.DataFrame:
     """``analysis.claims`` on one point's runs (``evaluate_claims(store, run_ids=...)``, or
     the same under the t_conv reading of the second letter)."""
     from analysis.claims import ClaimData, evaluate, evaluate_claims
@@ -815,7 +818,7 @@ KEY_QUANTITIES = (  # the figures' panels, in this order, when the study measure
     "t_word_conv_median|category|r0=0.3", "position_error|category|r0=0.2")
 
 
-def plan_run_ids(store, study: Study) -> dict[str, list[str]]:
+def plan_run_ids(store: Store, study: Study) -> dict[str, list[str]]:
     """Point label -> the finished runs of its current plan (runs of the same experiment
     names made with other configurations are left out)."""
     pts, runs_map, specs = study_plan(study)
@@ -831,7 +834,7 @@ def plan_run_ids(store, study: Study) -> dict[str, list[str]]:
     return out
 
 
-def analyse(store, study: Study, progress: bool = False
+def analyse(store: Store, study: Study, progress: bool = False
             ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(points, observables, claims, sensitivity) of a study, from its database."""
     from tqdm import tqdm

@@ -165,7 +165,7 @@ def topology_models(topo: pd.DataFrame, point_of: dict[str, str]) -> pd.DataFram
 # ---------------------------------------------------------------------------------------
 # censored times: Kaplan-Meier and log-rank
 # ---------------------------------------------------------------------------------------
-def km_comparisons(store, study: Study, ids: dict[str, list[str]]) -> pd.DataFrame:
+def km_comparisons(store: Store, study: Study, ids: dict[str, list[str]]) -> pd.DataFrame:
     """Per point: naming games, the convergence times of strong against weak (log-rank);
     foraging, the decision times of strong against weak; category game, word convergence
     times across r0. Each group's KM median with its censored share."""
@@ -204,7 +204,7 @@ def km_comparisons(store, study: Study, ids: dict[str, list[str]]) -> pd.DataFra
 # ---------------------------------------------------------------------------------------
 # the mean-field comparison
 # ---------------------------------------------------------------------------------------
-def meanfield_table(store, study: Study, ids: dict[str, list[str]],
+def meanfield_table(store: Store, study: Study, ids: dict[str, list[str]],
                     observables: pd.DataFrame) -> pd.DataFrame:
     """Per point with foraging runs of both conditions: the measured rates, the rate
     equations' decision times and their ratio, against the simulator's KM medians."""
@@ -432,7 +432,7 @@ def write_fidelity(db: str | Path, studies: Sequence[Study], doc: Path, figures:
     return doc
 
 
-def sweeps_section(store) -> list[str]:
+def sweeps_section(store: Store) -> list[str]:
     """The sweeps that made the runs, with their wall times (``sweep_progress``): the
     study's cost as measured, interrupted sweeps included."""
     sweeps = store.query("SELECT label, total, skipped, done, failed, status, started_at, "

@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -37,6 +38,9 @@ from scipy import optimize, stats
 from scipy.integrate import solve_ivp
 
 DECIDED = 0.96   # P_O >= 96 % of N: the decision (48 of 50 robots)
+
+if TYPE_CHECKING:
+    from abm.store import Store
 
 
 @dataclass(frozen=True)
@@ -74,7 +78,7 @@ def exposures(events: pd.DataFrame, n_robots: int, t_from: float, t_to: float) -
     }
 
 
-def run_exposures(store, run_ids: Sequence[str]) -> pd.DataFrame:
+def run_exposures(store: Store, run_ids: Sequence[str]) -> pd.DataFrame:
     """``exposures`` of each run (t_warmup to t_end), with its p_sigma and n_robots."""
     if not len(run_ids):
         return pd.DataFrame()
