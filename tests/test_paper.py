@@ -18,7 +18,7 @@ def tiny(monkeypatch):
                           "t_max": 3000.0, "grid": {"p_sigma": [0.7, 0.1]}},
                          "spatial_tiny", seeds=3),
     ]
-    monkeypatch.setattr(paper, "paper_experiments", lambda quick=False: experiments)
+    monkeypatch.setattr(paper, "paper_experiments", lambda quick=False, profile=None: experiments)
     return experiments
 
 
