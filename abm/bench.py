@@ -71,6 +71,37 @@ def bench_run(label: str, config, seeds: range) -> dict:
     }
 
 
+def bench_messages(config, seeds: range) -> dict:
+    """The cost of the ``messages`` table: CPU seconds of runs simulated and written to
+    DuckDB with every nest read logged, against the same runs (same seeds) whose sink drops
+    the reads (the nest still builds each read; only its logging, table and write go)."""
+    from unittest import mock
+
+    from abm.records import RunRecords
+    from abm.store import Store
+
+    def cpu_and_rows(drop: bool) -> tuple[float, int]:
+        total, rows = 0.0, 0
+        with tempfile.TemporaryDirectory() as tmp, Store(Path(tmp) / "m.duckdb") as store, \
+                mock.patch.object(RunRecords, "message",
+                                  (lambda self, read: None) if drop else RunRecords.message):
+            run(config.replace(t_max=max(config.t_warmup, 300.0)), 1000)  # warm up
+            for seed in seeds:
+                cpu = time.process_time()
+                result = run(config, seed)
+                store.write_run(result.tables)
+                total += time.process_time() - cpu
+                rows += result.tables["messages"].num_rows
+        return total / len(seeds), rows // len(seeds)
+
+    dropped, _ = cpu_and_rows(True)
+    logged, rows = cpu_and_rows(False)
+    return {"benchmark": "messages table: runs written to DuckDB with every read logged, "
+                         "over the same runs without (same seeds, CPU)",
+            "ratio": logged / dropped, "messages_per_run": rows,
+            "cpu_s_logged": logged, "cpu_s_dropped": dropped}
+
+
 def bench_condition(runs: int = 100, workers: int = 2) -> dict:
     """One condition of the paper, stop at convergence, written to DuckDB."""
     from abm.sweep import sweep
@@ -140,6 +171,10 @@ def main(argv: list[str] | None = None) -> int:
     rows.append(bench_run("spatial game, N = 1000 scaled, P_s 0.001, 2000 s", big, range(2)))
     rows.append(bench_run("same, contacts recorded", big.replace(record_contacts=True),
                           range(2)))
+    five = [[-2.5, 0.0, 0.3], [2.5, 0.0, 0.3], [0.0, 2.5, 0.3], [0.0, -2.5, 0.3],
+            [1.77, 1.77, 0.3]]  # the paper's two, three more at the same distance
+    rows.append(bench_run("foraging, K = 5 sources, 12000 s", cfg.replace(sources=five),
+                          range(args.runs)))
     for row in rows:
         print(f"{row['benchmark']:<48} wall {row['wall_s_median']:.3f} s median "
               f"(min {row['wall_s_min']:.3f}, max {row['wall_s_max']:.3f}), "
@@ -156,10 +191,16 @@ def main(argv: list[str] | None = None) -> int:
             ("contact recording overhead at N = 1000 (same seeds)", "same, contacts recorded",
              "spatial game, N = 1000 scaled, P_s 0.001, 2000 s"),
             ("collision avoidance overhead, N = 50 (same seeds)",
-             "foraging, collision avoidance, 2000 s", "foraging, 2000 s")):
+             "foraging, collision avoidance, 2000 s", "foraging, 2000 s"),
+            ("K = 5 sources over the paper's 2 (same seeds)",
+             "foraging, K = 5 sources, 12000 s", "foraging, 50 robots, 12000 s (strong)")):
         ratio = named(num)["cpu_s_median"] / named(den)["cpu_s_median"]
         rows.append({"benchmark": label, "ratio": ratio})
         print(f"{label:<48} x{ratio:.2f} the run without (CPU)")
+    messages = bench_messages(cfg, range(args.runs))
+    rows.append(messages)
+    print(f"{messages['benchmark']}: x{messages['ratio']:.3f} "
+          f"({messages['messages_per_run']} reads a run)")
     if not args.no_scaling:
         condition = bench_condition()
         rows.append(condition)

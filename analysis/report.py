@@ -420,6 +420,32 @@ def claims_table(claims: pd.DataFrame) -> str:
     return _markdown(table[["id", "group", "text", "measured", "verdict"]])
 
 
+OTHER_STUDIES = (
+    ("fidelity.md", "make explore", "which reading of the paper reproduces which claim: "
+     "mechanism options, sensitivity, the mean-field model, topology to outcome"),
+    ("results_scale.md", "make scale-study", "the naming games at N = 50 to 5000 on the "
+     "scaled arena: convergence time against N with its exponent, classes against N"),
+    ("results_environment.md", "make environment", "sources that vanish, appear and "
+     "deplete; lost messages, failed robots, missed entries"),
+    ("results_beyond.md", "make beyond-language", "frequency-biased speaking and quorum "
+     "sensing against the plain naming game"),
+    ("performance.md", "make bench, make bench-scale", "the engine's cost and its scaling"),
+)
+
+
+def _other_studies(folder: Path) -> list[str]:
+    """Links to the other generated pages beside the results file (each from its own
+    database and make target), those that exist."""
+    found = [s for s in OTHER_STUDIES if (folder / s[0]).is_file()]
+    if not found:
+        return []
+    lines = ["", "## The other studies", "",
+             "Each page is generated from its own database by its make target; their numbers "
+             "are not repeated here.", ""]
+    lines += [f"- [{name}]({name}) (`{target}`): {what}." for name, target, what in found]
+    return lines
+
+
 def write_results(store: Store, path: Path, runs_filter_sql: str | None = None) -> Path:
     """Write docs/results.md: the measured results per section and the claims table, every
     number from ``store``."""
@@ -450,6 +476,7 @@ def write_results(store: Store, path: Path, runs_filter_sql: str | None = None) 
     lines += ["### Parts of each claim", ""]
     lines += [f"- **{row.id}** ({row.verdict}): {row.detail}" for row in claims.itertuples()]
     path = Path(path)
+    lines += _other_studies(path.parent)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -214,3 +214,18 @@ def test_summary_gives_intervals_and_censored_runs(small_paper_db, capsys, raw):
                  & np.isclose(runs.p_s, p_s)]
         assert f"({(~g.converged).sum()} cens.)" in line
     assert all(re.search(r"OO \d+ \[\d+-\d+\], OX", line) for line in spatial)
+
+
+def test_results_link_the_other_studies_that_exist(small_paper_db, tmp_path):
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    (docs / "results_scale.md").write_text("# scale\n")
+    with Store(small_paper_db, read_only=True) as store:
+        text = report.write_results(store, docs / "results.md").read_text()
+    links = [line for line in text.splitlines() if line.startswith("- [")]
+    assert links == [line for line in links if "results_scale.md" in line] and len(links) == 1
+    assert "(`make scale-study`)" in links[0]
+    (docs / "results_scale.md").unlink()
+    with Store(small_paper_db, read_only=True) as store:
+        text = report.write_results(store, docs / "results.md").read_text()
+    assert "## The other studies" not in text
