@@ -143,7 +143,7 @@ def bench_scaling(runs: int = 30, repeats: int = 2) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="abm-bench", description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=10, help="runs per benchmark")
-    parser.add_argument("--out", default="results/bench.json")
+    parser.add_argument("--out", default="docs/bench/bench.json")
     parser.add_argument("--no-scaling", action="store_true")
     args = parser.parse_args(argv)
     cfg = default_config()
@@ -185,17 +185,18 @@ def main(argv: list[str] | None = None) -> int:
         return next(r for r in rows if r["benchmark"] == label)
 
     # ratios of CPU medians over the same seeds (the machine's load moves wall clocks)
-    for label, num, den in (
+    # (label, numerator, denominator, the issue tracker's target ratio or None)
+    for label, num, den, target in (
             ("contact recording overhead (same seeds)", "foraging, contacts recorded",
-             "foraging, 50 robots, 12000 s (strong)"),
+             "foraging, 50 robots, 12000 s (strong)", None),
             ("contact recording overhead at N = 1000 (same seeds)", "same, contacts recorded",
-             "spatial game, N = 1000 scaled, P_s 0.001, 2000 s"),
+             "spatial game, N = 1000 scaled, P_s 0.001, 2000 s", 2.0),
             ("collision avoidance overhead, N = 50 (same seeds)",
-             "foraging, collision avoidance, 2000 s", "foraging, 2000 s"),
+             "foraging, collision avoidance, 2000 s", "foraging, 2000 s", 3.0),
             ("K = 5 sources over the paper's 2 (same seeds)",
-             "foraging, K = 5 sources, 12000 s", "foraging, 50 robots, 12000 s (strong)")):
+             "foraging, K = 5 sources, 12000 s", "foraging, 50 robots, 12000 s (strong)", 1.5)):
         ratio = named(num)["cpu_s_median"] / named(den)["cpu_s_median"]
-        rows.append({"benchmark": label, "ratio": ratio})
+        rows.append({"benchmark": label, "ratio": ratio, "target": target})
         print(f"{label:<48} x{ratio:.2f} the run without (CPU)")
     messages = bench_messages(cfg, range(args.runs))
     rows.append(messages)

@@ -6,7 +6,7 @@ stop at convergence, its tables written to a DuckDB file, in a fresh process eac
 its peak memory is its own: wall-clock and CPU seconds, peak resident memory, SimPy
 events. The same N for ``abm.bench_stepped`` (the model stepped every 0.1 s with numpy
 arrays over the whole swarm). Then the two long runs of the targets: 12000 s of 1000 and
-of 10000 robots. Results go to ``results/bench_scale.json``; ``abm.perf_report`` turns
+of 10000 robots. Results go to ``docs/bench/bench_scale.json``; ``abm.perf_report`` turns
 them into ``docs/performance.md`` and its figure.
 """
 
@@ -97,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="keep the rows of --out that this invocation does not redo "
                              "(pieces of the study run apart, e.g. in parallel)")
     parser.add_argument("--no-stepped", action="store_true")
-    parser.add_argument("--out", default="results/bench_scale.json")
+    parser.add_argument("--out", default="docs/bench/bench_scale.json")
     parser.add_argument("--doc", default="docs/performance.md")
     args = parser.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",")]

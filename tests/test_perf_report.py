@@ -1,0 +1,43 @@
+"""docs/performance.md is rendered from the benchmarks' JSON (abm/perf_report.py): every
+number comes from the data, and each target is judged against it."""
+
+from __future__ import annotations
+
+import json
+
+from abm import perf_report
+
+
+def _scaling(n: int, us: float, kind: str = "engine") -> dict:
+    return {"study": "scaling", "kind": kind, "n": n, "t_max": 2000.0, "sim_wall_s": us,
+            "sim_cpu_s": us * n * 2000 * 1e-6, "us_per_robot_s": us,
+            "peak_rss_bytes": 2**20 * n, "events": 10 * n}
+
+
+def test_page_from_json_judges_every_target(tmp_path):
+    bench = {"machine": "m", "python": "3.11", "results": [
+        {"benchmark": "run A", "wall_s_median": 1.0, "wall_s_min": 0.9, "wall_s_max": 1.2,
+         "cpu_s_median": 0.5, "events_per_run": 100, "overhead_vs_simpy": 50.0},
+        {"benchmark": "K = 5 over 2", "ratio": 1.25, "target": 1.5},
+        {"benchmark": "avoidance", "ratio": 7.0, "target": 3.0},
+        {"benchmark": "contacts at N = 50", "ratio": 2.5, "target": None}]}
+    scale = {"machine": "m", "python": "3.11", "results": [
+        _scaling(50, 4.0), _scaling(1000, 6.4), _scaling(10000, 9.0),
+        _scaling(50, 16.0, "stepped"), _scaling(1000, 3.0, "stepped"),
+        {"study": "long", "n": 1000, "sim_wall_s": 80.0, "sim_cpu_s": 60.0,
+         "peak_rss_bytes": 2**29, "events": 123, "rows": {"games": 456}}]}
+    (tmp_path / "bench.json").write_text(json.dumps(bench))
+    (tmp_path / "scale.json").write_text(json.dumps(scale))
+    doc = perf_report.write_report(tmp_path / "bench.json", tmp_path / "scale.json",
+                                   tmp_path / "performance.md")
+    text = doc.read_text()
+    assert "- K = 5 over 2: x1.25 (target at most x1.5: met)" in text
+    assert "- avoidance: x7.00 (target at most x3: not met)" in text
+    assert "contacts at N = 50: x2.50 (target" not in text
+    assert "- N = 1000: x1.60 (target at most x1.5: not met)" in text
+    assert "- N = 10000: x2.25 (target at most x3: met)" in text
+    assert "| 1000 | 80.0 | 60.0 | 0.50 | 123 | 456 | 15 s |" in text
+    assert (tmp_path / "performance_scaling.png").stat().st_size > 10_000
+    # only what exists is rendered
+    text = perf_report.render(None, None, None)
+    assert "No benchmark results yet" in text
