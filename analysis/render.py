@@ -33,6 +33,7 @@ from abm.store import Store  # noqa: E402
 from analysis.trajectories import (  # noqa: E402
     failed_robots,
     failures_configured,
+    run_world,
     source_epochs,
 )
 
@@ -204,11 +205,11 @@ def _stocks(store: Store, run_id: str, times: np.ndarray) -> np.ndarray | None:
 def _arena_limits(run, epochs: list[dict]) -> tuple[float, float, float, float]:
     """x and y limits: the paper's frame for its two sources, else every source's disc at
     any time of the run and the nest, with a margin."""
-    radius = float(run.area_radius)
+    world = run_world(run)
+    radius, distance = world.area_radius, world.source_distance
     if len(epochs) == 1 and len(epochs[0]["sources"]) == 2 and all(
-            s[1] == 0.0 and abs(s[0]) == float(run.source_distance)
-            for s in epochs[0]["sources"]):
-        span = float(run.source_distance) + radius + 0.9  # the three areas, to scale
+            s[1] == 0.0 and abs(s[0]) == distance for s in epochs[0]["sources"]):
+        span = distance + radius + 0.9  # the three areas, to scale
         return -span, span, -0.45 * span, 0.45 * span
     discs = [(0.0, 0.0, radius)] + [tuple(s[:3]) for e in epochs for s in e["sources"]]
     x0 = min(x - r for x, _, r in discs) - 0.6
@@ -220,7 +221,7 @@ def _arena_limits(run, epochs: list[dict]) -> tuple[float, float, float, float]:
 
 def _animate(run, times, xs, ys, states, labels, show_range: bool,
              fail_t: np.ndarray | None = None, stocks: np.ndarray | None = None):
-    radius, d_comm = float(run.area_radius), float(run.d_comm)
+    radius, d_comm = run_world(run).area_radius, float(run.d_comm)
     epochs = source_epochs(run)
     x0, x1, y0, y1 = _arena_limits(run, epochs)
     height = min(7.5, max(4.4, 9 * (y1 - y0) / (x1 - x0)))

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from abm.config import World, world_geometry
 from abm.motion import SOURCE_NAMES
 from abm.swarm import STATE_NAMES
 
@@ -64,19 +65,36 @@ def _json_list(value: Any) -> list:
     return json.loads(value) if isinstance(value, str) else list(value)
 
 
+def run_world(run: Any) -> World:
+    """The geometry a run used (docs/model.md §1.1), from its runs row: the nest's and the
+    paper's sources' radius, the source distance and the start square after option
+    ``arena_scale`` (a row from before the option is unscaled)."""
+    from types import SimpleNamespace
+
+    keys = {"arena_scale": "none", "n_robots": 50, "area_radius": 0.0, "source_distance": 0.0,
+            "start_square": 0.0, "d_comm": 0.0}
+    values = {k: _field(run, k, default) for k, default in keys.items()}
+    values["n_robots"] = int(values["n_robots"])
+    for k in ("area_radius", "source_distance", "start_square", "d_comm"):
+        values[k] = float(values[k])
+    return world_geometry(SimpleNamespace(**values))
+
+
 def source_epochs(run: Any) -> list[dict[str, Any]]:
     """The sources of a run over time (docs/model.md §16.3), from its runs row: a list of
     epochs ``{"t": from when, "sources": [[x, y, radius, present], ...]}``, one entry per
     source slot (A, B, ... in order), the first epoch at t = 0.
 
     ``sources`` (JSON [[x, y, radius], ...]; NULL: the paper's two, A at (-d, 0) and B at
-    (+d, 0) of radius ``area_radius``) are there from the start; ``source_events`` (JSON
+    (+d, 0) of radius ``area_radius``, after ``arena_scale``) are there from the start;
+    ``source_events`` (JSON
     list of {t, action, ...}) change them: ``add`` places the next slot (the next
     letter), ``move`` places a source elsewhere (and there again if it was gone),
     ``remove`` takes it away. The same rules as ``abm.environment.Sources``."""
     sources = _json_list(_field(run, "sources"))
     if not sources:
-        d, r = float(_field(run, "source_distance", 0.0)), float(_field(run, "area_radius", 0.0))
+        world = run_world(run)  # the paper's two, scaled with the swarm (arena_scale)
+        d, r = world.source_distance, world.area_radius
         sources = [[-d, 0.0, r], [d, 0.0, r]]
     events = _json_list(_field(run, "source_events"))
     added = [e for e in events if e.get("action") == "add"]

@@ -91,6 +91,35 @@ def test_source_epochs_are_the_simulations_arena_history(rec, sim):
                                                            [1.5, 0.0, 0.2, True]]}]
 
 
+def test_the_scaled_arena_is_drawn_as_the_engine_used_it(tmp_path):
+    """arena_scale: density (docs/model.md §1.1): the epochs, the renderer's frame and the
+    page's geometry are the engine's scaled arena, not the config's unscaled keys."""
+    from abm.motion import Arena
+    from analysis.render import _arena_limits
+
+    spec = {"experiment": "scaled", "n_robots": 200, "arena_scale": "density", "t_max": 250.0,
+            "t_warmup": 200.0, "record_trajectories": True}
+    path = tmp_path / "scaled.duckdb"
+    sweep(build_experiment(spec, "scaled", seeds=1).run_specs(), path, progress=False)
+    with Store(path, read_only=True) as store:
+        run = store.query("SELECT * FROM runs").iloc[0]
+        seg = store.query("SELECT robot, x0, y0 FROM segments ORDER BY robot, t0")
+        meta = run_chunk(store.con, run.run_id)["meta"]
+    arena = Arena.from_config(make_config(json.loads(run.config_json)))
+    assert arena.radius > 1.5 * float(run.area_radius)  # scaled by sqrt(200 / 50) = 2
+    got = np.array([s[:3] for s in source_epochs(run)[0]["sources"]])
+    assert np.array_equal(got[:, :2], arena.centres[1:])
+    assert np.array_equal(got[:, 2], arena.radii[1:])
+    assert meta["area_radius"] == arena.radius
+    assert meta["source_distance"] == -arena.centres[1][0]
+    x0, x1, y0, y1 = _arena_limits(run, source_epochs(run))
+    reach = -arena.centres[1][0] + arena.radius  # the far edge of a source
+    assert x0 < -reach and reach < x1 and y0 < -arena.radius and arena.radius < y1
+    # the robots start in the scaled start square, within the frame
+    start = seg.groupby("robot").head(1)
+    assert (start.x0.abs() < x1).all() and (start.y0.abs() < y1).all()
+
+
 def test_failed_robots_read_from_the_segments_are_the_simulations(rec, sim):
     failed = failed_robots(rec["segments"])
     expected = {int(r): float(sim.failures.times[r]) for r in np.flatnonzero(sim.failures.failed)}

@@ -36,7 +36,12 @@ import numpy as np
 import pandas as pd
 
 from abm.swarm import STATE_NAMES
-from analysis.trajectories import failed_robots, failures_configured, source_epochs
+from analysis.trajectories import (
+    failed_robots,
+    failures_configured,
+    run_world,
+    source_epochs,
+)
 from analysis.view.encode import ChunkWriter
 
 STATE_CODES = {name: k for k, name in enumerate(STATE_NAMES)}  # U 0, A 1, B 2, ..., L 12
@@ -137,6 +142,8 @@ def run_chunk(con: duckdb.DuckDBPyConnection, run_id: str, compress: bool = True
         raise ViewError(f"run {run_id} has no recorded trajectories: rerun it with "
                         "record_trajectories: true (--set record_trajectories=true)")
     meta = _meta(run)
+    world = run_world(run)  # the geometry the run used (arena_scale): the page draws it
+    meta["area_radius"], meta["source_distance"] = world.area_radius, world.source_distance
     epochs = source_epochs(run)
     meta["source_epochs"] = epochs
     meta["custom_sources"] = _field_set(run, "sources") or _field_set(run, "source_events")
