@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test baseline bench lint paper explore fig-nss fig-cv fig-topology fig-cat variants environment beyond-language clean \
+.PHONY: help demo test baseline bench lint paper explore fig-nss fig-cv fig-topology fig-cat variants environment beyond-language beyond-language-scaled clean \
         view-bench view-screenshot bench-scale scale-study
 
 help:  ## list the targets
@@ -105,8 +105,14 @@ variants: $(STAMP)  ## documented model variants of configs/variants/ into resul
 	$(BIN)/abm figures $(V)/neigh_depth.duckdb --only neigh --out $(V)/figures/neigh_depth
 	$(BIN)/abm figures $(V)/category_overlap.duckdb --only catEvo,catBox --out $(V)/figures/category_overlap
 
-beyond-language: $(STAMP)  ## beyond the paper: frequency-biased speaking, quorum sensing vs the plain game (1000 runs, about 8 CPU-minutes), docs/results_beyond.md
+beyond-language: $(STAMP)  ## beyond the paper: frequency-biased speaking, quorum sensing vs the plain game (1000 runs, about 5 CPU-minutes), docs/results_beyond.md
 	$(BIN)/abm run configs/beyond/*.yaml --workers $(WORKERS) --db results/beyond/language.duckdb --replace
+	$(BIN)/python -m analysis.beyond results/beyond/language.duckdb --figures docs/figures/beyond --page docs/results_beyond.md
+
+# The same database as beyond-language: its experiments are named beyond_*_n1000, so the
+# --replace of either target deletes only stale runs of its own experiments.
+beyond-language-scaled: $(STAMP)  ## the same at N = 1000 on the scaled arena (240 runs, about 15 CPU-minutes), docs/results_beyond.md
+	$(BIN)/abm run configs/beyond/scaled/*.yaml --workers $(WORKERS) --db results/beyond/language.duckdb --replace
 	$(BIN)/python -m analysis.beyond results/beyond/language.duckdb --figures docs/figures/beyond --page docs/results_beyond.md
 
 clean:  ## remove results/ (databases and figures); keeps .venv
