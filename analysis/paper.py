@@ -105,7 +105,8 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
                             others=other_profiles(out, profile, quick),
                             profile=profile or "default")
         if results is not None:
-            print(f"measured results -> {write_results(store, Path(results))}")
+            written = write_results(store, Path(results), profile=profile)
+            print(f"measured results -> {written}")
         breakdown = time_breakdown(store)
     with path.open("a") as f:  # where the time goes, per experiment
         f.write("\n\n## Where the time goes\n\n" + breakdown + "\n")

@@ -229,3 +229,14 @@ def test_results_link_the_other_studies_that_exist(small_paper_db, tmp_path):
     with Store(small_paper_db, read_only=True) as store:
         text = report.write_results(store, docs / "results.md").read_text()
     assert "## The other studies" not in text
+
+
+def test_results_name_their_profile(small_paper_db, tmp_path):
+    with Store(small_paper_db, read_only=True) as store:
+        fit = report.write_results(store, tmp_path / "results_fit.md", profile="fit")
+        plain = report.write_results(store, tmp_path / "results.md")
+    head = fit.read_text().splitlines()
+    assert head[0] == "# Results (profile `fit`)"
+    assert "--results results_fit.md" in head[2] and "with profile `fit`" in head[2]
+    assert plain.read_text().splitlines()[0] == "# Results"
+    assert "profile" not in plain.read_text().splitlines()[2]
