@@ -421,6 +421,10 @@ def claims_table(claims: pd.DataFrame) -> str:
 
 
 OTHER_STUDIES = (
+    ("results.md", "make paper", "the paper's experiments under the default profile, the "
+     "literal model"),
+    ("results_paper_fit.md", "make paper PROFILE=paper_fit", "the paper's experiments under "
+     "the paper_fit profile (configs/profiles/)"),
     ("fidelity.md", "make explore", "which reading of the paper reproduces which claim: "
      "mechanism options, sensitivity, the mean-field model, topology to outcome"),
     ("results_scale.md", "make scale-study", "the naming games at N = 50 to 5000 on the "
@@ -433,10 +437,10 @@ OTHER_STUDIES = (
 )
 
 
-def _other_studies(folder: Path) -> list[str]:
-    """Links to the other generated pages beside the results file (each from its own
-    database and make target), those that exist."""
-    found = [s for s in OTHER_STUDIES if (folder / s[0]).is_file()]
+def _other_studies(path: Path) -> list[str]:
+    """Links to the other generated pages beside the results file ``path`` (each from its
+    own database and make target), those that exist."""
+    found = [s for s in OTHER_STUDIES if s[0] != path.name and (path.parent / s[0]).is_file()]
     if not found:
         return []
     lines = ["", "## The other studies", "",
@@ -479,7 +483,7 @@ def write_results(store: Store, path: Path, runs_filter_sql: str | None = None,
     lines += ["### Parts of each claim", ""]
     lines += [f"- **{row.id}** ({row.verdict}): {row.detail}" for row in claims.itertuples()]
     path = Path(path)
-    lines += _other_studies(path.parent)
+    lines += _other_studies(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     return path
