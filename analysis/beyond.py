@@ -33,7 +33,6 @@ Statistics:
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 import sys
@@ -51,9 +50,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy import stats  # noqa: E402
 
-from abm.config import PAPER_N, ConfigError, make_config  # noqa: E402
+from abm.config import PAPER_N  # noqa: E402
 from abm.store import Store  # noqa: E402
 from analysis.figures.style import CLASS_COLOURS, condition_name, save, setup  # noqa: E402
+from analysis.trajectories import run_world  # noqa: E402
 
 PLAIN = "beyond_plain"
 ORDER = ("beyond_plain", "beyond_frequency", "beyond_frequency_decay", "beyond_quorum",
@@ -593,15 +593,6 @@ def analyse(runs: pd.DataFrame) -> list[SwarmResult]:
     return out
 
 
-def geometry(runs: pd.DataFrame):
-    """The world (docs/model.md §1.1) of a swarm's first run, from its configuration."""
-    first = runs.iloc[0]
-    try:
-        return make_config(json.loads(first.config_json)).world
-    except (TypeError, ValueError, KeyError, ConfigError):  # a row without a full config
-        return None
-
-
 def _seed_text(runs: pd.DataFrame) -> str:
     seeds = sorted(runs.seed.unique())
     sets = {frozenset(g.seed) for _, g in runs.groupby(["experiment", "game", "p_sigma"])}
@@ -613,20 +604,18 @@ def _seed_text(runs: pd.DataFrame) -> str:
 def _setup_lines(result: SwarmResult) -> list[str]:
     runs, swarm = result.runs, result.swarm
     first = runs.iloc[0]
-    world = geometry(runs)
+    world = run_world(first)
     knobs = (f"P_s = {first.p_s:g}, P_rho = {first.p_rho:g}, runs stopped at convergence "
              f"or t_max = {first.t_max:g} s")
     if swarm.arena_scale == "none":
         where = (f"N = {int(first.n_robots)} robots, areas of radius {first.area_radius:g} m, "
                  f"sources {first.source_distance:g} m from the nest (the paper's arena), ")
-    elif world is not None:
+    else:
         where = (f"N = {int(first.n_robots)} robots on the scaled arena (`arena_scale: "
                  f"{swarm.arena_scale}`, docs/model.md §1.1, k = sqrt(N / {PAPER_N}) = "
                  f"{world.factor:.3g}): nest and sources of radius {world.area_radius:.3g} m, "
                  f"sources {world.source_distance:.3g} m from the nest, start square of side "
                  f"{world.start_square:.3g} m, ")
-    else:
-        where = f"N = {int(first.n_robots)} robots on the scaled arena, "
     lines = [
         f"- {len(runs)} runs: {len(variants(runs))} variants x {len(cells(runs))} conditions "
         f"x {_seed_text(runs)}.",
@@ -773,8 +762,8 @@ def _not_measured_lines(results: list[SwarmResult]) -> list[str]:
                          f", and its speed-up intervals are wider (median ratio of upper to "
                          f"lower end {width:.2f} against {ref_width:.2f})")
             items.append(text + ".")
-        world = geometry(r.runs)
-        if world is not None and r.swarm.arena_scale != "none":
+        world = run_world(r.runs.iloc[0])
+        if r.swarm.arena_scale != "none":
             items.append(
                 f"{name}: the swarm's size and the arena's geometry change together "
                 f"(areas of radius {world.area_radius:.3g} m, sources "

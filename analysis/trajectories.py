@@ -68,9 +68,18 @@ def _json_list(value: Any) -> list:
 def run_world(run: Any) -> World:
     """The geometry a run used (docs/model.md §1.1), from its runs row: the nest's and the
     paper's sources' radius, the source distance and the start square after option
-    ``arena_scale`` (a row from before the option is unscaled)."""
+    ``arena_scale``; from the row's stored configuration where it has one, else from its
+    columns (a row from before the option is unscaled)."""
     from types import SimpleNamespace
 
+    from abm.config import ConfigError, make_config
+
+    stored = _field(run, "config_json")
+    if stored:
+        try:
+            return make_config(json.loads(stored)).world
+        except (TypeError, ValueError, KeyError, ConfigError):  # an older or partial config
+            pass
     keys = {"arena_scale": "none", "n_robots": 50, "area_radius": 0.0, "source_distance": 0.0,
             "start_square": 0.0, "d_comm": 0.0}
     values = {k: _field(run, k, default) for k, default in keys.items()}
