@@ -75,6 +75,7 @@ def bench_messages(config, seeds: range) -> dict:
     """The cost of the ``messages`` table: CPU seconds of runs simulated and written to
     DuckDB with every nest read logged, against the same runs (same seeds) whose sink drops
     the reads (the nest still builds each read; only its logging, table and write go)."""
+    from contextlib import nullcontext
     from unittest import mock
 
     from abm.records import RunRecords
@@ -82,9 +83,9 @@ def bench_messages(config, seeds: range) -> dict:
 
     def cpu_and_rows(drop: bool) -> tuple[float, int]:
         total, rows = 0.0, 0
-        with tempfile.TemporaryDirectory() as tmp, Store(Path(tmp) / "m.duckdb") as store, \
-                mock.patch.object(RunRecords, "message",
-                                  (lambda self, read: None) if drop else RunRecords.message):
+        sink = (mock.patch.object(RunRecords, "message", lambda self, read: None) if drop
+                else nullcontext())
+        with tempfile.TemporaryDirectory() as tmp, Store(Path(tmp) / "m.duckdb") as store, sink:
             run(config.replace(t_max=max(config.t_warmup, 300.0)), 1000)  # warm up
             for seed in seeds:
                 cpu = time.process_time()

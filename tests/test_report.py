@@ -223,7 +223,7 @@ def test_results_link_the_other_studies_that_exist(small_paper_db, tmp_path):
     with Store(small_paper_db, read_only=True) as store:
         text = report.write_results(store, docs / "results.md").read_text()
     links = [line for line in text.splitlines() if line.startswith("- [")]
-    assert links == [line for line in links if "results_scale.md" in line] and len(links) == 1
+    assert len(links) == 1 and links[0].startswith("- [results_scale.md](results_scale.md)")
     assert "(`make scale-study`)" in links[0]
     (docs / "results_scale.md").unlink()
     with Store(small_paper_db, read_only=True) as store:
