@@ -120,6 +120,7 @@ class Foraging:
         self.n_decisions = 0
         self.processes: list[simpy.Process] = []
         self.discovery_allowed = cfg.locked == "none"
+        self.depth_visits = cfg.visit == "depth"
         self.source_entry_hook = game.on_source_entry if game.wants_source_entries else None
         self.handlers: dict[Decision, Callable] = {
             Decision.CONTINUE: self._on_continue,
@@ -228,13 +229,14 @@ class Foraging:
             self.t_home[r] = cfg.t_warmup  # locked committed: the loop starts after warm-up
         return self._install(r, self.walk_plan(r, 0.0, x, y, h, new_trip=False), 0.0)
 
-    def entry(self, run: np.ndarray, source: int, after: float = -math.inf,
+    def entry(self, run: np.ndarray | tuple, source: int, after: float = -math.inf,
               before: float = math.inf) -> tuple[float, float, float] | None:
-        """Where and when straight segment ``run`` enters ``source`` in (after, before):
-        (t, x, y), or None."""
-        cx, cy = self.arena.centres[source].tolist()
-        row = run.tolist()  # plain floats: the same arithmetic, without numpy scalars
-        te = motion.segment_entry(row, cx, cy, float(self.arena.radii[source]), after=after)
+        """Where and when straight segment ``run`` (a row, array or tuple) enters ``source``
+        in (after, before): (t, x, y), or None."""
+        cx, cy, radius = self.arena.discs()[source]
+        # plain floats: the same arithmetic, without numpy scalars
+        row = run.tolist() if isinstance(run, np.ndarray) else run
+        te = motion.segment_entry(row, cx, cy, radius, after=after)
         if not te < before:
             return None
         s = te - row[T0]
@@ -270,7 +272,7 @@ class Foraging:
         """Whether robot ``r`` detects a source it enters (option area_detection_noise)."""
         return self.noise == 0.0 or self.sensing_u[r].next() >= self.noise
 
-    def _watched_entry(self, r: int, run: np.ndarray, source: int,
+    def _watched_entry(self, r: int, run: np.ndarray | tuple, source: int,
                        before: float) -> DecisionPoint | None:
         """A committed robot's entry into its source on ``run``, if the game cares (and
         the robot sees it, option area_detection_noise)."""
@@ -345,30 +347,35 @@ class Foraging:
         pauses: list[float] | None = [] if self.dwell_p > 0.0 else None
         drawn: list[tuple[int, int, int]] = []
         per_round = 5 if pauses is not None else 4
+        visit_point, target_u = self.visit_point[r], self.target_u[r]
+        dwell_u = self.dwell_u[r] if pauses is not None else None
+        will_read = self.nest.will_read
+        target_point = self.target_point
         px, py = x, y
         reads = False
         while not reads and per_round * (len(points) // 2 + 1) < MAX_PLAN_ROWS:
-            sx, sy = self.target_point(r, source, px, py)
-            nx, ny = self.target_point(r, NEST, sx, sy)
+            sx, sy = target_point(r, source, px, py)
+            nx, ny = target_point(r, NEST, sx, sy)
             points += [(sx, sy), (nx, ny)]
             if pauses is not None:
                 pauses += [0.0, self.dwell_time(r)]
-            drawn.append((self.visit_point[r].tell(), self.target_u[r].tell(),
-                          self.dwell_u[r].tell() if pauses is not None else 0))
+            drawn.append((visit_point.tell(), target_u.tell(),
+                          dwell_u.tell() if dwell_u is not None else 0))
             px, py = nx, ny
-            reads = self.nest.will_read(r, t)  # loops only run after warm-up
-        seg = motion.go_via(t, x, y, h, points, self.v, self.omega, pauses)
+            reads = will_read(r, t)  # loops only run after warm-up
+        rows = motion.go_via_rows(t, x, y, h, points, self.v, self.omega, pauses)
+        seg = np.array(rows)
         self.loop_rounds[r] = (seg[0::per_round, T0].copy(), drawn)
         decisions = []
+        outward = rows[1::per_round]  # the outward straight run of every round
         if self.source_entry_hook is not None:
-            for run in seg[1::per_round]:  # the outward straight run of every round
+            for run in outward:
                 entry = self._watched_entry(r, run, source, before=run[T1])
                 if entry is not None:
                     decisions.append(entry)
         if self.sources.checked:  # each source visit finds the source there, or not
-            for k, run in enumerate(seg[1::per_round]):
-                decisions.append((float(run[T1]), Decision.SOURCE_VISIT,
-                                  (source, *points[2 * k])))
+            for k, run in enumerate(outward):
+                decisions.append((run[T1], Decision.SOURCE_VISIT, (source, *points[2 * k])))
             decisions.sort(key=lambda d: d[0])
         arrival = self._cap_abandonment(r, (float(seg[-1, T1]), Decision.NEST_ARRIVAL, reads))
         decisions = [d for d in decisions if d[0] < arrival[0]]
@@ -449,9 +456,8 @@ class Foraging:
 
     def target_point(self, r: int, area: int, x: float, y: float) -> tuple[float, float]:
         """A target point in ``area`` (docs/model.md §4.5, option ``visit``)."""
-        cx, cy = self.arena.centres[area]
-        radius = self.arena.radii[area]
-        if self.cfg.visit == "depth":
+        cx, cy, radius = self.arena.discs()[area]
+        if self.depth_visits:
             dist = math.hypot(x - cx, y - cy)
             if dist >= radius * (1.0 - 1e-9):
                 depth = radius * self.target_u[r].next()  # U[0, R] past the edge

@@ -59,6 +59,7 @@ class Arena:
         self.present = (np.ones(len(self.radii), bool) if present is None
                         else np.array(present, dtype=bool))
         self.version = 0  # bumped at every change of the sources
+        self._discs: tuple[int, list[tuple[float, float, float]]] | None = None
 
     @classmethod
     def from_config(cls, cfg) -> Arena:
@@ -77,6 +78,15 @@ class Arena:
     def radius(self) -> float:
         """The nest's radius."""
         return float(self.radii[0])
+
+    def discs(self) -> list[tuple[float, float, float]]:
+        """Every area's ``(cx, cy, radius)`` as plain floats (the same values as
+        ``centres`` and ``radii``; scalar code reads them without numpy scalars), kept
+        until the sources change."""
+        if self._discs is None or self._discs[0] != self.version:
+            rows = np.column_stack((self.centres, self.radii)).tolist()
+            self._discs = (self.version, [tuple(row) for row in rows])
+        return self._discs[1]
 
     @property
     def n_sources(self) -> int:
@@ -271,19 +281,32 @@ def go_via(t: float, x: float, y: float, h: float, points: list[tuple[float, flo
     """For each waypoint in turn: rotate in place (shortest way) to face it, go straight to
     it, then stay there ``pauses[i]`` s if given (a pause is a rotation of zero angle; a
     zero pause adds no row)."""
+    return np.array(go_via_rows(t, x, y, h, points, v, omega, pauses))
+
+
+def go_via_rows(t: float, x: float, y: float, h: float, points: list[tuple[float, float]],
+                v: float, omega: float, pauses: list[float] | None = None) -> list[tuple]:
+    """``go_via`` as a list of row tuples of plain floats (scalar code reads them without
+    indexing numpy rows): the rows of ``_turn_run_rows`` for each waypoint, then its
+    pause."""
     rows = []
+    append = rows.append
+    hypot, atan2, copysign, cos, sin = math.hypot, math.atan2, math.copysign, math.cos, math.sin
     for i, (tx, ty) in enumerate(points):
-        dist = math.hypot(tx - x, ty - y)
-        target_h = math.atan2(ty - y, tx - x) if dist > 0 else h
-        turn = _wrap(target_h - h)
+        dist = hypot(tx - x, ty - y)
+        target_h = atan2(ty - y, tx - x) if dist > 0 else h
+        turn = (target_h - h + math.pi) % TWO_PI - math.pi  # _wrap
         duration = dist / v
-        rows += _turn_run_rows(t, x, y, h, turn, duration, v, omega)
-        t = rows[-1][T1]
-        x, y, h = tx, ty, h + turn
+        t1 = t + abs(turn) / omega
+        nh = h + turn
+        append((t, t1, x, y, h, 0.0, 0.0, copysign(omega, turn) if turn else 0.0, ROTATE))
+        t = t1 + duration
+        append((t1, t, x, y, nh, v * cos(nh), v * sin(nh), 0.0, STRAIGHT))
+        x, y, h = tx, ty, nh
         if pauses is not None and pauses[i] > 0.0:
-            rows.append((t, t + pauses[i], x, y, h, 0.0, 0.0, 0.0, ROTATE))
+            append((t, t + pauses[i], x, y, h, 0.0, 0.0, 0.0, ROTATE))
             t += pauses[i]
-    return np.array(rows)
+    return rows
 
 
 def go_to(t: float, x: float, y: float, h: float, tx: float, ty: float,

@@ -37,6 +37,8 @@ class Swarm:
         self.all_robots = self._rows  # 0 .. n - 1
         self._len = np.zeros(n, dtype=np.int64)  # slots in use, the final-pose slot included
         self._at = np.zeros(n, dtype=np.int64)  # active slot at the last query
+        self._cur = np.zeros((N_COLUMNS, n))  # that slot's segment; T1 -inf: search again
+        self._cur[T1] = -np.inf
         self._last_query = -np.inf
         self.plans: list[np.ndarray | None] = [None] * n
         self.plan_state = np.zeros(n, dtype=np.int8)
@@ -81,6 +83,7 @@ class Swarm:
             C[T1, r, n + 1:old_len] = np.inf
         self._len[r] = n + 1
         self._at[r] = 0
+        self._cur[T1, r] = -np.inf
         for listener in self.plan_listeners:
             listener(r, now)
 
@@ -94,32 +97,37 @@ class Swarm:
                 self.plans[r] = None
 
     # ----------------------------------------------------------------- queries
-    def _slots(self, t: float, rows: np.ndarray) -> np.ndarray:
-        """The active slot at ``t`` of each robot of ``rows`` (distinct): the first slot
-        ending at or after ``t`` (slots past a plan are inf-padded, so one exists).
+    def _refresh(self, t: float, rows: np.ndarray | None = None) -> None:
+        """Make ``_cur`` hold the active segment at ``t`` of every robot of ``rows`` (all:
+        None), the first slot ending at or after ``t`` (slots past a plan are inf-padded,
+        so one exists).
 
-        Queries never go back in time, so each robot's slot of its last query is kept and
-        only the queried robots whose segment has ended since are searched again: a query
-        touches its own robots' rows, never all N."""
+        Queries never go back in time, so each robot's slot of its last query is kept
+        (``_at``, its segment in ``_cur``) and only the queried robots whose segment has
+        ended since, or whose plan changed (``_cur[T1]`` set to -inf), are searched again:
+        a query touches its own robots' rows, never all N."""
         if t < self._last_query:  # a query back in time (analysis code): search afresh
             self._at[:] = 0
+            self._cur[T1] = -np.inf
         self._last_query = t
-        at = self._at[rows]
-        t1 = self.C[T1]
-        stale = np.flatnonzero(t1[rows, at] < t)
-        if len(stale):
-            moved = rows[stale]
-            found = np.argmax(t1[moved] >= t, axis=1)
-            at[stale] = found
+        ends = self._cur[T1]
+        moved = np.flatnonzero(ends < t) if rows is None else rows[ends[rows] < t]
+        if len(moved):
+            found = np.argmax(self.C[T1, moved] >= t, axis=1)
             self._at[moved] = found
-        return at
+            self._cur[:, moved] = self.C[:, moved, found]
+
+    def _slots(self, t: float, rows: np.ndarray) -> np.ndarray:
+        """The active slot at ``t`` of each robot of ``rows`` (distinct)."""
+        self._refresh(t, rows)
+        return self._at[rows]
 
     def _active(self, t: float, rows: np.ndarray | None = None) -> np.ndarray:
         """The active segment at ``t`` of every robot (or of ``rows``), as columns
-        ``(N_COLUMNS, len(rows))``."""
-        if rows is None:
-            rows = self._rows
-        return self.C[:, rows, self._slots(t, rows)]
+        ``(N_COLUMNS, len(rows))`` (for all robots a view of the swarm's own copy: read
+        it, never write)."""
+        self._refresh(t, rows)
+        return self._cur if rows is None else self._cur[:, rows]
 
     def positions(self, t: float, robots: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
@@ -134,12 +142,14 @@ class Swarm:
         (the same operations, so the same floats)."""
         if t < self._last_query:
             self._at[:] = 0
+            self._cur[T1] = -np.inf
         self._last_query = t
         C = self.C
         at = int(self._at[r])
         if C[T1, r, at] < t:
             at = int(np.searchsorted(C[T1, r], t, side="left"))
             self._at[r] = at
+            self._cur[T1, r] = -np.inf  # (the vector queries' copy: search again)
         t0, x0, y0, vx, vy = C[(T0, X0, Y0, VX, VY), r, at].tolist()
         dt = t - t0
         return x0 + vx * dt, y0 + vy * dt
