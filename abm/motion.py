@@ -345,15 +345,19 @@ def first_entry(seg: np.ndarray, arena: Arena, areas: tuple[int, ...], after: fl
     # a path whose segments' starts and ends keep out of an area's bounding square (with a
     # margin) never enters it: a cheap exact test that most walks pass
     xs, ys = seg[:, X0], seg[:, Y0]
-    x_lo, x_hi, y_lo, y_hi = xs.min(), xs.max(), ys.min(), ys.max()
-    last = seg[-1]
-    dt = last[T1] - last[T0]
-    xe, ye = last[X0] + last[VX] * dt, last[Y0] + last[VY] * dt
+    x_lo, x_hi, y_lo, y_hi = float(xs.min()), float(xs.max()), float(ys.min()), float(ys.max())
+    t0, t1, x0, y0, _, vx0, vy0 = seg[-1, :VY + 1].tolist()
+    dt = t1 - t0
+    xe, ye = x0 + vx0 * dt, y0 + vy0 * dt
     x_lo, x_hi, y_lo, y_hi = min(x_lo, xe), max(x_hi, xe), min(y_lo, ye), max(y_hi, ye)
-    reach = arena.radius + 1e-6
-    centres = arena.centres
-    if all(x_hi < centres[a, 0] - reach or x_lo > centres[a, 0] + reach
-           or y_hi < centres[a, 1] - reach or y_lo > centres[a, 1] + reach for a in areas):
+    discs = arena.discs()
+    for a in areas:  # each area's own radius (sources may be larger than the nest)
+        cxa, cya, ra = discs[a]
+        reach = ra + 1e-6
+        if not (x_hi < cxa - reach or x_lo > cxa + reach
+                or y_hi < cya - reach or y_lo > cya + reach):
+            break
+    else:
         return None
     rows = seg[(seg[:, KIND] == STRAIGHT) & (seg[:, T1] > after) & (seg[:, T0] < before)]
     if len(rows) == 0 or not areas:

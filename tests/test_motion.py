@@ -256,3 +256,19 @@ def test_swarm_positions_agree_with_each_robots_plan_at_any_time_order():
         for r in (0, 13, 49):
             px, py, _ = sim.swarm.pose(r, float(t))
             assert (x[r], y[r]) == pytest.approx((px, py), abs=1e-12)
+
+
+def test_first_entry_finds_a_source_larger_than_the_nest():
+    # the cheap bounding-square test uses each area's own radius: a run that stays farther
+    # than the nest's radius from source A's centre still enters A's disc of radius 1
+    arena = Arena([(0.0, 0.0), (-2.5, 0.0), (2.5, 0.0)], [0.3, 1.0, 0.3])
+    seg = np.array([
+        [0.0, 1.0, -1.2, 0.0, math.pi, 0.0, 0.0, 0.0, ROTATE],
+        [1.0, 5.0, -1.2, 0.0, math.pi, -V, 0.0, 0.0, STRAIGHT],
+    ])
+    found = motion.first_entry(seg, arena, (motion.SOURCE_A, motion.SOURCE_B), after=0.0)
+    assert found is not None
+    t, area, x, y = found
+    assert area == motion.SOURCE_A
+    assert x == pytest.approx(-1.5, abs=1e-9) and y == 0.0
+    assert t == pytest.approx(1.0 + 0.3 / V, abs=1e-9)
