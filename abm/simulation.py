@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import gc
 import math
 import time
 from dataclasses import dataclass
@@ -28,6 +30,26 @@ from abm.streams import Streams
 from abm.swarm import Swarm
 
 INDEX_PERIOD_S = 1.0  # the neighbour index is rebuilt at most once per simulated second
+
+
+@contextlib.contextmanager
+def collector_paused():
+    """Python's cyclic garbage collector off while the engine runs, as before after it.
+
+    A run allocates millions of short-lived objects and keeps hundreds of thousands of
+    long-lived ones (plans, random-draw buffers, processes), so the collector's passes
+    over the old generations cost a quarter of a 10000-robot run while finding nothing:
+    the engine makes no reference cycles beyond a few hundred objects a run (reclaimed
+    once the collector is back, at the end of ``run``). Reference counting frees
+    everything else as usual, and nothing the engine computes depends on the collector.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 @dataclass
@@ -171,13 +193,15 @@ class Simulation:
         returns the simulated time reached. Calls with growing ``until`` go on where the
         last one stopped (a test or a live view looking midway); the records are complete
         once the run has ended."""
-        self.start()
+        with collector_paused():
+            self.start()
         if not self.finished:
-            if until is None:
-                self.env.run(until=self.stopped)
-            elif until > self.env.now:
-                limit = self.env.timeout(until - self.env.now)
-                self.env.run(until=self.env.any_of([self.stopped, limit]))
+            with collector_paused():
+                if until is None:
+                    self.env.run(until=self.stopped)
+                elif until > self.env.now:
+                    limit = self.env.timeout(until - self.env.now)
+                    self.env.run(until=self.env.any_of([self.stopped, limit]))
             if self.finished:
                 self._finish()
         return self.env.now
@@ -245,9 +269,10 @@ def run(config: Config, seed: int, experiment: str = "adhoc",
     """Simulate one run and return its records as Arrow tables."""
     started = started_now()
     wall = time.perf_counter()
-    sim = Simulation(config, seed)
-    sim.run()
-    return result_of(sim, experiment, swept, started, time.perf_counter() - wall)
+    with collector_paused():
+        sim = Simulation(config, seed)
+        sim.run()
+        return result_of(sim, experiment, swept, started, time.perf_counter() - wall)
 
 
 def result_of(sim: Simulation, experiment: str = "adhoc", swept: tuple[str, ...] = (),
