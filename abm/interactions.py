@@ -64,7 +64,7 @@ class NestCommunication:
             rx, ry = x[r], y[r]
         else:
             rx, ry = swarm.position(r, t)
-            ids = swarm.near(t, np.array([rx]), np.array([ry]), self.cfg.d_comm)
+            ids = swarm.near_point(t, rx, ry, self.cfg.d_comm)
             x, y = swarm.positions(t, ids)
         near = (x - rx) ** 2 + (y - ry) ** 2 < self.d2
         if not self.cfg.sender_anywhere:

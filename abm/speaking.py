@@ -203,12 +203,12 @@ class Speaking:
             x, y = swarm.positions(t)
             loc = who
         else:
-            if len(said) == 1:
+            if len(said) == 1:  # sorted candidates, the speakers among them
                 sx, sy = swarm.position(said[0][0], t)
-                wx, wy = np.array([sx]), np.array([sy])
+                ids = swarm.near_point(t, sx, sy, self.d_comm)
             else:
                 wx, wy = swarm.positions(t, who)
-            ids = swarm.near(t, wx, wy, self.d_comm)  # sorted, the speakers among them
+                ids = swarm.near(t, wx, wy, self.d_comm)
             x, y = swarm.positions(t, ids)
             loc = np.searchsorted(ids, who)  # each speaker's place in ids
         if len(said) == 1:  # the common case: every robot in range hears the one speaker

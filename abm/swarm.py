@@ -74,11 +74,11 @@ class Swarm:
                 self.max_speed = math.sqrt(speed2)
         C = self.C
         C[:, r, :n] = seg.T
-        last = seg[-1]
-        dt = last[T1] - last[T0] if last[T1] < np.inf else 0.0  # (a hold plan never ends)
-        C[:, r, n] = (last[T1], np.inf, last[X0] + last[VX] * dt, last[Y0] + last[VY] * dt,
-                      last[H0] + last[W] * dt, 0.0, 0.0, 0.0, ROTATE)
-        old_len = self._len[r]
+        t0, t1, x0, y0, h0, vx, vy, w, _ = seg[-1].tolist()  # plain floats, the same values
+        dt = t1 - t0 if t1 < math.inf else 0.0  # (a hold plan never ends)
+        C[:, r, n] = (t1, math.inf, x0 + vx * dt, y0 + vy * dt, h0 + w * dt, 0.0, 0.0, 0.0,
+                      ROTATE)
+        old_len = int(self._len[r])
         if old_len > n + 1:
             C[T1, r, n + 1:old_len] = np.inf
         self._len[r] = n + 1
@@ -170,6 +170,14 @@ class Swarm:
         if self.index is None:
             self.index = MovingIndex(self.positions, self.index_cell, self.index_period)
         return self.index.near(t, x, y, radius, self.max_speed)
+
+    def near_point(self, t: float, x: float, y: float, radius: float) -> np.ndarray:
+        """``near`` for the one point ``(x, y)`` given as floats."""
+        if self.n <= BRUTE_FORCE_N:
+            return self._rows
+        if self.index is None:
+            self.index = MovingIndex(self.positions, self.index_cell, self.index_period)
+        return self.index.near_point(t, x, y, radius, self.max_speed)
 
     def pose(self, r: int, t: float) -> tuple[float, float, float]:
         """Position and heading of one robot at time ``t``."""
