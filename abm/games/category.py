@@ -304,7 +304,7 @@ class CategoryGame(LanguageGame):
         error, radius = self._errors_and_radii()
         return {
             "n_words": len(self.holders),
-            "n_categories_mean": float(np.mean(counts)),
+            "n_categories_mean": sum(counts) / len(counts),  # (np.mean's value, exactly)
             "n_categories_max": int(max(counts)),
             "position_error": error,
             "radius_mean": radius,
