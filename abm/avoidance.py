@@ -121,7 +121,7 @@ class Avoidance:
         piece is evaluated as ``first_approach`` evaluates it, zero-length ones included,
         so the instants are the same to the last bit."""
         swarm = self.swarm
-        C = swarm.C
+        P = swarm.P
         d2 = self.distance * self.distance
         n = len(a)
         when = np.full(n, np.nan)
@@ -137,15 +137,16 @@ class Avoidance:
         while len(live):
             ra, rb = a[live], b[live]
             sa, sb = slot_a[live], slot_b[live]
-            t1a, t1b = C[T1, ra, sa], C[T1, rb, sb]
+            A, B = P[ra, sa].T, P[rb, sb].T  # the pieces' segments, as columns
+            t1a, t1b = A[T1], B[T1]
             s_0 = s0[live]
             s1 = np.minimum(np.minimum(t1a, t1b), t1)
-            vxa, vya = C[VX, ra, sa], C[VY, ra, sa]
-            vxb, vyb = C[VX, rb, sb], C[VY, rb, sb]
-            dta = s_0 - C[T0, ra, sa]
-            dtb = s_0 - C[T0, rb, sb]
-            px = (C[X0, ra, sa] + vxa * dta) - (C[X0, rb, sb] + vxb * dtb)
-            py = (C[Y0, ra, sa] + vya * dta) - (C[Y0, rb, sb] + vyb * dtb)
+            vxa, vya = A[VX], A[VY]
+            vxb, vyb = B[VX], B[VY]
+            dta = s_0 - A[T0]
+            dtb = s_0 - B[T0]
+            px = (A[X0] + vxa * dta) - (B[X0] + vxb * dtb)
+            py = (A[Y0] + vya * dta) - (B[Y0] + vyb * dtb)
             vx, vy = vxa - vxb, vya - vyb
             b_lin = px * vx + py * vy  # half the rate of change of the squared distance
             c = px * px + py * py - d2

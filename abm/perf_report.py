@@ -186,7 +186,16 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "cheaper and is used.",
         "- Positions are evaluated only for the robots a query needs "
         "(`Swarm.positions(t, robots)`, `Swarm.position(r, t)`), each robot keeping its "
-        "active plan slot from its last query, so an event touches its own robots' rows.",
+        "active plan slot and its segment from its last query (`Swarm._cur`), so an event "
+        "touches its own robots' rows and a query of the whole swarm gathers nothing.",
+        "- Python's cyclic garbage collector is paused while a run is built, simulated and "
+        "tabled (`abm.simulation.collector_paused`): its passes over the long-lived "
+        "objects (plans, random-draw buffers, one process per robot) took about a quarter "
+        "of a 10000-robot run and found nothing; reference counting frees everything as "
+        "usual, and the few hundred objects in cycles a run makes are collected at its end.",
+        "- The scalar hot paths (a committed robot's chained loop plan, target points, "
+        "source entries) work in plain floats (`motion.go_via_rows`, `Arena.discs`), not "
+        "numpy scalars or rows.",
         "- Collision avoidance takes its candidate pairs from the grid and solves them "
         "together with numpy (`Avoidance.first_approaches`), piece by piece as the "
         "pairwise loop does (to the bit; the loop stays the reference and serves scans "

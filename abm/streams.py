@@ -99,16 +99,37 @@ class Uniforms(_Buffered):
 
 
 class DiscPoints(Uniforms):
-    """Points uniform in the unit disc (visit targets, docs/model.md §4.5)."""
+    """Points uniform in the unit disc (visit targets, docs/model.md §4.5), as ``(x, y)``.
+    The buffer holds the x and the y in two lists of floats (not a tuple per point: 10000
+    robots keep millions of buffered points, which the garbage collector would walk)."""
 
-    __slots__ = ()
+    __slots__ = ("_ys",)
 
-    def _block(self) -> list[tuple[float, float]]:
+    def __init__(self, rng: np.random.Generator) -> None:
+        super().__init__(rng)
+        self._ys: list[float] = []
+
+    def _block(self) -> tuple[list[float], list[float]]:
         u = self.rng.random((2, _BLOCK))
         radius = np.sqrt(u[0])
         angle = np.pi * (2.0 * u[1] - 1.0)
-        return list(zip((radius * np.cos(angle)).tolist(),
-                        (radius * np.sin(angle)).tolist(), strict=True))
+        return (radius * np.cos(angle)).tolist(), (radius * np.sin(angle)).tolist()
+
+    def _refill(self) -> None:
+        cut = max(len(self._buf) - _BLOCK, 0)  # keep the last block, as _Buffered does
+        self._start += cut
+        self._i -= cut
+        xs, ys = self._block()
+        self._buf = self._buf[cut:] + xs
+        self._ys = self._ys[cut:] + ys
+
+    def next(self) -> tuple[float, float]:
+        i = self._i
+        if i == len(self._buf):
+            self._refill()
+            i = self._i
+        self._i = i + 1
+        return self._buf[i], self._ys[i]
 
 
 class PerRobot:

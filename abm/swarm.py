@@ -1,7 +1,8 @@
 """The swarm's kinematic state: every robot's current plan, evaluated for all at once.
 
-Each robot's plan (a few closed-form segments, see ``abm.motion``) is copied into one row
-of padded column arrays ``C[column, robot, slot]``, so the positions of the whole swarm,
+Each robot's plan (a few closed-form segments, see ``abm.motion``) is copied into its rows
+of one padded array ``P[robot, slot, column]`` (a robot's plan contiguous, as its segment
+array; the slots' end times also in ``ends[robot, slot]``), so the positions of the whole swarm,
 or of the few robots an event concerns, at any instant are a handful of numpy operations:
 find each robot's active segment, evaluate it. Neighbour queries go through a spatial
 index (``near``) that costs what a neighbourhood holds. One slot past the end of its plan
@@ -31,8 +32,9 @@ class Swarm:
     def __init__(self, n: int, trajectory_log: list | None = None, index_cell: float = 0.4,
                  index_period: float = 1.0) -> None:
         self.n = n
-        self.C = np.zeros((N_COLUMNS, n, PLAN_SLOTS))
-        self.C[T1] = np.inf
+        self.P = np.zeros((n, PLAN_SLOTS, N_COLUMNS))
+        self.P[:, :, T1] = np.inf
+        self.ends = np.full((n, PLAN_SLOTS), np.inf)  # P[:, :, T1], contiguous for searches
         self._rows = np.arange(n)
         self.all_robots = self._rows  # 0 .. n - 1
         self._len = np.zeros(n, dtype=np.int64)  # slots in use, the final-pose slot included
@@ -72,15 +74,17 @@ class Swarm:
             speed2 = float(np.max(seg[:, VX] * seg[:, VX] + seg[:, VY] * seg[:, VY]))
             if speed2 > self.max_speed * self.max_speed:
                 self.max_speed = math.sqrt(speed2)
-        C = self.C
-        C[:, r, :n] = seg.T
+        P, ends = self.P[r], self.ends[r]
+        P[:n] = seg
         t0, t1, x0, y0, h0, vx, vy, w, _ = seg[-1].tolist()  # plain floats, the same values
         dt = t1 - t0 if t1 < math.inf else 0.0  # (a hold plan never ends)
-        C[:, r, n] = (t1, math.inf, x0 + vx * dt, y0 + vy * dt, h0 + w * dt, 0.0, 0.0, 0.0,
-                      ROTATE)
+        P[n] = (t1, math.inf, x0 + vx * dt, y0 + vy * dt, h0 + w * dt, 0.0, 0.0, 0.0, ROTATE)
+        ends[:n] = seg[:, T1]
+        ends[n] = math.inf
         old_len = int(self._len[r])
         if old_len > n + 1:
-            C[T1, r, n + 1:old_len] = np.inf
+            P[n + 1:old_len, T1] = np.inf
+            ends[n + 1:old_len] = np.inf
         self._len[r] = n + 1
         self._at[r] = 0
         self._cur[T1, r] = -np.inf
@@ -113,9 +117,9 @@ class Swarm:
         ends = self._cur[T1]
         moved = np.flatnonzero(ends < t) if rows is None else rows[ends[rows] < t]
         if len(moved):
-            found = np.argmax(self.C[T1, moved] >= t, axis=1)
+            found = np.argmax(self.ends[moved] >= t, axis=1)
             self._at[moved] = found
-            self._cur[:, moved] = self.C[:, moved, found]
+            self._cur[:, moved] = self.P[moved, found].T
 
     def _slots(self, t: float, rows: np.ndarray) -> np.ndarray:
         """The active slot at ``t`` of each robot of ``rows`` (distinct)."""
@@ -144,13 +148,13 @@ class Swarm:
             self._at[:] = 0
             self._cur[T1] = -np.inf
         self._last_query = t
-        C = self.C
+        ends = self.ends[r]
         at = int(self._at[r])
-        if C[T1, r, at] < t:
-            at = int(np.searchsorted(C[T1, r], t, side="left"))
+        if ends[at] < t:
+            at = int(np.searchsorted(ends, t, side="left"))
             self._at[r] = at
             self._cur[T1, r] = -np.inf  # (the vector queries' copy: search again)
-        t0, x0, y0, vx, vy = C[(T0, X0, Y0, VX, VY), r, at].tolist()
+        t0, _, x0, y0, _, vx, vy, _, _ = self.P[r, at].tolist()
         dt = t - t0
         return x0 + vx * dt, y0 + vy * dt
 
