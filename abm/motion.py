@@ -226,32 +226,33 @@ def walk(t: float, x: float, y: float, h: float, turns: np.ndarray, runs: np.nda
     n = len(turns)
     heading = h + np.cumsum(turns)
     cos_h, sin_h = np.cos(heading), np.sin(heading)
-    seg = np.empty((2 * n, N_COLUMNS))
-    dur = np.empty(2 * n)
-    dur[0::2] = np.abs(turns) / omega
-    dur[1::2] = runs
-    edges = np.cumsum(dur)
-    seg[1:, T0] = edges[:-1]
-    seg[0, T0] = 0.0
-    seg[:, T0] += t
-    seg[:, T1] = edges + t
+    out = np.empty((n, 2, N_COLUMNS))  # step i: its rotation, then its straight run
+    rot, run = out[:, 0], out[:, 1]
+    dur = np.empty((n, 2))
+    dur[:, 0] = np.abs(turns) / omega
+    dur[:, 1] = runs
+    ends = np.cumsum(dur.ravel())
+    ends += t
+    seg = out.reshape(2 * n, N_COLUMNS)
+    seg[:, T1] = ends
+    seg[0, T0] = t
+    seg[1:, T0] = ends[:-1]
     step = v * runs
     xs = np.cumsum(step * cos_h)
     ys = np.cumsum(step * sin_h)
-    seg[0::2, X0] = seg[1::2, X0] = x
-    seg[2::2, X0] = seg[3::2, X0] = x + xs[:-1]
-    seg[0::2, Y0] = seg[1::2, Y0] = y
-    seg[2::2, Y0] = seg[3::2, Y0] = y + ys[:-1]
-    seg[0::2, H0] = heading - turns
-    seg[1::2, H0] = heading
-    seg[0::2, VX] = 0.0
-    seg[0::2, VY] = 0.0
-    seg[1::2, VX] = v * cos_h
-    seg[1::2, VY] = v * sin_h
-    seg[0::2, W] = np.sign(turns) * omega
-    seg[1::2, W] = 0.0
-    seg[0::2, KIND] = ROTATE
-    seg[1::2, KIND] = STRAIGHT
+    out[0, :, X0] = x
+    out[1:, :, X0] = (x + xs[:-1])[:, None]
+    out[0, :, Y0] = y
+    out[1:, :, Y0] = (y + ys[:-1])[:, None]
+    rot[:, H0] = heading - turns
+    run[:, H0] = heading
+    rot[:, VX:W] = 0.0
+    run[:, VX] = v * cos_h
+    run[:, VY] = v * sin_h
+    rot[:, W] = np.sign(turns) * omega
+    run[:, W] = 0.0
+    rot[:, KIND] = ROTATE
+    run[:, KIND] = STRAIGHT
     return seg
 
 
