@@ -113,49 +113,68 @@ def contact_intervals(tracks: list[np.ndarray] | _Tracks, t_end: float, d: float
 
 
 def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
-                chunk: int = 64) -> np.ndarray:
+                chunk: int = 32) -> np.ndarray:
     """Sorted codes ``(i * n + j) * n_windows + window`` (i < j) of the (pair, window)
     couples whose distance bound allows a contact within the window.
 
-    A candidate needs both ends of its window within ``2 reach``, so only the pairs a
-    cell grid of side ``2 reach`` puts in the same or adjacent cells at the window's start
-    are tested: the cost grows with the pairs near each other, not with N^2. The test
-    itself is the single-precision one of the all-pairs pass it replaces (the same
-    candidates, to the bit)."""
+    A candidate needs its window's two end distances to sum to at most ``2 reach``, so
+    the pair is within ``reach`` at the nearer end. Only the pairs a cell grid of side
+    ``reach`` puts in the same or adjacent cells at a grid instant are tested, for the
+    window starting there and the one ending there; a window is kept from its nearer end
+    only (its start on a tie), so once. The cost grows with the pairs near each other,
+    not with N^2. The test itself is the single-precision one of the all-pairs pass it
+    replaces (the same candidates, to the bit)."""
     n = data.n
     n_windows = len(grid) - 1
     limit = np.float32((2.0 * reach + 1e-6) ** 2)
-    cell = 2.0 * reach + 1e-3  # float32 positions are within 1e-4 m of the float64 ones
+    # the nearer end of a candidate is within reach, up to float32 rounding (~1e-6 m)
+    near = np.float32((reach + 1e-5) ** 2)
+    cell = reach + 1e-3  # float32 positions are within 1e-4 m of the float64 ones
     codes = []
-    for k0 in range(0, n_windows, chunk):
-        k1 = min(k0 + chunk + 1, len(grid))
-        times = np.broadcast_to(grid[k0:k1], (n, k1 - k0))
+    for k0 in range(0, n_windows + 1, chunk):
+        k1 = min(k0 + chunk, n_windows + 1)  # grid instants k0 .. k1 - 1 are searched
+        frames = k1 - k0
+        # float32 positions at instants k0 - 1 .. k1 (NaN past the grid: never near)
+        cols = frames + 2
+        c0, c1 = max(k0 - 1, 0), min(k1 + 1, n_windows + 1)
+        times = np.broadcast_to(grid[c0:c1], (n, c1 - c0))
         robots = np.broadcast_to(np.arange(n)[:, None], times.shape)
-        x64, y64 = data.positions(robots.ravel(), times.ravel(), rows[:, k0:k1].ravel())
-        x64 = x64.reshape(n, k1 - k0)
-        y64 = y64.reshape(n, k1 - k0)
-        # single precision is ample for a bound padded by a micrometre
-        x = x64.astype(np.float32)
-        y = y64.astype(np.float32)
-        frames = k1 - k0 - 1  # windows of this chunk: their start columns 0 .. frames - 1
+        x64, y64 = data.positions(robots.ravel(), times.ravel(), rows[:, c0:c1].ravel())
+        x64 = x64.reshape(n, c1 - c0)
+        y64 = y64.reshape(n, c1 - c0)
+        x = np.full((n, cols), np.nan, np.float32)
+        y = np.full((n, cols), np.nan, np.float32)
+        first = c0 - (k0 - 1)  # column of instant c0
+        x[:, first:first + c1 - c0] = x64
+        y[:, first:first + c1 - c0] = y64
+        x, y = x.ravel(), y.ravel()
+        mid = slice(1 - first, 1 - first + frames)  # instants k0 .. k1 - 1 in x64
         frame = np.broadcast_to(np.arange(frames), (n, frames)).ravel()
-        label = np.broadcast_to(np.arange(n)[:, None], (n, frames)).ravel()
-        i, j, w = pairs_in_frames(x64[:, :frames].ravel(), y64[:, :frames].ravel(), frame,
-                                  label, cell)
-        if len(i) == 0:
+        # labelled by their flat place in x, y (which orders them by robot in a frame)
+        label = (np.arange(n)[:, None] * cols + np.arange(1, frames + 1)).ravel()
+        fi, fj, _ = pairs_in_frames(x64[:, mid].ravel(), y64[:, mid].ravel(), frame, label,
+                                    cell)
+        if len(fi) == 0:
             continue
-        dx0 = x[j, w] - x[i, w]
-        dy0 = y[j, w] - y[i, w]
-        sq0 = dx0 * dx0 + dy0 * dy0
-        near = sq0 <= limit  # the window's start first: most grid pairs end here
-        i, j, w, sq0 = i[near], j[near], w[near], sq0[near]
-        dx1 = x[j, w + 1] - x[i, w + 1]
-        dy1 = y[j, w + 1] - y[i, w + 1]
-        sq1 = dx1 * dx1 + dy1 * dy1
-        near = sq1 <= limit
-        i, j, w, sq0, sq1 = i[near], j[near], w[near], sq0[near], sq1[near]
-        ok = np.sqrt(sq0) + np.sqrt(sq1) <= 2.0 * reach + 1e-6
-        codes.append((i[ok] * n + j[ok]) * n_windows + (w[ok] + k0))
+        dx = x[fj] - x[fi]
+        dy = y[fj] - y[fi]
+        sq = dx * dx + dy * dy
+        # integer selections throughout: a boolean mask is several times slower to apply
+        keep = np.flatnonzero(sq <= near)
+        fi, fj, sq = fi[keep], fj[keep], sq[keep]
+        for step in (1, -1):  # the window starting at the instant, then the one ending there
+            dx = x[fj + step] - x[fi + step]
+            dy = y[fj + step] - y[fi + step]
+            other = dx * dx + dy * dy
+            sq0, sq1 = (sq, other) if step == 1 else (other, sq)
+            ok = (sq0 <= limit) & (sq1 <= limit)
+            ok &= np.sqrt(sq0) + np.sqrt(sq1) <= 2.0 * reach + 1e-6
+            ok &= (sq <= other) if step == 1 else (sq < other)
+            ok = np.flatnonzero(ok)
+            ri, ci = np.divmod(fi[ok], cols)
+            # the window's start: instant k0 + ci - 1, less one when it ends there
+            start = ci + (k0 - 1 if step == 1 else k0 - 2)
+            codes.append((ri * n + fj[ok] // cols) * n_windows + start)
     if not codes:
         return np.empty(0, dtype=np.int64)
     return np.sort(np.concatenate(codes))
