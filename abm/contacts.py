@@ -181,61 +181,80 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
 
 
 def _exact(data: _Tracks, grid: np.ndarray, rows: np.ndarray, ci: np.ndarray, cj: np.ndarray,
-           w0: np.ndarray, w1: np.ndarray, d: float) -> tuple[np.ndarray, ...]:
+           w0: np.ndarray, w1: np.ndarray, d: float,
+           budget: int = 1 << 16) -> tuple[np.ndarray, ...]:
     """Maximal in-range intervals within every candidate span ``[grid[w0], grid[w1]]`` of a
-    pair: starts, ends, span index."""
+    pair: starts, ends, span index; those of the spans solved as one piece first, then
+    those of the spans cut into pieces, each in span order.
+
+    The spans are solved in blocks of about ``budget`` pieces, so that the temporaries
+    stay small (in cache, not freshly mapped memory); the result is the same as one
+    block."""
     lo, hi = grid[w0], grid[w1]
     # the segments of each robot over its candidate's span are first .. last
     first_i, first_j = rows[ci, w0], rows[cj, w0]
     inner_i = rows[ci, w1] - first_i
     inner_j = rows[cj, w1] - first_j
-    # spans on which neither robot changes segment are one piece each
+    # spans on which neither robot changes segment are one piece each; the others are cut
+    # at every breakpoint of either robot
     simple = (inner_i == 0) & (inner_j == 0)
-    one = np.flatnonzero(simple)
-    s1, e1, k1 = _in_range(data, one, lo[one], hi[one], first_i[one], first_j[one], d)
-    # the others are cut at every breakpoint of either robot
-    many = np.flatnonzero(~simple)
-    owner, p0, p1, si, sj = _pieces(data, lo[many], hi[many], first_i[many], first_j[many],
-                                    inner_i[many], inner_j[many])
-    s2, e2, k2 = _in_range(data, many[owner], p0, p1, si, sj, d)
-    s2, e2, k2 = _join(k2, s2, e2)
-    return np.concatenate((s1, s2)), np.concatenate((e1, e2)), np.concatenate((k1, k2))
+    cut = ~simple
+    n_cut_before = np.cumsum(cut) - cut  # the number of each cut span among them
+    load = np.cumsum(inner_i + inner_j + 1)
+    bounds = np.searchsorted(load, np.arange(budget, load[-1] + budget, budget))
+    bounds = np.unique(np.concatenate(([0], np.minimum(bounds + 1, len(lo)))))
+    whole: list[tuple[np.ndarray, ...]] = []
+    parts: list[tuple[np.ndarray, ...]] = []
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        one = a + np.flatnonzero(simple[a:b])
+        whole.append(_in_range(data, one, lo[one], hi[one], first_i[one], first_j[one], d))
+        many = a + np.flatnonzero(cut[a:b])
+        if len(many) == 0:
+            continue
+        owner, p0, p1, si, sj = _pieces(data, lo[many], hi[many], first_i[many],
+                                        first_j[many], inner_i[many], inner_j[many],
+                                        int(n_cut_before[many[0]]))
+        s2, e2, k2 = _in_range(data, many[owner], p0, p1, si, sj, d)
+        parts.append(_join(k2, s2, e2))
+    out = [np.concatenate([p[k] for p in whole] + [p[k] for p in parts]) for k in range(3)]
+    return out[0], out[1], out[2]
 
 
-def _pieces(data: _Tracks, lo, hi, first_i, first_j, inner_i, inner_j):
+def _pieces(data: _Tracks, lo, hi, first_i, first_j, inner_i, inner_j, base: int = 0):
     """Cut each span at both robots' segment breakpoints: (span, start, end, segment of i,
-    segment of j) of every piece, in span order then time."""
+    segment of j) of every piece, in span order then time. ``base``: the number of the
+    first span among all those cut, which the sort key holds (so that a block of spans is
+    cut exactly as it is among all)."""
     n_cand = len(lo)
     if n_cand == 0:
         empty = np.empty(0, dtype=np.int64)
         return empty, np.empty(0), np.empty(0), empty, empty
     # breakpoints: the span's start (label 0) and the starts of the robots' later segments
     # (label 1 for robot i, 2 for robot j)
-    owner = np.concatenate((np.arange(n_cand), np.repeat(np.arange(n_cand), inner_i),
-                            np.repeat(np.arange(n_cand), inner_j)))
+    own = np.arange(n_cand)
+    owner = np.concatenate((own, np.repeat(own, inner_i), np.repeat(own, inner_j)))
     label = np.concatenate((np.zeros(n_cand, np.int8), np.ones(int(inner_i.sum()), np.int8),
                             np.full(int(inner_j.sum()), 2, np.int8)))
     times = np.concatenate((lo, data.t0[_ragged_arange(first_i + 1, inner_i)],
                             data.t0[_ragged_arange(first_j + 1, inner_j)]))
     frac = np.clip((times - lo[owner]) / (hi - lo)[owner], 0.0, 1.0)
-    order = np.argsort(owner + frac * 0.999, kind="stable")
+    order = np.argsort((owner + base) + frac * 0.999, kind="stable")
     owner, label = owner[order], label[order]
     times = np.maximum(times[order], lo[owner])
-    # a piece runs from a breakpoint to the next one of its span (or the span's end)
-    head = np.ones(len(owner), bool)
-    head[1:] = owner[1:] != owner[:-1]
+    # a piece runs from a breakpoint to the next one of its span (or the span's end); the
+    # span's start sorts first (smallest key, first given)
+    starts = np.flatnonzero(np.diff(owner, prepend=-1))
     nxt = np.empty_like(times)
     nxt[:-1] = times[1:]
-    tail = np.append(head[1:], True)
-    nxt[tail] = hi[owner[tail]]
+    nxt[starts[1:] - 1] = hi[:-1]
+    nxt[-1] = hi[-1]
     # each robot's segment on a piece: its first one, plus its breakpoints passed so far
     seen_i = np.cumsum(label == 1)
     seen_j = np.cumsum(label == 2)
-    starts = np.flatnonzero(head)
-    at_head = np.repeat(starts, np.diff(np.append(starts, len(owner))))
-    si = first_i[owner] + seen_i - seen_i[at_head]
-    sj = first_j[owner] + seen_j - seen_j[at_head]
-    keep = nxt > times
+    at_head = starts[owner]
+    si = first_i[owner] + (seen_i - seen_i[at_head])
+    sj = first_j[owner] + (seen_j - seen_j[at_head])
+    keep = np.flatnonzero(nxt > times)
     return owner[keep], times[keep], nxt[keep], si[keep], sj[keep]
 
 
@@ -251,17 +270,22 @@ def _in_range(data: _Tracks, owner, p0, p1, si, sj, d: float):
     a = dvx * dvx + dvy * dvy
     b = px * dvx + py * dvy
     c = px * px + py * py - d * d
-    length = p1 - p0
+    disc = b * b - a * c
+    # a piece can hit only if the relative motion's line passes within d (moving) or the
+    # pair is within d (not moving): the roots are found on those alone
     moving = a > 0
+    may = np.flatnonzero(np.where(moving, disc > 0, c < 0))
+    a, b, c, disc, moving = a[may], b[may], c[may], disc[may], moving[may]
+    p0, length = p0[may], p1[may] - p0[may]
     with np.errstate(invalid="ignore", divide="ignore"):
-        disc = b * b - a * c
         root = np.sqrt(np.maximum(disc, 0.0))
         s1 = np.where(moving, (-b - root) / a, np.where(c < 0, 0.0, np.inf))
         s2 = np.where(moving, (-b + root) / a, np.where(c < 0, length, -np.inf))
     s1 = np.maximum(s1, 0.0)
     s2 = np.minimum(s2, length)
-    hit = (s2 > s1) & (~moving | (disc > 0))
-    return p0[hit] + s1[hit], p0[hit] + s2[hit], owner[hit]
+    hit = np.flatnonzero(s2 > s1)
+    p0 = p0[hit]
+    return p0 + s1[hit], p0 + s2[hit], owner[may[hit]]
 
 
 def _join(group: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, ...]:
