@@ -51,6 +51,8 @@ class _Tracks:
         self.t0, self.t1 = seg[:, T0].copy(), seg[:, T1].copy()
         self.x0, self.y0 = seg[:, X0].copy(), seg[:, Y0].copy()
         self.vx, self.vy = seg[:, VX].copy(), seg[:, VY].copy()
+        # the same columns side by side (t0, x0, y0, vx, vy): one gather fetches a segment
+        self.segs = np.stack((self.t0, self.x0, self.y0, self.vx, self.vy), axis=1)
         lengths = [len(s) for s in tracks]
         self.start = np.concatenate(([0], np.cumsum(lengths)))
         self.key_t1 = self.t1 + np.repeat(np.arange(len(tracks)), lengths) * self.offset
@@ -182,40 +184,40 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
 
 def _exact(data: _Tracks, grid: np.ndarray, rows: np.ndarray, ci: np.ndarray, cj: np.ndarray,
            w0: np.ndarray, w1: np.ndarray, d: float,
-           budget: int = 1 << 16) -> tuple[np.ndarray, ...]:
+           block: int = 1 << 14) -> tuple[np.ndarray, ...]:
     """Maximal in-range intervals within every candidate span ``[grid[w0], grid[w1]]`` of a
     pair: starts, ends, span index; those of the spans solved as one piece first, then
     those of the spans cut into pieces, each in span order.
 
-    The spans are solved in blocks of about ``budget`` pieces, so that the temporaries
-    stay small (in cache, not freshly mapped memory); the result is the same as one
-    block."""
-    lo, hi = grid[w0], grid[w1]
-    # the segments of each robot over its candidate's span are first .. last
-    first_i, first_j = rows[ci, w0], rows[cj, w0]
-    inner_i = rows[ci, w1] - first_i
-    inner_j = rows[cj, w1] - first_j
-    # spans on which neither robot changes segment are one piece each; the others are cut
-    # at every breakpoint of either robot
-    simple = (inner_i == 0) & (inner_j == 0)
-    cut = ~simple
-    n_cut_before = np.cumsum(cut) - cut  # the number of each cut span among them
-    load = np.cumsum(inner_i + inner_j + 1)
-    bounds = np.searchsorted(load, np.arange(budget, load[-1] + budget, budget))
-    bounds = np.unique(np.concatenate(([0], np.minimum(bounds + 1, len(lo)))))
+    The spans are solved ``block`` at a time, so that the temporaries stay small (in
+    cache, not freshly mapped memory); the result is the same as in one go."""
     whole: list[tuple[np.ndarray, ...]] = []
     parts: list[tuple[np.ndarray, ...]] = []
-    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
-        one = a + np.flatnonzero(simple[a:b])
-        whole.append(_in_range(data, one, lo[one], hi[one], first_i[one], first_j[one], d))
-        many = a + np.flatnonzero(cut[a:b])
+    n_cut = 0  # spans cut into pieces so far
+    for a in range(0, len(ci), block):
+        span = np.arange(a, min(a + block, len(ci)))
+        bi, bj, b0, b1 = ci[span], cj[span], w0[span], w1[span]
+        lo, hi = grid[b0], grid[b1]
+        # the segments of each robot over its candidate's span are first .. last
+        first_i, first_j = rows[bi, b0], rows[bj, b0]
+        inner_i = rows[bi, b1] - first_i
+        inner_j = rows[bj, b1] - first_j
+        # spans on which neither robot changes segment are one piece each; the others are
+        # cut at every breakpoint of either robot
+        simple = (inner_i == 0) & (inner_j == 0)
+        one = np.flatnonzero(simple)
+        whole.append(_in_range(data, span[one], lo[one], hi[one], first_i[one], first_j[one],
+                               d))
+        many = np.flatnonzero(~simple)
         if len(many) == 0:
             continue
         owner, p0, p1, si, sj = _pieces(data, lo[many], hi[many], first_i[many],
-                                        first_j[many], inner_i[many], inner_j[many],
-                                        int(n_cut_before[many[0]]))
-        s2, e2, k2 = _in_range(data, many[owner], p0, p1, si, sj, d)
+                                        first_j[many], inner_i[many], inner_j[many], n_cut)
+        n_cut += len(many)
+        s2, e2, k2 = _in_range(data, span[many[owner]], p0, p1, si, sj, d)
         parts.append(_join(k2, s2, e2))
+    if not whole:
+        return np.empty(0), np.empty(0), np.empty(0, dtype=np.int64)
     out = [np.concatenate([p[k] for p in whole] + [p[k] for p in parts]) for k in range(3)]
     return out[0], out[1], out[2]
 
@@ -261,10 +263,11 @@ def _pieces(data: _Tracks, lo, hi, first_i, first_j, inner_i, inner_j, base: int
 def _in_range(data: _Tracks, owner, p0, p1, si, sj, d: float):
     """The sub-interval of each piece [p0, p1] with the two robots within ``d``, where there
     is one: the relative motion dp + dv s is linear, so |dp + dv s| <= d between two roots."""
-    vxi, vyi, vxj, vyj = data.vx[si], data.vy[si], data.vx[sj], data.vy[sj]
-    dti, dtj = p0 - data.t0[si], p0 - data.t0[sj]
-    px = (data.x0[si] - data.x0[sj]) + (vxi * dti - vxj * dtj)
-    py = (data.y0[si] - data.y0[sj]) + (vyi * dti - vyj * dtj)
+    t0i, x0i, y0i, vxi, vyi = np.take(data.segs, si, axis=0).T
+    t0j, x0j, y0j, vxj, vyj = np.take(data.segs, sj, axis=0).T
+    dti, dtj = p0 - t0i, p0 - t0j
+    px = (x0i - x0j) + (vxi * dti - vxj * dtj)
+    py = (y0i - y0j) + (vyi * dti - vyj * dtj)
     dvx = vxi - vxj
     dvy = vyi - vyj
     a = dvx * dvx + dvy * dvy
