@@ -58,9 +58,21 @@ class _Tracks:
         self.key_t1 = self.t1 + np.repeat(np.arange(len(tracks)), lengths) * self.offset
         self.n = len(tracks)
 
-    def index(self, robots: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """Row of the segment each robot is on at time ``t`` (clamped to its track)."""
-        i = np.searchsorted(self.key_t1, t + robots * self.offset, side="left")
+    def index(self, robots: np.ndarray, t: np.ndarray,
+              guess: np.ndarray | None = None) -> np.ndarray:
+        """Row of the segment each robot is on at time ``t`` (clamped to its track).
+        ``guess``: a likely row for each query; it is checked, and the answer is the same
+        as without it (searched where the guess is wrong)."""
+        key = t + robots * self.offset
+        if guess is None:
+            i = np.searchsorted(self.key_t1, key, side="left")
+        else:
+            # the search's answer is the row whose key is the first at or after the query's
+            before = self.key_t1[np.maximum(guess - 1, 0)]
+            right = (self.key_t1[guess] >= key) & ((guess == 0) | (before < key))
+            i = guess.copy()
+            wrong = np.flatnonzero(~right)
+            i[wrong] = np.searchsorted(self.key_t1, key[wrong], side="left")
         return np.minimum(i, self.start[robots + 1] - 1)
 
     def grid_index(self, grid: np.ndarray) -> np.ndarray:
@@ -90,8 +102,16 @@ def contact_intervals(tracks: list[np.ndarray] | _Tracks, t_end: float, d: float
 
     Two spans of a pair are apart by a window without contact, so every contact lies
     within one span."""
-    empty = tuple(np.empty(0) for _ in range(4))
     data = tracks if isinstance(tracks, _Tracks) else _Tracks(tracks, t_end)
+    return _contacts(data, t_end, d, v, window)[:4]
+
+
+def _contacts(data: _Tracks, t_end: float, d: float, v: float,
+              window: float = 2.0) -> tuple[np.ndarray, ...]:
+    """``contact_intervals``, with each contact's segments of i and j at its start (the
+    rows of the piece it starts on)."""
+    empty = tuple(np.empty(0) for _ in range(4)) + tuple(np.empty(0, np.int64)
+                                                         for _ in range(2))
     n = data.n
     if n < 2 or t_end <= 0:
         return empty
@@ -110,8 +130,8 @@ def contact_intervals(tracks: list[np.ndarray] | _Tracks, t_end: float, d: float
     pair, w0 = np.divmod(code[span_first], n_windows)
     w1 = code[span_last] - pair * n_windows + 1
     pair_i, pair_j = np.divmod(pair, n)
-    starts, ends, span = _exact(data, grid, rows, pair_i, pair_j, w0, w1, d)
-    return pair_i[span], pair_j[span], starts, ends
+    starts, ends, span, seg_i, seg_j = _exact(data, grid, rows, pair_i, pair_j, w0, w1, d)
+    return pair_i[span], pair_j[span], starts, ends, seg_i, seg_j
 
 
 def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
@@ -186,8 +206,9 @@ def _exact(data: _Tracks, grid: np.ndarray, rows: np.ndarray, ci: np.ndarray, cj
            w0: np.ndarray, w1: np.ndarray, d: float,
            block: int = 1 << 14) -> tuple[np.ndarray, ...]:
     """Maximal in-range intervals within every candidate span ``[grid[w0], grid[w1]]`` of a
-    pair: starts, ends, span index; those of the spans solved as one piece first, then
-    those of the spans cut into pieces, each in span order.
+    pair: starts, ends, span index, segments of i and j at the start; those of the spans
+    solved as one piece first, then those of the spans cut into pieces, each in span
+    order.
 
     The spans are solved ``block`` at a time, so that the temporaries stay small (in
     cache, not freshly mapped memory); the result is the same as in one go."""
@@ -214,12 +235,12 @@ def _exact(data: _Tracks, grid: np.ndarray, rows: np.ndarray, ci: np.ndarray, cj
         owner, p0, p1, si, sj = _pieces(data, lo[many], hi[many], first_i[many],
                                         first_j[many], inner_i[many], inner_j[many], n_cut)
         n_cut += len(many)
-        s2, e2, k2 = _in_range(data, span[many[owner]], p0, p1, si, sj, d)
-        parts.append(_join(k2, s2, e2))
+        parts.append(_join(*_in_range(data, span[many[owner]], p0, p1, si, sj, d)))
     if not whole:
-        return np.empty(0), np.empty(0), np.empty(0, dtype=np.int64)
-    out = [np.concatenate([p[k] for p in whole] + [p[k] for p in parts]) for k in range(3)]
-    return out[0], out[1], out[2]
+        return tuple(np.empty(0) for _ in range(2)) + tuple(np.empty(0, np.int64)
+                                                            for _ in range(3))
+    return tuple(np.concatenate([p[k] for p in whole] + [p[k] for p in parts])
+                 for k in range(5))
 
 
 def _pieces(data: _Tracks, lo, hi, first_i, first_j, inner_i, inner_j, base: int = 0):
@@ -262,7 +283,8 @@ def _pieces(data: _Tracks, lo, hi, first_i, first_j, inner_i, inner_j, base: int
 
 def _in_range(data: _Tracks, owner, p0, p1, si, sj, d: float):
     """The sub-interval of each piece [p0, p1] with the two robots within ``d``, where there
-    is one: the relative motion dp + dv s is linear, so |dp + dv s| <= d between two roots."""
+    is one: the relative motion dp + dv s is linear, so |dp + dv s| <= d between two roots.
+    Returns starts, ends, owners and segments of the pieces that have one."""
     t0i, x0i, y0i, vxi, vyi = np.take(data.segs, si, axis=0).T
     t0j, x0j, y0j, vxj, vyj = np.take(data.segs, sj, axis=0).T
     dti, dtj = p0 - t0i, p0 - t0j
@@ -288,17 +310,21 @@ def _in_range(data: _Tracks, owner, p0, p1, si, sj, d: float):
     s2 = np.minimum(s2, length)
     hit = np.flatnonzero(s2 > s1)
     p0 = p0[hit]
-    return p0 + s1[hit], p0 + s2[hit], owner[may[hit]]
+    piece = may[hit]
+    return p0 + s1[hit], p0 + s2[hit], owner[piece], si[piece], sj[piece]
 
 
-def _join(group: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Join touching sub-intervals of a group (given in group, then time order)."""
+def _join(starts: np.ndarray, ends: np.ndarray, group: np.ndarray,
+          *columns: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Join touching sub-intervals of a group (given in group, then time order): starts,
+    ends, group and ``columns`` of each joined one (those of its first part)."""
     if len(group) == 0:
-        return starts, ends, group
+        return starts, ends, group, *columns
     gap = np.ones(len(group), bool)
     gap[1:] = (group[1:] != group[:-1]) | (starts[1:] > ends[:-1] + _MERGE_EPS)
     first = np.flatnonzero(gap)
-    return starts[first], np.maximum.reduceat(ends, first), group[first]
+    return (starts[first], np.maximum.reduceat(ends, first), group[first],
+            *(c[first] for c in columns))
 
 
 def states_at(commitments: list[CommitmentEvent], robots: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -324,10 +350,10 @@ def contacts_table(log: list, commitments: list[CommitmentEvent], n_robots: int,
                    initial_state: np.ndarray) -> dict[str, np.ndarray]:
     """The columns of the contacts table (sql/schema.sql) of one run."""
     data = _Tracks(robot_tracks(log, n_robots), t_end)
-    i, j, start, end = contact_intervals(data, t_end, d, v)
+    i, j, start, end, seg_i, seg_j = _contacts(data, t_end, d, v)
     i, j = i.astype(np.int64), j.astype(np.int64)
-    xi, yi = data.positions(i, start)
-    xj, yj = data.positions(j, start)
+    xi, yi = data.positions(i, start, data.index(i, start, seg_i))
+    xj, yj = data.positions(j, start, data.index(j, start, seg_j))
     state_i = np.where(initial_state[i] > 0, initial_state[i], states_at(commitments, i, start))
     state_j = np.where(initial_state[j] > 0, initial_state[j], states_at(commitments, j, start))
     names = pa.array(list(STATE_NAMES))
