@@ -123,8 +123,10 @@ def _contacts(data: _Tracks, t_end: float, d: float, v: float,
         return empty
     # consecutive candidate windows of a pair form one span, solved in one go: its pieces
     # change only at the two robots' own breakpoints
-    new_span = np.ones(len(code), bool)
-    new_span[1:] = (code[1:] != code[:-1] + 1) | (code[1:] % n_windows == 0)
+    new_span = np.empty(len(code), bool)
+    new_span[0] = True
+    np.not_equal(np.diff(code), 1, out=new_span[1:])
+    new_span |= code % n_windows == 0
     span_first = np.flatnonzero(new_span)
     span_last = np.append(span_first[1:] - 1, len(code) - 1)
     pair, w0 = np.divmod(code[span_first], n_windows)
@@ -135,7 +137,7 @@ def _contacts(data: _Tracks, t_end: float, d: float, v: float,
 
 
 def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
-                chunk: int = 32) -> np.ndarray:
+                points: int = 8192) -> np.ndarray:
     """Sorted codes ``(i * n + j) * n_windows + window`` (i < j) of the (pair, window)
     couples whose distance bound allows a contact within the window.
 
@@ -153,6 +155,7 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
     near = np.float32((reach + 1e-5) ** 2)
     cell = reach + 1e-3  # float32 positions are within 1e-4 m of the float64 ones
     codes = []
+    chunk = max(points // n, 1)  # grid instants at a time: some ``points`` positions
     for k0 in range(0, n_windows + 1, chunk):
         k1 = min(k0 + chunk, n_windows + 1)  # grid instants k0 .. k1 - 1 are searched
         frames = k1 - k0
@@ -199,7 +202,9 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
             codes.append((ri * n + fj[ok] // cols) * n_windows + start)
     if not codes:
         return np.empty(0, dtype=np.int64)
-    return np.sort(np.concatenate(codes))
+    out = np.concatenate(codes)
+    out.sort()
+    return out
 
 
 def _exact(data: _Tracks, grid: np.ndarray, rows: np.ndarray, ci: np.ndarray, cj: np.ndarray,
@@ -215,14 +220,15 @@ def _exact(data: _Tracks, grid: np.ndarray, rows: np.ndarray, ci: np.ndarray, cj
     whole: list[tuple[np.ndarray, ...]] = []
     parts: list[tuple[np.ndarray, ...]] = []
     n_cut = 0  # spans cut into pieces so far
+    flat, width = rows.ravel(), rows.shape[1]  # (a flat gather is faster than rows[i, k])
     for a in range(0, len(ci), block):
         span = np.arange(a, min(a + block, len(ci)))
-        bi, bj, b0, b1 = ci[span], cj[span], w0[span], w1[span]
+        bi, bj, b0, b1 = ci[span] * width, cj[span] * width, w0[span], w1[span]
         lo, hi = grid[b0], grid[b1]
         # the segments of each robot over its candidate's span are first .. last
-        first_i, first_j = rows[bi, b0], rows[bj, b0]
-        inner_i = rows[bi, b1] - first_i
-        inner_j = rows[bj, b1] - first_j
+        first_i, first_j = flat[bi + b0], flat[bj + b0]
+        inner_i = flat[bi + b1] - first_i
+        inner_j = flat[bj + b1] - first_j
         # spans on which neither robot changes segment are one piece each; the others are
         # cut at every breakpoint of either robot
         simple = (inner_i == 0) & (inner_j == 0)

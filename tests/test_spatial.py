@@ -181,3 +181,5 @@ def test_the_gridded_coarse_pass_finds_the_all_pairs_candidates(n):
     got = contacts._candidates(data, grid, rows, reach)
     want = _all_pairs_candidates(data, grid, rows, reach)
     assert len(want) > 100 and np.array_equal(got, want)
+    # one grid instant at a time: every window meets a chunk's edge
+    assert np.array_equal(contacts._candidates(data, grid, rows, reach, points=1), want)
