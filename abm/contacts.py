@@ -7,12 +7,14 @@ time and the in-range part of each piece is the interval between its two roots.
 To avoid solving every pair on every piece, a coarse pass first evaluates pairwise
 distances on a grid of step ``window``: a robot moves at most ``v`` per second, so within
 a window the distance of a pair is at least ``(d_k + d_k+1) / 2 - v * window`` (``d_k``,
-``d_k+1`` the distances at the window's ends). Only pairs that a cell grid puts near each
-other at a window's start are evaluated (abm/spatial.py), so the pass costs what the
-neighbourhoods hold, not N^2. Only the (pair, window) candidates that
-bound allows are solved exactly, all at once with numpy, in (pair, time) order: a run of
-consecutive candidate windows of a pair is one span, cut only at the robots' own segment
-breakpoints. The in-range pieces are then joined into maximal contacts.
+``d_k+1`` the distances at the window's ends). A pair the bound allows is within
+``d + v * window`` at one of the window's ends, so only the pairs that a cell grid of that
+side puts near each other at a grid instant are evaluated (abm/spatial.py): the pass costs
+what the neighbourhoods hold, not N^2. Only the (pair, window) candidates that bound
+allows are solved exactly, with numpy, in (pair, time) order: a run of consecutive
+candidate windows of a pair is one span, cut only at the robots' own segment breakpoints.
+The spans are solved a block at a time (the same result as all at once, with temporaries
+that stay in cache). The in-range pieces are then joined into maximal contacts.
 """
 
 from __future__ import annotations
