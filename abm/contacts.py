@@ -19,6 +19,8 @@ that stay in cache). The in-range pieces are then joined into maximal contacts.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 import pyarrow as pa
 
@@ -119,20 +121,11 @@ def _contacts(data: _Tracks, t_end: float, d: float, v: float,
         return empty
     grid = np.append(np.arange(0.0, t_end, window), t_end)
     rows = data.grid_index(grid)
-    n_windows = len(grid) - 1
-    code = _candidates(data, grid, rows, d + v * window)
-    if len(code) == 0:
-        return empty
     # consecutive candidate windows of a pair form one span, solved in one go: its pieces
     # change only at the two robots' own breakpoints
-    new_span = np.empty(len(code), bool)
-    new_span[0] = True
-    np.not_equal(np.diff(code), 1, out=new_span[1:])
-    new_span |= code % n_windows == 0
-    span_first = np.flatnonzero(new_span)
-    span_last = np.append(span_first[1:] - 1, len(code) - 1)
-    pair, w0 = np.divmod(code[span_first], n_windows)
-    w1 = code[span_last] - pair * n_windows + 1
+    pair, w0, w1 = _spans(data, grid, rows, d + v * window)
+    if len(pair) == 0:
+        return empty
     pair_i, pair_j = np.divmod(pair, n)
     starts, ends, span, seg_i, seg_j = _exact(data, grid, rows, pair_i, pair_j, w0, w1, d)
     return pair_i[span], pair_j[span], starts, ends, seg_i, seg_j
@@ -141,7 +134,59 @@ def _contacts(data: _Tracks, t_end: float, d: float, v: float,
 def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
                 points: int = 8192) -> np.ndarray:
     """Sorted codes ``(i * n + j) * n_windows + window`` (i < j) of the (pair, window)
-    couples whose distance bound allows a contact within the window.
+    couples whose distance bound allows a contact within the window (see
+    ``_candidate_chunks``)."""
+    chunks = list(_candidate_chunks(data, grid, rows, reach, points))
+    if not chunks:
+        return np.empty(0, dtype=np.int64)
+    out = np.concatenate(chunks)
+    out.sort()
+    return out
+
+
+def _spans(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
+           points: int = 8192) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The maximal runs of consecutive candidate windows of a pair (``_candidates``), in
+    (pair, time) order: pair code ``i * n + j``, first window, window past the last.
+
+    Found chunk by chunk of ``_candidate_chunks`` (each chunk's codes sorted while they
+    are few), then the runs a chunk's edge cuts are joined: no run-long array of
+    candidates is made."""
+    n_windows = len(grid) - 1
+    firsts, lengths = [], []
+    for code in _candidate_chunks(data, grid, rows, reach, points):
+        code.sort()
+        first, last = _runs(code, 1, n_windows)
+        firsts.append(code[first])
+        lengths.append(last - first + 1)
+    if not firsts:
+        empty = np.empty(0, dtype=np.int64)
+        return empty, empty, empty
+    key, length = np.concatenate(firsts), np.concatenate(lengths)
+    order = np.argsort(key)  # (a window is a candidate once: the keys are distinct)
+    key, length = key[order], length[order]
+    first, last = _runs(key, length, n_windows)
+    pair, w0 = np.divmod(key[first], n_windows)
+    w1 = key[last] + length[last] - pair * n_windows
+    return pair, w0, w1
+
+
+def _runs(code: np.ndarray, length: np.ndarray | int,
+          n_windows: int) -> tuple[np.ndarray, np.ndarray]:
+    """First and last index of every run of sorted codes of one pair where each starts
+    where the one before ends (a code covers ``length`` windows from its own)."""
+    new = np.empty(len(code), bool)
+    new[:1] = True
+    np.not_equal(np.diff(code), length[:-1] if np.ndim(length) else length, out=new[1:])
+    new |= code % n_windows == 0  # (the next pair's first window)
+    first = np.flatnonzero(new)
+    return first, np.append(first[1:] - 1, len(code) - 1)
+
+
+def _candidate_chunks(data: _Tracks, grid: np.ndarray, rows: np.ndarray,
+                      reach: float, points: int) -> Iterator[np.ndarray]:
+    """The codes of ``_candidates``, unsorted, chunk by chunk of grid instants (some
+    ``points`` positions each); a window is in one chunk only.
 
     A candidate needs its window's two end distances to sum to at most ``2 reach``, so
     the pair is within ``reach`` at the nearer end. Only the pairs a cell grid of side
@@ -156,8 +201,7 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
     # the nearer end of a candidate is within reach, up to float32 rounding (~1e-6 m)
     near = np.float32((reach + 1e-5) ** 2)
     cell = reach + 1e-3  # float32 positions are within 1e-4 m of the float64 ones
-    codes = []
-    chunk = max(points // n, 1)  # grid instants at a time: some ``points`` positions
+    chunk = max(points // n, 1)  # grid instants at a time
     for k0 in range(0, n_windows + 1, chunk):
         k1 = min(k0 + chunk, n_windows + 1)  # grid instants k0 .. k1 - 1 are searched
         frames = k1 - k0
@@ -183,6 +227,7 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
                                     cell)
         if len(fi) == 0:
             continue
+        codes = []
         dx = x[fj] - x[fi]
         dy = y[fj] - y[fi]
         sq = dx * dx + dy * dy
@@ -202,11 +247,7 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
             # the window's start: instant k0 + ci - 1, less one when it ends there
             start = ci + (k0 - 1 if step == 1 else k0 - 2)
             codes.append((ri * n + fj[ok] // cols) * n_windows + start)
-    if not codes:
-        return np.empty(0, dtype=np.int64)
-    out = np.concatenate(codes)
-    out.sort()
-    return out
+        yield np.concatenate(codes)
 
 
 def _exact(data: _Tracks, grid: np.ndarray, rows: np.ndarray, ci: np.ndarray, cj: np.ndarray,

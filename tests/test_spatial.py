@@ -183,3 +183,10 @@ def test_the_gridded_coarse_pass_finds_the_all_pairs_candidates(n):
     assert len(want) > 100 and np.array_equal(got, want)
     # one grid instant at a time: every window meets a chunk's edge
     assert np.array_equal(contacts._candidates(data, grid, rows, reach, points=1), want)
+    # the spans (found chunk by chunk, then joined) are the runs of the candidates
+    n_windows = len(grid) - 1
+    first, last = contacts._runs(want, 1, n_windows)
+    for points in (1, 8192):
+        pair, w0, w1 = contacts._spans(data, grid, rows, reach, points)
+        assert np.array_equal(pair * n_windows + w0, want[first])
+        assert np.array_equal(pair * n_windows + w1 - 1, want[last])
