@@ -163,8 +163,16 @@ def _spans(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
         empty = np.empty(0, dtype=np.int64)
         return empty, empty, empty
     key, length = np.concatenate(firsts), np.concatenate(lengths)
-    order = np.argsort(key)  # (a window is a candidate once: the keys are distinct)
-    key, length = key[order], length[order]
+    # in key order (a window is a candidate once: the keys are distinct); sorting keys
+    # that carry the length too is faster than an argsort, where they fit in 63 bits
+    if int(key.max()) < np.iinfo(np.int64).max // (n_windows + 1) - 1:
+        key *= n_windows + 1
+        key += length
+        key.sort()
+        key, length = np.divmod(key, n_windows + 1)
+    else:
+        order = np.argsort(key)
+        key, length = key[order], length[order]
     first, last = _runs(key, length, n_windows)
     pair, w0 = np.divmod(key[first], n_windows)
     w1 = key[last] + length[last] - pair * n_windows
