@@ -144,6 +144,8 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
     return out
 
 
+_PACKED_MAX = np.iinfo(np.int64).max  # the largest key with its length packed in
+
 def _spans(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
            points: int = 8192) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The maximal runs of consecutive candidate windows of a pair (``_candidates``), in
@@ -165,7 +167,7 @@ def _spans(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
     key, length = np.concatenate(firsts), np.concatenate(lengths)
     # in key order (a window is a candidate once: the keys are distinct); sorting keys
     # that carry the length too is faster than an argsort, where they fit in 63 bits
-    if int(key.max()) < np.iinfo(np.int64).max // (n_windows + 1) - 1:
+    if int(key.max()) < _PACKED_MAX // (n_windows + 1) - 1:
         key *= n_windows + 1
         key += length
         key.sort()
