@@ -199,8 +199,14 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "- Collision avoidance takes its candidate pairs from the grid and solves them "
         "together with numpy (`Avoidance.first_approaches`), piece by piece as the "
         "pairwise loop does (to the bit; the loop stays the reference and serves scans "
-        "with few pairs). The contacts' coarse pass grids the robots at every window "
-        "start instead of testing all pairs.",
+        "with few pairs).",
+        "- Contacts (abm/contacts.py): a pair can touch within a window only if it is "
+        "within `d_comm + v * window` at one of the window's ends, so the coarse pass "
+        "grids the robots at the window instants with cells of that side, a few thousand "
+        "positions at a time, and keeps each candidate window once; runs of candidate "
+        "windows of a pair (spans) are solved exactly in blocks whose temporaries stay in "
+        "cache, roots computed only on pieces whose relative motion passes within "
+        "`d_comm`.",
         "- Every result is the one of the all-pairs engine: the golden baseline is "
         "unchanged and tests compare each query with brute force on random scenes.", ""]
     if not bench and not scale:
