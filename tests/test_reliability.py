@@ -22,14 +22,14 @@ REPO = Path(__file__).resolve().parent.parent
 TABLES = ("runs", "commitment_events", "snapshots", "games", "words", "word_events")
 
 
-def write_config(path: Path, seeds: int = 12) -> Path:
+def write_config(path: Path, seeds: int = 12, t_max: float = 1500.0, extra: str = "") -> Path:
     path.write_text(
         "experiment: stress\n"
         f"seeds: {seeds}\n"
         "game: spatial\n"
         "p_s: 0.002\n"
-        "t_max: 1500\n"
-        "grid:\n  p_sigma: [0.7, 0.1]\n"
+        f"t_max: {t_max}\n"
+        "grid:\n  p_sigma: [0.7, 0.1]\n" + extra
     )
     return path
 
@@ -145,7 +145,10 @@ def test_results_are_identical_with_1_2_and_dask_workers(tmp_path, workers, dask
 def test_a_sweep_can_be_queried_while_it_writes(tmp_path, capsys):
     from abm import cli
 
-    config = write_config(tmp_path / "stress.yaml", seeds=10)
+    # runs of 12000 s without a stop at convergence (most of a second each): the sweep
+    # lasts several commits (one a second) and a reader's rounds
+    config = write_config(tmp_path / "stress.yaml", seeds=10, t_max=12000.0,
+                          extra="stop_at_convergence: false\n")
     db = tmp_path / "live.duckdb"
     proc = abm("run", str(config), "--db", str(db), "--workers", "2", "--quiet")
     counts, statuses, reads = [], [], 0
