@@ -41,3 +41,32 @@ def test_weak_cross_inhibition_stays_split_along_the_diagonal(calibration):
     assert early.split >= 15 and mid.split >= 8
     assert mid.p_u <= 5.0  # few uncommitted: the runs lie near the diagonal
     assert mid.consensus <= 2
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_a_run_pauses_the_cycle_collector_and_makes_almost_no_cycles(enabled):
+    # abm.simulation.collector_paused: the collector is off while the engine runs and as
+    # before afterwards; that is safe only because a run (here one with collision
+    # avoidance, whose manoeuvres interrupt processes, and failures) leaves at most a few
+    # hundred objects in reference cycles, however long it runs
+    import gc
+
+    from abm.config import default_config
+    from abm.simulation import Simulation, run
+
+    cfg = default_config().replace(game="spatial", p_s=0.002, avoidance=True, t_max=600.0,
+                                   failure_fraction=0.2, failure_at=400.0)
+    was = gc.isenabled()
+    gc.collect()
+    try:
+        gc.enable() if enabled else gc.disable()
+        run(cfg, 3)
+        assert gc.isenabled() is enabled
+        gc.disable()
+        gc.collect()
+        sim = Simulation(cfg, 3)
+        sim.run()
+        assert sim.avoidance.events > 1000 and sim.speaking.log  # much happened
+        assert gc.collect() < 1000
+    finally:
+        gc.enable() if was else gc.disable()
