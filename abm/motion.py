@@ -259,17 +259,20 @@ def walk(t: float, x: float, y: float, h: float, turns: np.ndarray, runs: np.nda
 def turn_run(t: float, x: float, y: float, h: float, turn: float, duration: float,
              v: float, omega: float) -> np.ndarray:
     """Rotate in place by ``turn`` rad, then go straight for ``duration`` s."""
-    return np.array(_turn_run_rows(t, x, y, h, turn, duration, v, omega))
+    rows: list[tuple] = []
+    _append_turn_run(rows, t, x, y, h, turn, duration, v, omega)
+    return np.array(rows)
 
 
-def _turn_run_rows(t, x, y, h, turn, duration, v, omega):
-    t_rot = abs(turn) / omega
+def _append_turn_run(rows: list[tuple], t, x, y, h, turn, duration, v, omega) -> float:
+    """Append ``turn_run``'s two rows (tuples of plain floats) to ``rows``; their end."""
+    t1 = t + abs(turn) / omega
     nh = h + turn
-    t1 = t + t_rot
-    return [
-        (t, t1, x, y, h, 0.0, 0.0, math.copysign(omega, turn) if turn else 0.0, ROTATE),
-        (t1, t1 + duration, x, y, nh, v * math.cos(nh), v * math.sin(nh), 0.0, STRAIGHT),
-    ]
+    t2 = t1 + duration
+    rows.append((t, t1, x, y, h, 0.0, 0.0, math.copysign(omega, turn) if turn else 0.0,
+                 ROTATE))
+    rows.append((t1, t2, x, y, nh, v * math.cos(nh), v * math.sin(nh), 0.0, STRAIGHT))
+    return t2
 
 
 def hold(t: float, x: float, y: float, h: float) -> np.ndarray:
@@ -288,24 +291,16 @@ def go_via(t: float, x: float, y: float, h: float, points: list[tuple[float, flo
 def go_via_rows(t: float, x: float, y: float, h: float, points: list[tuple[float, float]],
                 v: float, omega: float, pauses: list[float] | None = None) -> list[tuple]:
     """``go_via`` as a list of row tuples of plain floats (scalar code reads them without
-    indexing numpy rows): the rows of ``_turn_run_rows`` for each waypoint, then its
-    pause."""
-    rows = []
-    append = rows.append
-    hypot, atan2, copysign, cos, sin = math.hypot, math.atan2, math.copysign, math.cos, math.sin
+    indexing numpy rows): ``turn_run``'s rows for each waypoint, then its pause."""
+    rows: list[tuple] = []
     for i, (tx, ty) in enumerate(points):
-        dist = hypot(tx - x, ty - y)
-        target_h = atan2(ty - y, tx - x) if dist > 0 else h
-        turn = (target_h - h + math.pi) % TWO_PI - math.pi  # _wrap
-        duration = dist / v
-        t1 = t + abs(turn) / omega
-        nh = h + turn
-        append((t, t1, x, y, h, 0.0, 0.0, copysign(omega, turn) if turn else 0.0, ROTATE))
-        t = t1 + duration
-        append((t1, t, x, y, nh, v * cos(nh), v * sin(nh), 0.0, STRAIGHT))
-        x, y, h = tx, ty, nh
+        dist = math.hypot(tx - x, ty - y)
+        target_h = math.atan2(ty - y, tx - x) if dist > 0 else h
+        turn = _wrap(target_h - h)
+        t = _append_turn_run(rows, t, x, y, h, turn, dist / v, v, omega)
+        x, y, h = tx, ty, h + turn
         if pauses is not None and pauses[i] > 0.0:
-            append((t, t + pauses[i], x, y, h, 0.0, 0.0, 0.0, ROTATE))
+            rows.append((t, t + pauses[i], x, y, h, 0.0, 0.0, 0.0, ROTATE))
             t += pauses[i]
     return rows
 

@@ -195,15 +195,14 @@ class Simulation:
         once the run has ended."""
         with collector_paused():
             self.start()
-        if not self.finished:
-            with collector_paused():
+            if not self.finished:
                 if until is None:
                     self.env.run(until=self.stopped)
                 elif until > self.env.now:
                     limit = self.env.timeout(until - self.env.now)
                     self.env.run(until=self.env.any_of([self.stopped, limit]))
-            if self.finished:
-                self._finish()
+                if self.finished:
+                    self._finish()
         return self.env.now
 
     def tables(self, run_id: str, summary: dict[str, Any]) -> dict[str, pa.Table]:

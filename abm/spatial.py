@@ -182,26 +182,27 @@ class MovingIndex:
         self.t_built = -np.inf
         self.rebuilds = 0
 
-    def _grid_at(self, t: float) -> CellGrid:
+    def _grid_at(self, t: float, speed: float) -> tuple[CellGrid, float]:
+        """The grid for a query at ``t``, and how far a robot may have moved since it was
+        built."""
         if self.grid is None or not 0.0 <= t - self.t_built <= self.period:
             x, y = self._positions(t)
             self.grid = CellGrid(x, y, self.cell)
             self.t_built = t
             self.rebuilds += 1
-        return self.grid
+        return self.grid, speed * (t - self.t_built) * (1.0 + 1e-9)
 
     def near_point(self, t: float, px: float, py: float, radius: float,
                    speed: float) -> np.ndarray:
         """``near`` for one point given as two floats (the common query)."""
-        grid = self._grid_at(t)
-        return grid.near_point(px, py, radius + speed * (t - self.t_built) * (1.0 + 1e-9))
+        grid, slack = self._grid_at(t, speed)
+        return grid.near_point(px, py, radius + slack)
 
     def near(self, t: float, px: np.ndarray, py: np.ndarray, radius: float,
              speed: float) -> np.ndarray:
         """Sorted robots that may be within ``radius`` of one of the points at ``t``, when
         no robot moves faster than ``speed``."""
-        grid = self._grid_at(t)
-        slack = speed * (t - self.t_built) * (1.0 + 1e-9)
+        grid, slack = self._grid_at(t, speed)
         if len(px) <= 8:  # a few points (speakers of a step): one scalar query each
             parts = [grid.near_point(qx, qy, radius + slack)
                      for qx, qy in zip(np.asarray(px).tolist(), np.asarray(py).tolist(),

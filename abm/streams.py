@@ -47,11 +47,24 @@ class _Buffered:
     def _block(self) -> list:
         raise NotImplementedError
 
+    def _take(self) -> int:
+        """The buffer index of the next draw (refilled when used up), then moves on."""
+        i = self._i
+        if i == len(self._buf):
+            self._refill()
+            i = self._i
+        self._i = i + 1
+        return i
+
     def _refill(self) -> None:
-        keep = self._buf[-_BLOCK:]
-        self._start += len(self._buf) - len(keep)
-        self._i -= len(self._buf) - len(keep)
-        self._buf = keep + self._block()
+        cut = max(len(self._buf) - _BLOCK, 0)  # keep the last block
+        self._start += cut
+        self._i -= cut
+        self._extend(cut)
+
+    def _extend(self, cut: int) -> None:
+        """Drop the first ``cut`` draws of the buffer and append a new block."""
+        self._buf = self._buf[cut:] + self._block()
 
     def tell(self) -> int:
         """The absolute position of the next draw."""
@@ -74,7 +87,7 @@ class Uniforms(_Buffered):
         return self.rng.random(_BLOCK).tolist()
 
     def next(self) -> float:
-        i = self._i
+        i = self._i  # (_take inlined: the hottest draw of a run)
         if i == len(self._buf):
             self._refill()
             i = self._i
@@ -115,20 +128,13 @@ class DiscPoints(Uniforms):
         angle = np.pi * (2.0 * u[1] - 1.0)
         return (radius * np.cos(angle)).tolist(), (radius * np.sin(angle)).tolist()
 
-    def _refill(self) -> None:
-        cut = max(len(self._buf) - _BLOCK, 0)  # keep the last block, as _Buffered does
-        self._start += cut
-        self._i -= cut
+    def _extend(self, cut: int) -> None:
         xs, ys = self._block()
         self._buf = self._buf[cut:] + xs
         self._ys = self._ys[cut:] + ys
 
     def next(self) -> tuple[float, float]:
-        i = self._i
-        if i == len(self._buf):
-            self._refill()
-            i = self._i
-        self._i = i + 1
+        i = self._take()
         return self._buf[i], self._ys[i]
 
 

@@ -82,8 +82,7 @@ class Swarm:
         ends[:n] = seg[:, T1]
         ends[n] = math.inf
         old_len = int(self._len[r])
-        if old_len > n + 1:
-            P[n + 1:old_len, T1] = np.inf
+        if old_len > n + 1:  # (searches read ends only, and never pass the final slot)
             ends[n + 1:old_len] = np.inf
         self._len[r] = n + 1
         self._at[r] = 0
@@ -171,17 +170,18 @@ class Swarm:
         (below ``BRUTE_FORCE_N`` robots a scan of all costs less than an index)."""
         if self.n <= BRUTE_FORCE_N:
             return self._rows
+        return self._index().near(t, x, y, radius, self.max_speed)
+
+    def _index(self) -> MovingIndex:
         if self.index is None:
             self.index = MovingIndex(self.positions, self.index_cell, self.index_period)
-        return self.index.near(t, x, y, radius, self.max_speed)
+        return self.index
 
     def near_point(self, t: float, x: float, y: float, radius: float) -> np.ndarray:
         """``near`` for the one point ``(x, y)`` given as floats."""
         if self.n <= BRUTE_FORCE_N:
             return self._rows
-        if self.index is None:
-            self.index = MovingIndex(self.positions, self.index_cell, self.index_period)
-        return self.index.near_point(t, x, y, radius, self.max_speed)
+        return self._index().near_point(t, x, y, radius, self.max_speed)
 
     def pose(self, r: int, t: float) -> tuple[float, float, float]:
         """Position and heading of one robot at time ``t``."""
