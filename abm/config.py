@@ -236,7 +236,7 @@ def _registered(registry):
 
 
 _NO_NEUTRAL = object()
-PAPER_N = 50  # the paper's swarm: the density that arena_scale: density keeps
+PAPER_N = 50  # the paper's swarm: the area per robot that arena_scale: density keeps
 
 
 @dataclass(frozen=True)
@@ -253,8 +253,9 @@ class World:
 def world_geometry(cfg: Config) -> World:
     """``arena_scale: none``: the keys as given. ``density``: with ``k = sqrt(N / 50)``,
     the radius of the nest and of both sources and the side of the start square are
-    multiplied by ``k`` (the robots per unit area in each area and at the start stay the
-    paper's), and the source distance grows, if it must, just enough that every source
+    multiplied by ``k`` (each area and the start square keep the paper's area per robot;
+    the share of the swarm in each area changes, docs/model.md §1.1), and the source
+    distance grows, if it must, just enough that every source
     stays at least ``d_comm`` away from the nest and from the start square:
     ``d = max(source_distance, 2 R k + d_comm, R k + start_square k / 2 + d_comm)``."""
     if cfg.arena_scale == "none":

@@ -10,6 +10,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import pyarrow as pa
 import simpy
 
@@ -21,7 +22,7 @@ from abm.contacts import contacts_table
 from abm.context import RunContext, StepClock
 from abm.environment import Failures, Sources
 from abm.interactions import NestCommunication
-from abm.motion import T0, T1, Arena, cut
+from abm.motion import NEST, T0, T1, Arena, cut
 from abm.provenance import provenance, started_now
 from abm.records import RunRecords
 from abm.registry import BEHAVIOURS, GAMES
@@ -165,6 +166,10 @@ class Simulation:
             extra["stock_by_source"] = self.sources.levels(t)
         if self.failures.active:
             extra["n_failed"] = int((~self.swarm.working).sum())
+        # where the robots are (docs/model.md §1.1: the scaled arena's crowding)
+        area = self.arena.area_of(*self.swarm.positions(t))
+        extra["n_in_nest"] = int(np.count_nonzero(area == NEST))
+        extra["n_in_sources"] = int(np.count_nonzero(area > NEST))
         self.records.snapshot(t, self.swarm.counts(), extra)
 
     def start(self) -> None:

@@ -165,7 +165,10 @@ CREATE TABLE IF NOT EXISTS snapshots (
     n_by_source INTEGER[],          -- committed robots per source
     present_sources BOOLEAN[],      -- whether each source is there
     stock_by_source DOUBLE[],       -- units each source holds (source_capacity set)
-    n_failed INTEGER                -- robots stopped for good (failures configured)
+    n_failed INTEGER,               -- robots stopped for good (failures configured)
+    -- where the robots are (every run): inside the nest, inside any present source
+    n_in_nest INTEGER,
+    n_in_sources INTEGER
 );
 
 -- Every motion segment (record_trajectories on). Position at t in [t0, t1]:

@@ -126,3 +126,27 @@ def test_observables_query_equals_pandas(small_paper_db):
                                    rtol=1e-12, equal_nan=True, err_msg=column)
     # the observables move: some runs reach a matching vocabulary
     assert got.share_matching.max() > 0
+
+
+@pytest.mark.parametrize("scale", ["none", "density"])
+def test_snapshot_occupancy_counts_the_recorded_segments(scale):
+    """n_in_nest and n_in_sources equal, at every snapshot, the robots whose recorded
+    segment at that instant lies in the nest or in a source (segments are cut at every
+    area crossing, so a segment's area holds throughout): an independent count."""
+    from abm.config import default_config
+    from abm.simulation import run
+
+    n = 50 if scale == "none" else 300
+    cfg = default_config().replace(n_robots=n, arena_scale=scale, game="spatial", p_s=0.002,
+                                   t_max=1500.0, record_trajectories=True)
+    tables = run(cfg, 3).tables
+    snap = tables["snapshots"].to_pandas()
+    seg = tables["segments"].to_pandas()
+    checked = 0
+    for row in snap[snap.t < snap.t.max()].itertuples():
+        live = seg[(seg.t0 <= row.t) & (row.t < seg.t1)]
+        assert live.robot.nunique() == n  # one segment per robot at every instant
+        assert row.n_in_nest == int((live.area == "nest").sum())
+        assert row.n_in_sources == int(live.area.isin(["A", "B"]).sum())
+        checked += row.n_in_nest + row.n_in_sources > 0
+    assert checked > 0.9 * len(snap) and snap.n_in_sources.max() > 0
