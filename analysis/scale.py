@@ -3,13 +3,16 @@
 Reads the runs of the ``scale_naming_n*`` experiments (configs/scale/) from a database
 and writes a generated markdown section with its figure: convergence time and games to
 convergence against N with fitted exponents beside the mean-field naming game's, the
-class distribution of the last two words (OO/OX/XO/XX) against N, and a short reading.
+class distribution of the last two words (OO/OX/XO/XX) against N, where the robots are
+(shares of the swarm and robots per square metre in the nest and in the sources, from
+the snapshots), and a short reading.
 Unconverged runs are censored at t_max and reported as such, never dropped silently.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from pathlib import Path
 
@@ -26,6 +29,15 @@ WHERE r.experiment LIKE 'scale_naming_n%' AND r.status = 'ok'
 ORDER BY r.n_robots, r.game, r.seed
 """
 MEAN_FIELD_GAMES = 1.5  # minimal naming game, complete graph: t_conv ~ N^1.5 games
+# where the robots are: each run's mean over its snapshots from the end of warm-up on
+OCCUPANCY_SQL = """
+SELECT r.run_id, r.n_robots, r.game, r.config_json, count(*) AS snapshots,
+       avg(s.n_in_nest) AS in_nest, avg(s.n_in_sources) AS in_sources
+FROM runs r JOIN snapshots s USING (run_id)
+WHERE r.experiment LIKE 'scale_naming_n%' AND r.status = 'ok' AND s.t >= r.t_warmup
+GROUP BY r.run_id, r.n_robots, r.game, r.config_json
+ORDER BY r.n_robots, r.game, r.run_id
+"""
 
 
 def load_runs(db: Path) -> pd.DataFrame:
@@ -33,6 +45,47 @@ def load_runs(db: Path) -> pd.DataFrame:
 
     with Store(db, read_only=True) as store:
         return store.query(RUNS_SQL)
+
+
+def load_occupancy(db: Path) -> pd.DataFrame:
+    """Per run: the mean number of robots in the nest and in the sources after warm-up,
+    as shares of the swarm and as robots per square metre of the run's own areas."""
+    from abm.config import make_config
+    from abm.motion import Arena
+    from abm.store import Store
+
+    with Store(db, read_only=True) as store:
+        occ = store.query(OCCUPANCY_SQL)
+    nest_m2, sources_m2 = [], []
+    for text in occ.config_json:
+        arena = Arena.from_config(make_config(json.loads(text)))
+        area = math.pi * arena.radii**2
+        nest_m2.append(float(area[0]))
+        sources_m2.append(float(area[1:][arena.present[1:]].sum()))
+    n = occ.n_robots.astype(float)
+    in_nest, in_sources = occ.in_nest.astype(float), occ.in_sources.astype(float)
+    return occ.drop(columns="config_json").assign(
+        share_nest=in_nest / n, share_sources=in_sources / n,
+        share_between=(n - in_nest - in_sources) / n,
+        density_nest=in_nest / np.array(nest_m2), density_sources=in_sources / np.array(sources_m2))
+
+
+OCCUPANCY = ("share_nest", "share_sources", "share_between", "density_nest", "density_sources")
+
+
+def summarise_occupancy(occ: pd.DataFrame) -> pd.DataFrame:
+    """One row per (game, N): the mean over runs of each occupancy column, with its 95 %
+    Student-t interval (``<column>_lo``, ``<column>_hi``)."""
+    from analysis import stats
+
+    rows = []
+    for (game, n), g in occ.groupby(["game", "n_robots"]):
+        row = {"game": game, "n": int(n), "runs": int(g[OCCUPANCY[0]].notna().sum())}
+        for column in OCCUPANCY:
+            iv = stats.mean(g[column])
+            row.update({column: iv.estimate, f"{column}_lo": iv.lo, f"{column}_hi": iv.hi})
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def slope(ns, values) -> float:
@@ -69,13 +122,17 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def figure(summary: pd.DataFrame, out: Path) -> None:
+def figure(summary: pd.DataFrame, out: Path, occupancy: pd.DataFrame | None = None) -> None:
+    """Convergence time, games to convergence and classes against N; with ``occupancy``
+    (``summarise_occupancy``) a fourth panel: robots per square metre in the nest and in
+    the sources against N."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    panels = 3 if occupancy is None or occupancy.empty else 4
+    fig, axes = plt.subplots(1, panels, figsize=(4.7 * panels, 4))
     for game, g in summary.groupby("game"):
         axes[0].loglog(g.n, g.t_conv_median, "o-",
                        label=f"{game}: N^{slope(g.n, g.t_conv_median):.2f}")
@@ -110,12 +167,27 @@ def figure(summary: pd.DataFrame, out: Path) -> None:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     axes[2].legend(fontsize=8, loc="lower right")
+    if panels == 4:
+        ax = axes[3]
+        for (game, g), marker in zip(occupancy.groupby("game"), "os", strict=False):
+            for column, colour, where in (("density_nest", "C0", "nest"),
+                                          ("density_sources", "C2", "sources")):
+                err = np.vstack((g[column] - g[f"{column}_lo"], g[f"{column}_hi"] - g[column]))
+                ax.errorbar(g.n, g[column], yerr=np.nan_to_num(err), fmt=marker + "-",
+                            color=colour, alpha=0.8 if game == "spatial" else 0.5,
+                            capsize=3, label=f"{where}, {game}")
+        ax.set_xscale("log")
+        ax.set(xlabel="robots N", ylabel="robots per m² (mean after warm-up, 95 % CI)",
+               title="crowding in the areas", ylim=(0, None))
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
 
 
-def render(summary: pd.DataFrame, db: Path, figure_name: str) -> str:
+def render(summary: pd.DataFrame, db: Path, figure_name: str,
+           occupancy: pd.DataFrame | None = None) -> str:
     lines = [
         "# The naming games at scale", "",
         f"Generated by `make scale-study` (analysis/scale.py) from `{db}`: do not edit by "
@@ -136,6 +208,8 @@ def render(summary: pd.DataFrame, db: Path, figure_name: str) -> str:
             f"{r.t_conv_median:.0f} | {med_c} | {r.games_median:.0f} | {r.classed} | "
             f"{r.oo:.2f} | {r.ox:.2f} | {r.xo:.2f} | {r.xx:.2f} |")
     lines += ["", f"![convergence and classes against N]({figure_name})", ""]
+    if occupancy is not None and not occupancy.empty:
+        lines += _occupancy_table(occupancy)
     fits = []
     for game, g in summary.groupby("game"):
         g = g.dropna(subset=["t_conv_median", "games_median"])
@@ -159,10 +233,7 @@ def render(summary: pd.DataFrame, db: Path, figure_name: str) -> str:
     lines.append("- Games heard per robot and second until t* (median over converged runs): "
                  + rates + ". Robots hear more often as N grows, which is why convergence "
                  "time falls with N while the number of games grows (more slowly than in "
-                 "the mean-field game). A likely reason, not measured here: the density in "
-                 "each area is the paper's, but the areas grow faster than the trips between "
-                 "them (docs/model.md §1.1), so a robot spends more of its time in the "
-                 "crowded areas.")
+                 "the mean-field game)." + _crowding_reading(occupancy))
     by_game = {game: g.set_index("n") for game, g in summary.groupby("game")}
     if {"classic", "spatial"} <= set(by_game):
         c, s = by_game["classic"], by_game["spatial"]
@@ -197,6 +268,61 @@ def render(summary: pd.DataFrame, db: Path, figure_name: str) -> str:
     return "\n".join(lines)
 
 
+def _occupancy_table(occupancy: pd.DataFrame) -> list[str]:
+    from analysis.stats import Interval, fmt_share, fmt_value
+
+    def iv(r, column: str) -> Interval:
+        return Interval(getattr(r, column), getattr(r, f"{column}_lo"),
+                        getattr(r, f"{column}_hi"), r.runs)
+
+    lines = ["## Where the robots are", "",
+             "Each run's mean over its snapshots from the end of warm-up on (`n_in_nest`, "
+             "`n_in_sources` of the snapshots table); the table gives the mean over runs "
+             "with its 95 % Student-t interval. Robots per m² divide by the run's own areas "
+             "(the nest, the two sources together), which `arena_scale: density` makes "
+             "grow in proportion to N.", "",
+             "| game | N | runs | share in the nest | share in the sources | share between "
+             "| robots per m² in the nest | robots per m² in the sources |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in occupancy.itertuples():
+        lines.append(f"| {r.game} | {r.n} | {r.runs} | {fmt_share(iv(r, 'share_nest'))} | "
+                     f"{fmt_share(iv(r, 'share_sources'))} | "
+                     f"{fmt_share(iv(r, 'share_between'))} | "
+                     f"{fmt_value(iv(r, 'density_nest'), 1)} | "
+                     f"{fmt_value(iv(r, 'density_sources'), 1)} |")
+    return [*lines, ""]
+
+
+def _crowding_reading(occupancy: pd.DataFrame | None) -> str:
+    """Why robots hear more often at larger N, from the measured occupancy."""
+    if occupancy is None or occupancy.empty or occupancy.density_nest.isna().all():
+        return (" The snapshots of this database do not record where the robots are "
+                "(`n_in_nest`, `n_in_sources`), so the crowding is not measured here.")
+    parts, growth = [], []
+    for game, g in occupancy.groupby("game"):
+        g = g.sort_values("n")
+        if len(g) < 2:
+            continue
+        first, last = g.iloc[0], g.iloc[-1]
+        parts.append(f"{game}: {100 * first.share_nest:.0f} % of the swarm in the nest at "
+                     f"N = {first.n} against {100 * last.share_nest:.0f} % at N = {last.n}, "
+                     f"{first.density_nest:.1f} against {last.density_nest:.1f} robots per "
+                     f"m² there (x{last.density_nest / first.density_nest:.1f})")
+        growth.append(last.density_nest > first.density_nest
+                      and last.share_nest > first.share_nest)
+    if not parts:
+        return ""
+    if not all(growth):
+        return (" Where the robots are (above): " + "; ".join(parts) + ".")
+    return (" The reason, measured (\"Where the robots are\" above): the scaled arena keeps "
+            "the paper's area per robot in each area, not its share of the swarm. The "
+            "robots spend a growing share of their time in the nest, which is k times "
+            "wider, while the trip between nest and sources shrinks or grows more slowly "
+            "(docs/model.md §1.1), so the nest grows more crowded with N: "
+            + "; ".join(parts) + ". More neighbours in range means more hearers per "
+            "broadcast.")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m analysis.scale",
                                      description=__doc__.splitlines()[0])
@@ -208,11 +334,12 @@ def main(argv: list[str] | None = None) -> int:
     if runs.empty:
         raise SystemExit(f"{args.db}: no runs of the scale_naming_n* experiments")
     summary = summarise(runs)
+    occupancy = summarise_occupancy(load_occupancy(args.db))
     args.figures.mkdir(parents=True, exist_ok=True)
     fig_path = args.figures / "results_scale.png"
-    figure(summary, fig_path)
+    figure(summary, fig_path, occupancy)
     rel = Path("..") / fig_path if args.out.parent != args.figures else Path(fig_path.name)
-    args.out.write_text(render(summary, args.db, str(rel)))
+    args.out.write_text(render(summary, args.db, str(rel), occupancy))
     print(f"-> {args.out}, {fig_path}")
     return 0
 

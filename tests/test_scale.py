@@ -3,6 +3,8 @@ results page (analysis/scale.py) says what the database holds."""
 
 from __future__ import annotations
 
+import json
+
 import pandas as pd
 import pytest
 
@@ -75,6 +77,42 @@ def test_the_scale_page_counts_what_the_database_holds(pool_db, tmp_path):
         assert f"| {r.game} | {r.n} | {r.runs} | {r.converged} | {r.censored} |" in page
     scale.figure(summary, tmp_path / "fig.png")
     assert (tmp_path / "fig.png").stat().st_size > 1000
+
+
+def test_the_scale_page_measures_where_the_robots_are(pool_db, tmp_path):
+    """Shares and densities equal a direct computation: each run's mean of n_in_nest and
+    n_in_sources after warm-up, divided by N and by the areas of the run's world."""
+    import math
+
+    from abm.config import make_config
+
+    occ = scale.load_occupancy(pool_db)
+    with Store(pool_db, read_only=True) as store:
+        truth = store.query(
+            "SELECT r.run_id, r.config_json, avg(s.n_in_nest) AS nest, "
+            "avg(s.n_in_sources) AS sources FROM runs r JOIN snapshots s USING (run_id) "
+            "WHERE s.t >= r.t_warmup GROUP BY ALL ORDER BY r.run_id")
+    assert occ.run_id.tolist() == truth.run_id.tolist()
+    for got, want in zip(occ.itertuples(), truth.itertuples(), strict=True):
+        cfg = make_config(json.loads(want.config_json))
+        area = math.pi * cfg.world.area_radius**2  # each of the three areas
+        assert got.share_nest == pytest.approx(want.nest / cfg.n_robots)
+        assert got.share_sources == pytest.approx(want.sources / cfg.n_robots)
+        assert got.share_nest + got.share_sources + got.share_between == pytest.approx(1.0)
+        assert got.density_nest == pytest.approx(want.nest / area)
+        assert got.density_sources == pytest.approx(want.sources / (2 * area))
+        assert 0 < got.share_nest < 1 and got.density_nest > 0
+    summary = scale.summarise_occupancy(occ)
+    for r in summary.itertuples():
+        runs = occ[(occ.game == r.game) & (occ.n_robots == r.n)]
+        assert r.runs == len(runs)
+        assert r.density_nest == pytest.approx(runs.density_nest.mean())
+    page = scale.render(scale.summarise(scale.load_runs(pool_db)), pool_db, "fig.png", summary)
+    assert "## Where the robots are" in page
+    for r in summary.itertuples():
+        assert f"| {r.game} | {r.n} | {r.runs} | {100 * r.share_nest:.0f} % [" in page
+    scale.figure(scale.summarise(scale.load_runs(pool_db)), tmp_path / "f.png", summary)
+    assert (tmp_path / "f.png").stat().st_size > 1000
 
 
 def test_summaries_count_censored_runs_and_weigh_the_classes():
