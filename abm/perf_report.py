@@ -30,6 +30,25 @@ def _by_size(rows: list[dict], kind: str, key: str) -> dict[int, list[float]]:
     return dict(sorted(out.items()))
 
 
+def work(row: dict) -> int:
+    """A run's units of work: its SimPy events plus the games played and the messages
+    read (one speaking event serves every hearer of its step, one game each)."""
+    rows = row.get("rows", {})
+    return row["events"] + rows.get("games", 0) + rows.get("messages", 0)
+
+
+def _with_work(rows: list[dict]) -> list[dict]:
+    """Engine rows with their work, CPU per unit of work and work per robot-second."""
+    out = []
+    for r in rows:
+        if r.get("kind") == "engine" and "events" in r:
+            w = work(r)
+            out.append({**r, "work": w, "us_per_work": 1e6 * r["sim_cpu_s"] / w,
+                        "work_per_robot_s": w / (r["n"] * r["t_max"]),
+                        "games": r.get("rows", {}).get("games", 0)})
+    return out
+
+
 def _spread(values: list[float], fmt: str = "{:.2f}") -> str:
     med = statistics.median(values)
     if len(values) == 1:
@@ -79,6 +98,41 @@ def _figure(rows: list[dict], out: Path) -> dict[str, float]:
     return slopes
 
 
+def _work_section(rows: list[dict]) -> list[str]:
+    """The cost against the work the model does, which grows faster than N here."""
+    from abm.bench_scale import fit_exponent
+
+    scaling = [r for r in _with_work(rows) if r.get("study") == "scaling"]
+    eng = {k: _by_size(scaling, "engine", k) for k in
+           ("games", "work", "work_per_robot_s", "us_per_work", "sim_cpu_s")}
+    if len(eng["work"]) < 2:
+        return []
+    lines = ["The work of a run grows faster than N on the scaled arena: robots crowd into "
+             "the nest as N grows (docs/model.md §1.1, docs/results_scale.md \"Where the "
+             "robots are\"), so a broadcast has more hearers and a robot plays more games "
+             "per second. Counting a run's work as its events plus its games and messages "
+             "read (the rows of `games` and `messages`):", "",
+             "| N | games | work (events + games + messages) | work per robot-second | "
+             "engine CPU per unit of work (µs) |", "|---|---|---|---|---|"]
+    for n in eng["work"]:
+        lines.append(f"| {n} | {_spread(eng['games'][n], '{:.0f}')} | "
+                     f"{_spread(eng['work'][n], '{:.0f}')} | "
+                     f"{_spread(eng['work_per_robot_s'][n], '{:.4f}')} | "
+                     f"{_spread(eng['us_per_work'][n], '{:.1f}')} |")
+    ws = [r["work"] for r in scaling]
+    cpu = [r["sim_cpu_s"] for r in scaling]
+    ns = [r["n"] for r in scaling]
+    k = fit_exponent(ws, cpu)
+    verdict = ("the cost follows the work" if k <= 1.1 else
+               "the cost grows faster than the work")
+    lines += ["", f"Over these runs the work grows as N^{fit_exponent(ns, ws):.2f} and the "
+              f"engine's CPU as N^{fit_exponent(ns, cpu):.2f}, that is as work^{k:.2f} "
+              f"(least squares on every run, log-log): {verdict}. The targets below are per "
+              "robot-second, as the issue set them, so they count the extra games of a "
+              "crowded nest as cost.", ""]
+    return lines
+
+
 def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
     """The page's markdown."""
     lines = ["# Performance", "",
@@ -126,6 +180,7 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
                       "still inflates them (up to about 2x here). The engine's process also "
                       "holds the store's libraries (DuckDB, pandas, pyarrow: about 190 MiB "
                       "before the first robot); the peer holds only numpy.", ""]
+        lines += _work_section(rows)
         per = eng["us_per_robot_s"]
         if 50 in per:
             base = statistics.median(per[50])

@@ -41,3 +41,25 @@ def test_page_from_json_judges_every_target(tmp_path):
     # only what exists is rendered
     text = perf_report.render(None, None, None)
     assert "No benchmark results yet" in text
+
+
+def test_cost_is_set_against_the_work_of_each_run():
+    """Work is events + games + messages; CPU per unit of work and the exponents come from
+    the rows, and the verdict follows the fitted exponent."""
+    def row(n: int, games: int, cpu: float) -> dict:
+        return {"study": "scaling", "kind": "engine", "n": n, "t_max": 100.0, "seed": 0,
+                "sim_wall_s": cpu, "sim_cpu_s": cpu, "us_per_robot_s": 1e6 * cpu / (n * 100),
+                "peak_rss_bytes": 2**20, "events": 10 * n,
+                "rows": {"games": games, "messages": n}}
+
+    assert perf_report.work(row(50, 7, 1.0)) == 500 + 7 + 50
+    # work 1000 -> 10000 (x10), CPU x10: the cost follows the work
+    rows = [row(50, 450, 1.0), row(500, 4500, 10.0)]
+    text = "\n".join(perf_report._work_section(rows))
+    assert "| 50 | 450 | 1000 | 0.2000 | 1000.0 |" in text
+    assert "| 500 | 4500 | 10000 | 0.2000 | 1000.0 |" in text
+    assert "work^1.00" in text and "the cost follows the work" in text
+    # CPU x100 for work x10: it grows faster than the work
+    text = "\n".join(perf_report._work_section([row(50, 450, 1.0), row(500, 4500, 100.0)]))
+    assert "work^2.00" in text and "the cost grows faster than the work" in text
+    assert perf_report._work_section([row(50, 450, 1.0)]) == []  # one N: no fit
