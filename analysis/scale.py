@@ -317,8 +317,7 @@ def _crowding_reading(occupancy: pd.DataFrame | None) -> str:
     return (" The reason, measured (\"Where the robots are\" above): the scaled arena keeps "
             "the paper's area per robot in each area, not its share of the swarm. The "
             "robots spend a growing share of their time in the nest, which is k times "
-            "wider, while the trip between nest and sources shrinks or grows more slowly "
-            "(docs/model.md §1.1), so the nest grows more crowded with N: "
+            "wider (docs/model.md §1.1), so the nest grows more crowded with N: "
             + "; ".join(parts) + ". More neighbours in range means more hearers per "
             "broadcast.")
 
