@@ -98,6 +98,23 @@ def _figure(rows: list[dict], out: Path) -> dict[str, float]:
     return slopes
 
 
+def _versus_peer(engine: dict[int, list[float]], peer: dict[int, list[float]]) -> list[str]:
+    """Where the engine is the cheaper of the two, and where the peer is (median CPU)."""
+    ratio = {n: statistics.median(peer[n]) / statistics.median(engine[n])
+             for n in engine if n in peer}
+    if not ratio:
+        return []
+    text = ", ".join(f"x{r:.2f} at N = {n}" for n, r in ratio.items())
+    losing = [n for n, r in ratio.items() if r < 1.0]
+    line = f"The peer's CPU over the engine's: {text}."
+    if losing:
+        line += (f" From N = {min(losing)} on the time-stepped peer is the cheaper: stepping "
+                 "spreads the cost of each numpy call over the whole swarm, so a robot "
+                 "costs it less as N grows, while the engine pays for each event and game "
+                 "in Python and keeps every game as a row; the peer keeps counters only.")
+    return [line, ""]
+
+
 def _work_section(rows: list[dict]) -> list[str]:
     """The cost against the work the model does, which grows faster than N here."""
     from abm.bench_scale import fit_exponent
@@ -180,6 +197,7 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
                       "still inflates them (up to about 2x here). The engine's process also "
                       "holds the store's libraries (DuckDB, pandas, pyarrow: about 190 MiB "
                       "before the first robot); the peer holds only numpy.", ""]
+        lines += _versus_peer(eng["sim_cpu_s"], stp["sim_cpu_s"])
         lines += _work_section(rows)
         per = eng["us_per_robot_s"]
         if 50 in per:

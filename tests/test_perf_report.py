@@ -63,3 +63,15 @@ def test_cost_is_set_against_the_work_of_each_run():
     text = "\n".join(perf_report._work_section([row(50, 450, 1.0), row(500, 4500, 100.0)]))
     assert "work^2.00" in text and "the cost grows faster than the work" in text
     assert perf_report._work_section([row(50, 450, 1.0)]) == []  # one N: no fit
+
+
+def test_the_page_says_where_the_peer_is_cheaper():
+    assert perf_report._versus_peer({50: [1.0], 1000: [4.0]}, {50: [7.0], 1000: [2.0]}) == [
+        "The peer's CPU over the engine's: x7.00 at N = 50, x0.50 at N = 1000. From N = 1000 "
+        "on the time-stepped peer is the cheaper: stepping spreads the cost of each numpy "
+        "call over the whole swarm, so a robot costs it less as N grows, while the engine "
+        "pays for each event and game in Python and keeps every game as a row; the peer "
+        "keeps counters only.", ""]
+    assert perf_report._versus_peer({50: [1.0]}, {50: [7.0]}) == [
+        "The peer's CPU over the engine's: x7.00 at N = 50.", ""]
+    assert perf_report._versus_peer({50: [1.0]}, {}) == []
