@@ -238,24 +238,37 @@ def render(summary: pd.DataFrame, db: Path, figure_name: str,
     if {"classic", "spatial"} <= set(by_game):
         c, s = by_game["classic"], by_game["spatial"]
         common = [n for n in s.index if n in c.index]
-        parts = []
+        from analysis.stats import share_difference
+
+        parts, beyond, sizes = [], [], []
         for n in common:
             po_s = s.loc[n, "oo"] + s.loc[n, "ox"]
             po_c = c.loc[n, "oo"] + c.loc[n, "ox"]
             n_s, n_c = int(s.loc[n, "classed"]), int(c.loc[n, "classed"])
+            sizes += [n_s, n_c]
             pooled = (po_s * n_s + po_c * n_c) / (n_s + n_c)
             se = math.sqrt(pooled * (1 - pooled) * (1 / n_s + 1 / n_c)) if n_s and n_c else 0
             z = (po_s - po_c) / se if se > 0 else math.nan
+            diff = share_difference(po_s * n_s, n_s, po_c * n_c, n_c)
+            if abs(z) > 2:
+                beyond.append(n)
             parts.append(f"N = {n}: first letter O (w_f names the selected source) in "
                          f"{po_s:.2f} of spatial against {po_c:.2f} of classic runs "
-                         f"(difference {po_s - po_c:+.2f}, z = {z:.1f}), OO "
+                         f"(difference {po_s - po_c:+.2f}, 95 % interval "
+                         f"[{diff.lo:+.2f}, {diff.hi:+.2f}], z = {z:.1f}), OO "
                          f"{s.loc[n, 'oo']:.2f} against {c.loc[n, 'oo']:.2f} "
                          f"({n_s} and {n_c} classed runs)")
+        verdict = (f" The difference is beyond |z| = 2 at N = {', '.join(map(str, beyond))}."
+                   if beyond else " At no N is the difference beyond |z| = 2: these runs "
+                   "detect no bias of the spatial game at any scale, and the intervals "
+                   "above bound how large one could be.")
+        se_of = {n: math.sqrt(0.25 / n) for n in sorted({max(sizes), min(sizes)}) if n}
         lines.append("- The spatial game's bias (its final word names the selected source "
                      "more often than the classic game's): " + "; ".join(parts) + ". z is the "
-                     "two-proportion z statistic (|z| > 2: a difference unlikely by chance); "
-                     "with n classed runs a share has a standard error of about "
-                     "sqrt(p (1 - p) / n), 0.05 at n = 100 and 0.2 at n = 6.")
+                     "two-proportion z statistic (|z| > 2: a difference unlikely by chance), "
+                     "the interval Newcombe's; with n classed runs a share has a standard "
+                     "error of at most sqrt(0.25 / n), " + " and ".join(
+                         f"{v:.2f} at n = {n}" for n, v in se_of.items()) + "." + verdict)
     censored = summary[summary.censored > 0]
     if len(censored):
         lines.append("- Censored runs (no convergence by 12000 s): " + "; ".join(

@@ -149,3 +149,29 @@ def test_the_time_breakdown_sums_the_runs_wall_clock_per_experiment(pool_db):
         assert int(cells[1]) == r.n and float(cells[2]) == pytest.approx(r.w, abs=0.05)
         assert cells[3] == "100.0%" and int(cells[7]) == r.e
     assert lines[-1].startswith(f"| total | {int(truth.n.sum())} |")
+
+
+def test_the_bias_reading_gives_the_difference_its_interval_and_a_verdict():
+    """First letter O in 60 of 100 spatial runs against 40 of 100 classic runs: difference
+    +0.20, z = 2.8, Newcombe's interval from the two Wilson intervals; at 51 against 49
+    no N is beyond |z| = 2."""
+    from analysis.stats import share_difference
+
+    def runs(o_spatial: int, o_classic: int) -> pd.DataFrame:
+        rows = []
+        for game, o in (("spatial", o_spatial), ("classic", o_classic)):
+            for k in range(100):
+                rows.append({"game": game, "n_robots": 1000, "seed": k, "converged": True,
+                             "t_conv": 1000.0, "t_warmup": 200.0, "t_end": 1000.0,
+                             "w_oo": 1.0 if k < o else 0.0, "w_ox": 0.0, "w_xo": 0.0,
+                             "w_xx": 0.0 if k < o else 1.0, "wall_s": 1.0, "games": 10})
+        return pd.DataFrame(rows)
+
+    page = scale.render(scale.summarise(runs(60, 40)), "x.duckdb", "f.png")
+    iv = share_difference(60, 100, 40, 100)
+    assert (f"in 0.60 of spatial against 0.40 of classic runs (difference +0.20, 95 % "
+            f"interval [{iv.lo:+.2f}, {iv.hi:+.2f}], z = 2.8)") in page
+    assert "beyond |z| = 2 at N = 1000." in page
+    assert "0.05 at n = 100." in page
+    page = scale.render(scale.summarise(runs(51, 49)), "x.duckdb", "f.png")
+    assert "At no N is the difference beyond |z| = 2" in page
