@@ -46,7 +46,7 @@ class Avoidance:
         if self.active:
             swarm.plan_listeners.append(self.on_new_plan)
         self.distance = cfg.avoid_distance
-        self.v = cfg.v
+        self.v = cfg.world.speed
         self.horizon_end = -math.inf
         self.events = 0
         self._rows_cache: dict[int, tuple[int, list[float], list[list[float]]]] = {}

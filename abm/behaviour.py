@@ -96,7 +96,7 @@ class Foraging:
         self.arena = ctx.arena
         self.noise = cfg.area_detection_noise
         self.clock = ctx.clock
-        self.v = cfg.v
+        self.v = cfg.world.speed  # v, times k under arena_scale: similar (§1.1)
         self.omega = cfg.omega
         streams = ctx.streams
         self.walk_rng = streams.walk

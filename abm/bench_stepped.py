@@ -32,7 +32,7 @@ def run_stepped(cfg: Config, seed: int) -> dict[str, float]:
     world = cfg.world
     R, d = world.area_radius, world.source_distance
     centres = np.array([[0.0, 0.0], [-d, 0.0], [d, 0.0]])
-    dt, v, omega = cfg.tau_c, cfg.v, cfg.omega
+    dt, v, omega = cfg.tau_c, world.speed, cfg.omega
     half = world.start_square / 2.0
     x = rng.uniform(-half, half, n)
     y = rng.uniform(-half, half, n)

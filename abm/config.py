@@ -236,18 +236,20 @@ def _registered(registry):
 
 
 _NO_NEUTRAL = object()
-PAPER_N = 50  # the paper's swarm: the area per robot that arena_scale: density keeps
+PAPER_N = 50  # the paper's swarm: the area per robot that arena_scale keeps
 
 
 @dataclass(frozen=True)
 class World:
     """The geometry a run uses (docs/model.md §1.1): area radius, source distance, side
-    of the start square, and the factor they were scaled by."""
+    of the start square, the factor they were scaled by, and the robots' straight-line
+    speed (``v``, times ``k`` under ``similar``)."""
 
     area_radius: float
     source_distance: float
     start_square: float
     factor: float
+    speed: float
 
 
 def world_geometry(cfg: Config) -> World:
@@ -257,15 +259,20 @@ def world_geometry(cfg: Config) -> World:
     the share of the swarm in each area changes, docs/model.md §1.1), and the source
     distance grows, if it must, just enough that every source
     stays at least ``d_comm`` away from the nest and from the start square:
-    ``d = max(source_distance, 2 R k + d_comm, R k + start_square k / 2 + d_comm)``."""
+    ``d = max(source_distance, 2 R k + d_comm, R k + start_square k / 2 + d_comm)``.
+    ``similar``: the world magnified by ``k``, the source distance included, and the
+    straight-line speed multiplied by ``k``, so that every travel time, every area's share
+    of the swarm and its robots per square metre stay the paper's."""
     if cfg.arena_scale == "none":
-        return World(cfg.area_radius, cfg.source_distance, cfg.start_square, 1.0)
+        return World(cfg.area_radius, cfg.source_distance, cfg.start_square, 1.0, cfg.v)
     k = math.sqrt(cfg.n_robots / PAPER_N)
     radius = cfg.area_radius * k
     square = cfg.start_square * k
+    if cfg.arena_scale == "similar":
+        return World(radius, cfg.source_distance * k, square, k, cfg.v * k)
     distance = max(cfg.source_distance, 2.0 * radius + cfg.d_comm,
                    radius + square / 2.0 + cfg.d_comm)
-    return World(radius, distance, square, k)
+    return World(radius, distance, square, k, cfg.v)
 
 
 def _key(check, doc: str, neutral: Any = _NO_NEUTRAL):
@@ -290,8 +297,10 @@ class Config:
     d_comm: float = _key(_nonnegative, "d_I, communication range (m)")
     tau_c: float = _key(_positive, "control step (s)")
     start_square: float = _key(_nonnegative, "side of the starting square around the nest (m)")
-    arena_scale: str = _key(_choice("none", "density"), "none: the world as given; density: "
-                            "nest, source radii and start square grow with sqrt(N / 50)",
+    arena_scale: str = _key(_choice("none", "density", "similar"),
+                            "none: the world as given; density: nest, source radii and start "
+                            "square grow with sqrt(N / 50); similar: every length and the "
+                            "speed grow with sqrt(N / 50)",
                             neutral="none")
     # time
     t_max: float = _key(_bounded_time, "end of a run (s)")

@@ -84,9 +84,10 @@ class Simulation:
         )
         # cells of the neighbour index: the widest range a query asks for (speaking and
         # nest reads: d_comm; avoidance: its reach over a scan), plus a period's travel
-        cell = max(config.d_comm, config.avoid_distance + 2.0 * config.v * SCAN_S, 0.05)
+        speed = config.world.speed  # v, times k under arena_scale: similar
+        cell = max(config.d_comm, config.avoid_distance + 2.0 * speed * SCAN_S, 0.05)
         self.swarm = Swarm(config.n_robots, trajectory_log=self.records.trajectory_log,
-                           index_cell=cell + config.v * INDEX_PERIOD_S,
+                           index_cell=cell + speed * INDEX_PERIOD_S,
                            index_period=INDEX_PERIOD_S)
         self.commitments = Commitments(self.swarm.state)
         self.game = GAMES.get(config.game)(self.ctx, self.swarm, self.commitments, self)
@@ -221,7 +222,7 @@ class Simulation:
         if cfg.record_contacts:
             records.add_table("contacts", contacts_table(
                 records.trajectory_log, self.commitments.events, cfg.n_robots, self.t_end,
-                cfg.d_comm, cfg.v, self.arena.radius, self.initial_state))
+                cfg.d_comm, cfg.world.speed, self.arena.radius, self.initial_state))
         return records.tables(run_id, summary, self.sources.history, self.commitments.events)
 
     def tables_so_far(self, run_id: str, summary: dict[str, Any],

@@ -128,11 +128,13 @@ class Swarm:
         """Of its figures' names: none for the paper's swarm."""
         if self.paper:
             return ""
-        return f"_n{self.n_robots}" + ("" if self.arena_scale == "density" else "_unscaled")
+        return f"_n{self.n_robots}" + {"density": "", "similar": "_similar"}.get(
+            self.arena_scale, "_unscaled")
 
     @property
     def title(self) -> str:
-        arena = "the scaled arena" if self.arena_scale == "density" else "the paper's arena"
+        arena = {"density": "the scaled arena", "similar": "the similar arena"}.get(
+            self.arena_scale, "the paper's arena")
         return f"N = {self.n_robots} on {arena}"
 
     def of(self, runs: pd.DataFrame) -> pd.DataFrame:

@@ -81,10 +81,10 @@ def run_world(run: Any) -> World:
         except (TypeError, ValueError, KeyError, ConfigError):  # an older or partial config
             pass
     keys = {"arena_scale": "none", "n_robots": 50, "area_radius": 0.0, "source_distance": 0.0,
-            "start_square": 0.0, "d_comm": 0.0}
+            "start_square": 0.0, "d_comm": 0.0, "v": 0.0}
     values = {k: _field(run, k, default) for k, default in keys.items()}
     values["n_robots"] = int(values["n_robots"])
-    for k in ("area_radius", "source_distance", "start_square", "d_comm"):
+    for k in ("area_radius", "source_distance", "start_square", "d_comm", "v"):
         values[k] = float(values[k])
     return world_geometry(SimpleNamespace(**values))
 

@@ -12,7 +12,7 @@ body_radius: 0.035      # used only by collision avoidance
 d_comm: 0.2             # d_I, communication range (centre to centre)
 tau_c: 0.1              # control step; every per-step probability lives on this grid
 start_square: 0.8       # robots start uniformly in a square of this side centred on the nest
-arena_scale: none       # [choice] none | density: radii and start square grow with sqrt(N / 50)
+arena_scale: none       # [choice] none | density: radii and start square grow with sqrt(N / 50) | similar: every length and v too
 
 # --- time (docs/model.md §3, §7) ---
 t_max: 12000.0          # end of a run when it does not stop earlier

@@ -152,6 +152,50 @@ def test_density_scaling_keeps_the_density_and_parts_the_areas(n, radius, distan
     assert w.source_distance - w.area_radius - w.start_square / 2 >= cfg.d_comm - 1e-12
 
 
+@pytest.mark.parametrize("n", [50, 200, 1000, 5000])
+def test_similar_scaling_magnifies_every_length_and_the_speed(n):
+    cfg = default_config().replace(n_robots=n, arena_scale="similar")
+    k = (n / 50) ** 0.5
+    w = cfg.world
+    assert (w.area_radius, w.source_distance, w.start_square, w.factor, w.speed) == \
+        pytest.approx((0.3 * k, 2.5 * k, 0.8 * k, k, 0.1 * k))
+    assert cfg.v == 0.1 and cfg.omega == pytest.approx(2 * 0.1 / cfg.wheel_base)
+    assert default_config().replace(n_robots=n, arena_scale="density").world.speed == 0.1
+
+
+def _area_densities(scale: str, n: int) -> tuple[float, float, float]:
+    """Mean robots per m² in the nest and in the sources after warm-up, and games per
+    robot-second, of one 3000 s run of the spatial game."""
+    import math
+
+    from abm.simulation import run
+
+    cfg = default_config().replace(n_robots=n, arena_scale=scale, game="spatial", p_s=0.001,
+                                   stop_at_convergence=False, t_max=3000.0)
+    tables = run(cfg, 0).tables
+    snap = tables["snapshots"].to_pandas()
+    snap = snap[snap.t >= cfg.t_warmup]
+    area = math.pi * cfg.world.area_radius**2
+    games = tables["games"].num_rows / (n * (cfg.t_max - cfg.t_warmup))
+    return snap.n_in_nest.mean() / area, snap.n_in_sources.mean() / (2 * area), games
+
+
+def test_similar_scaling_keeps_the_papers_crowding_where_density_scaling_does_not():
+    """N = 450 (k = 3) against N = 50, one seed each: under similar the nest's robots per
+    m² stay within 10 % (measured 1 %; over 3 seeds 21.3 to 22.5 at N = 50, 21.9 to 22.5
+    at 450) and the sources' within 30 % (they vary more from seed to seed, 6.0 to 7.2);
+    under density the nest holds more than twice the robots per m² (x2.9 measured) and a
+    robot plays more than twice the games per second (x3.8). Games per robot-second under
+    similar follow the share of committed robots, which varies from seed to seed, so they
+    are not compared here."""
+    nest50, sources50, games50 = _area_densities("similar", 50)
+    nest, sources, _ = _area_densities("similar", 450)
+    assert nest == pytest.approx(nest50, rel=0.1)
+    assert sources == pytest.approx(sources50, rel=0.3)
+    crowded, _, crowded_games = _area_densities("density", 450)
+    assert crowded > 2 * nest50 and crowded_games > 2 * games50
+
+
 def test_a_scaled_run_places_its_robots_in_the_scaled_square():
     from abm.simulation import Simulation
 
