@@ -4,6 +4,7 @@ results page (analysis/scale.py) says what the database holds."""
 from __future__ import annotations
 
 import json
+import math
 
 import pandas as pd
 import pytest
@@ -175,3 +176,33 @@ def test_the_bias_reading_gives_the_difference_its_interval_and_a_verdict():
     assert "0.05 at n = 100." in page
     page = scale.render(scale.summarise(runs(51, 49)), "x.duckdb", "f.png")
     assert "At no N is the difference beyond |z| = 2" in page
+
+
+def test_the_page_gives_the_similar_arena_its_own_section():
+    """Runs of each arena are summarised apart: the similar arena's table, figure,
+    occupancy and reading follow the scaled arena's, with their own numbers."""
+    def runs(t_conv: float, n: int) -> pd.DataFrame:
+        return pd.DataFrame([{
+            "game": game, "n_robots": n, "seed": k, "converged": True, "t_conv": t_conv,
+            "t_warmup": 200.0, "t_end": t_conv, "w_oo": 1.0, "w_ox": 0.0, "w_xo": 0.0,
+            "w_xx": 0.0, "wall_s": 1.0, "games": 10 * n} for game in ("classic", "spatial")
+            for k in range(5)])
+
+    scaled = scale.summarise(pd.concat([runs(1200.0, 50), runs(800.0, 1000)]))
+    similar = scale.summarise(pd.concat([runs(1200.0, 50), runs(3200.0, 1000)]))
+    occupancy = pd.DataFrame([{"game": "classic", "n": 1000, "runs": 5,
+                               **{f"{c}{end}": v for c, v in
+                                  (("share_nest", 0.13), ("share_sources", 0.07),
+                                   ("share_between", 0.8), ("density_nest", 22.0),
+                                   ("density_sources", 6.0))
+                                  for end in ("", "_lo", "_hi")}}])
+    page = scale.render(scaled, "x.duckdb", "a.png", None, (similar, occupancy, "b.png"))
+    head, tail = page.split("## The similar arena")
+    assert "| classic | 1000 | 5 | 5 | 0 | 600 |" in head  # 800 - 200 s
+    assert "| classic | 1000 | 5 | 5 | 0 | 3000 |" in tail
+    assert "![convergence and classes against N, similar arena](b.png)" in tail
+    assert "### Where the robots are" in tail and "`arena_scale: similar`" in tail
+    assert "| classic | 1000 | 5 | 13 % [13, 13] |" in tail
+    # t* - t_warmup 1000 s at N = 50 and 3000 s at N = 1000: N^0.37 on the similar arena
+    assert f"t* - t_warmup ~ N^{math.log(3) / math.log(20):.2f}" in tail
+    assert "The similar arena" not in scale.render(scaled, "x.duckdb", "a.png")
