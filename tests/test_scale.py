@@ -172,7 +172,7 @@ def test_the_bias_reading_gives_the_difference_its_interval_and_a_verdict():
     iv = share_difference(60, 100, 40, 100)
     assert (f"in 0.60 of spatial against 0.40 of classic runs (difference +0.20, 95 % "
             f"interval [{iv.lo:+.2f}, {iv.hi:+.2f}], z = 2.8)") in page
-    assert "beyond |z| = 2 at N = 1000." in page
+    assert "beyond |z| = 2 at N = 1000, of 1 sizes compared" in page
     assert "0.05 at n = 100." in page
     page = scale.render(scale.summarise(runs(51, 49)), "x.duckdb", "f.png")
     assert "At no N is the difference beyond |z| = 2" in page
