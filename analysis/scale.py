@@ -250,7 +250,8 @@ def _bias(summary: pd.DataFrame) -> str | None:
                      f"({n_s} and {n_c} classed runs)")
     verdict = (f" The difference is beyond |z| = 2 at N = {', '.join(map(str, beyond))}, "
                f"of {len(common)} sizes compared (each passes by chance with probability "
-               "about 0.05)." if beyond else " At no N is the difference beyond |z| = 2: these runs "
+               "about 0.05)." if beyond else
+               " At no N is the difference beyond |z| = 2: these runs "
                "detect no bias of the spatial game at any scale, and the intervals "
                "above bound how large one could be.")
     se_of = {n: math.sqrt(0.25 / n) for n in sorted({max(sizes), min(sizes)}) if n}
