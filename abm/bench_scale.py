@@ -6,8 +6,10 @@ stop at convergence, its tables written to a DuckDB file, in a fresh process eac
 its peak memory is its own: wall-clock and CPU seconds, peak resident memory, SimPy
 events. The same N for ``abm.bench_stepped`` (the model stepped every 0.1 s with numpy
 arrays over the whole swarm). Then the two long runs of the targets: 12000 s of 1000 and
-of 10000 robots. Results go to ``docs/bench/bench_scale.json``; ``abm.perf_report`` turns
-them into ``docs/performance.md`` and its figure.
+of 10000 robots, and the engine on the similar arena (``arena_scale: similar``), where a
+robot's work per second stays the paper's. Results go to
+``docs/bench/bench_scale.json``; ``abm.perf_report`` turns them into
+``docs/performance.md`` and its figure.
 """
 
 from __future__ import annotations
@@ -27,12 +29,12 @@ SIZES = (50, 200, 1000, 5000, 10000)
 
 
 def scale_config(n: int, t_max: float, **extra):
-    """The scaling study's configuration for ``n`` robots."""
+    """The scaling study's configuration for ``n`` robots (``extra`` may set the arena)."""
     from abm.config import default_config
 
-    return default_config().replace(n_robots=n, arena_scale="density", game="spatial",
-                                    p_s=0.001, stop_at_convergence=False, t_max=t_max,
-                                    **extra)
+    values = {"n_robots": n, "arena_scale": "density", "game": "spatial", "p_s": 0.001,
+              "stop_at_convergence": False, "t_max": t_max, **extra}
+    return default_config().replace(**values)
 
 
 def measure(kind: str, n: int, t_max: float, seed: int = 0, extra: str = "{}") -> dict:
@@ -93,6 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--long-sizes", default="1000,10000",
                         help="N of the 12000 s runs")
     parser.add_argument("--no-scaling", action="store_true", help="only the 12000 s runs")
+    parser.add_argument("--similar-sizes", default="50,200,1000",
+                        help="N of the engine's runs on the similar arena ('' for none)")
     parser.add_argument("--merge", action="store_true",
                         help="keep the rows of --out that this invocation does not redo "
                              "(pieces of the study run apart, e.g. in parallel)")
@@ -112,6 +116,13 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{kind:<8} N={n:<6} {args.t_max:.0f} s: wall {row['sim_wall_s']:.2f} s, "
                       f"cpu {row['sim_cpu_s']:.2f} s ({row['us_per_robot_s']:.2f} us CPU per "
                       f"robot-second), peak {row['peak_rss_bytes'] / 2**20:.0f} MiB", flush=True)
+    for n in [int(s) for s in args.similar_sizes.split(",") if s]:
+        for rep in range(args.repeats):
+            row = in_child("engine", n, args.t_max, seed=rep, extra={"arena_scale": "similar"})
+            row["study"] = "similar"
+            rows.append(row)
+            print(f"similar  N={n:<6} {args.t_max:.0f} s: cpu {row['sim_cpu_s']:.2f} s "
+                  f"({row['us_per_robot_s']:.2f} us CPU per robot-second)", flush=True)
     if not args.no_long:
         for n in [int(s) for s in args.long_sizes.split(",")]:
             row = in_child("engine", n, 12000.0)

@@ -98,6 +98,50 @@ def _figure(rows: list[dict], out: Path) -> dict[str, float]:
     return slopes
 
 
+def _similar_section(rows: list[dict]) -> list[str]:
+    """The engine on the similar arena, where a robot's work per second is the paper's."""
+    similar = [r for r in _with_work(rows) if r.get("study") == "similar"]
+    if not similar:
+        return []
+    by = {k: {} for k in ("sim_cpu_s", "us_per_robot_s", "work_per_robot_s", "us_per_work")}
+    for r in similar:
+        for k, d in by.items():
+            d.setdefault(r["n"], []).append(r[k])
+    lines = ["On the similar arena (`arena_scale: similar`, docs/model.md §1.1: every length "
+             "and the speed times k, so that the crowding, and a robot's work per second, "
+             "stay the paper's), the same runs cost:", "",
+             "| N | engine CPU (s) | CPU per robot-second (µs) | work per robot-second | "
+             "CPU per unit of work (µs) |", "|---|---|---|---|---|"]
+    for n in sorted(by["sim_cpu_s"]):
+        lines.append(f"| {n} | {_spread(by['sim_cpu_s'][n])} | "
+                     f"{_spread(by['us_per_robot_s'][n])} | "
+                     f"{_spread(by['work_per_robot_s'][n], '{:.4f}')} | "
+                     f"{_spread(by['us_per_work'][n], '{:.1f}')} |")
+    per = by["us_per_robot_s"]
+    if 50 in per and len(per) > 1:
+        base = statistics.median(per[50])
+        ratios = ", ".join(f"x{statistics.median(per[n]) / base:.2f} at N = {n}"
+                           for n in sorted(per) if n != 50)
+        lines += ["", f"CPU per robot-second against N = 50 on this arena: {ratios}. The "
+                  "targets are judged on the scaled arena, as the issue set them."]
+        top = max(per)
+        work = statistics.median(by["work_per_robot_s"][top]) / statistics.median(
+            by["work_per_robot_s"][50])
+        unit = statistics.median(by["us_per_work"][top]) / statistics.median(
+            by["us_per_work"][50])
+        if abs(work - 1.0) < 0.15 and unit > 1.15:
+            lines[-1] += (f" Here a robot's work per second at N = {top} is within "
+                          f"{100 * abs(work - 1.0):.0f} % of N = 50's, and yet a unit of work "
+                          f"costs x{unit:.2f}: at a fixed work per robot the engine's cost per "
+                          "robot still grows with N. A profile finds every Python-level call "
+                          "dearer in the larger swarm, SimPy's event loop and the random "
+                          "streams included, not one algorithm whose cost grows with N; this "
+                          f"points to the memory hierarchy (the working set of {top} "
+                          "robots' processes, streams and plans outgrows the processor's "
+                          "caches), which no change within this design has shrunk.")
+    return [*lines, ""]
+
+
 def _versus_peer(engine: dict[int, list[float]], peer: dict[int, list[float]]) -> list[str]:
     """Where the engine is the cheaper of the two, and where the peer is (median CPU)."""
     ratio = {n: statistics.median(peer[n]) / statistics.median(engine[n])
@@ -140,7 +184,7 @@ def _work_section(rows: list[dict]) -> list[str]:
     cpu = [r["sim_cpu_s"] for r in scaling]
     ns = [r["n"] for r in scaling]
     k = fit_exponent(ws, cpu)
-    verdict = ("the cost follows the work" if k <= 1.1 else
+    verdict = ("on this arena the cost grows no faster than the work" if k <= 1.1 else
                "the cost grows faster than the work")
     lines += ["", f"Over these runs the work grows as N^{fit_exponent(ns, ws):.2f} and the "
               f"engine's CPU as N^{fit_exponent(ns, cpu):.2f}, that is as work^{k:.2f} "
@@ -199,6 +243,7 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
                       "before the first robot); the peer holds only numpy.", ""]
         lines += _versus_peer(eng["sim_cpu_s"], stp["sim_cpu_s"])
         lines += _work_section(rows)
+        lines += _similar_section(rows)
         per = eng["us_per_robot_s"]
         if 50 in per:
             base = statistics.median(per[50])

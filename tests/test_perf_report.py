@@ -58,7 +58,7 @@ def test_cost_is_set_against_the_work_of_each_run():
     text = "\n".join(perf_report._work_section(rows))
     assert "| 50 | 450 | 1000 | 0.2000 | 1000.0 |" in text
     assert "| 500 | 4500 | 10000 | 0.2000 | 1000.0 |" in text
-    assert "work^1.00" in text and "the cost follows the work" in text
+    assert "work^1.00" in text and "the cost grows no faster than the work" in text
     # CPU x100 for work x10: it grows faster than the work
     text = "\n".join(perf_report._work_section([row(50, 450, 1.0), row(500, 4500, 100.0)]))
     assert "work^2.00" in text and "the cost grows faster than the work" in text
@@ -75,3 +75,19 @@ def test_the_page_says_where_the_peer_is_cheaper():
     assert perf_report._versus_peer({50: [1.0]}, {50: [7.0]}) == [
         "The peer's CPU over the engine's: x7.00 at N = 50.", ""]
     assert perf_report._versus_peer({50: [1.0]}, {}) == []
+
+
+def test_the_similar_arena_rows_get_their_own_table_and_ratios():
+    def row(n: int, us: float) -> dict:
+        cpu = us * n * 100 * 1e-6
+        return {"study": "similar", "kind": "engine", "n": n, "t_max": 100.0, "seed": 0,
+                "sim_cpu_s": cpu, "us_per_robot_s": us, "events": 2 * n,
+                "rows": {"games": n, "messages": n}}
+
+    text = "\n".join(perf_report._similar_section([row(50, 2.0), row(1000, 2.4)]))
+    assert "| 50 | 0.01 | 2.00 | 0.0400 | 50.0 |" in text
+    assert "CPU per robot-second against N = 50 on this arena: x1.20 at N = 1000." in text
+    assert "a unit of work costs x1.20" in text  # the same work per robot, dearer
+    text = "\n".join(perf_report._similar_section([row(50, 2.0), row(1000, 2.1)]))
+    assert "a unit of work costs" not in text  # x1.05: no claim
+    assert perf_report._similar_section([]) == []
