@@ -22,10 +22,11 @@ def _load(path: Path) -> dict | None:
     return json.loads(path.read_text()) if path.is_file() else None
 
 
-def _by_size(rows: list[dict], kind: str, key: str) -> dict[int, list[float]]:
+def _by_size(rows: list[dict], kind: str, key: str,
+             study: str = "scaling") -> dict[int, list[float]]:
     out: dict[int, list[float]] = {}
     for r in rows:
-        if r.get("study") == "scaling" and r["kind"] == kind:
+        if r.get("study") == study and r["kind"] == kind:
             out.setdefault(r["n"], []).append(r[key])
     return dict(sorted(out.items()))
 
@@ -100,13 +101,11 @@ def _figure(rows: list[dict], out: Path) -> dict[str, float]:
 
 def _similar_section(rows: list[dict]) -> list[str]:
     """The engine on the similar arena, where a robot's work per second is the paper's."""
-    similar = [r for r in _with_work(rows) if r.get("study") == "similar"]
-    if not similar:
+    similar = _with_work(rows)
+    by = {k: _by_size(similar, "engine", k, "similar") for k in
+          ("sim_cpu_s", "us_per_robot_s", "work_per_robot_s", "us_per_work")}
+    if not by["sim_cpu_s"]:
         return []
-    by = {k: {} for k in ("sim_cpu_s", "us_per_robot_s", "work_per_robot_s", "us_per_work")}
-    for r in similar:
-        for k, d in by.items():
-            d.setdefault(r["n"], []).append(r[k])
     lines = ["On the similar arena (`arena_scale: similar`, docs/model.md §1.1: every length "
              "and the speed times k, so that the crowding, and a robot's work per second, "
              "stay the paper's), the same runs cost:", "",

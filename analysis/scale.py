@@ -20,25 +20,26 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-RUNS_SQL = """
+# the study's runs: the scaled arena's experiments and the similar arena's
+SCALE_RUNS = ("(r.experiment LIKE 'scale_naming_n%' OR r.experiment LIKE 'scale_similar_n%') "
+              "AND r.status = 'ok'")
+RUNS_SQL = f"""
 SELECT r.run_id, r.n_robots, r.game, r.seed, r.converged, r.t_conv, r.t_end, r.t_max,
        r.t_warmup, r.w_oo, r.w_ox, r.w_xo, r.w_xx, r.wall_s, r.n_words_created,
        coalesce(g.games, 0) AS games, coalesce(r.arena_scale, 'none') AS arena_scale
 FROM runs r
 LEFT JOIN (SELECT run_id, count(*) AS games FROM games GROUP BY run_id) g USING (run_id)
-WHERE (r.experiment LIKE 'scale_naming_n%' OR r.experiment LIKE 'scale_similar_n%')
-  AND r.status = 'ok'
+WHERE {SCALE_RUNS}
 ORDER BY r.n_robots, r.game, r.seed
 """
 MEAN_FIELD_GAMES = 1.5  # minimal naming game, complete graph: t_conv ~ N^1.5 games
 # where the robots are: each run's mean over its snapshots from the end of warm-up on
-OCCUPANCY_SQL = """
+OCCUPANCY_SQL = f"""
 SELECT r.run_id, r.n_robots, r.game, r.config_json, coalesce(r.arena_scale, 'none')
        AS arena_scale, count(*) AS snapshots,
        avg(s.n_in_nest) AS in_nest, avg(s.n_in_sources) AS in_sources
 FROM runs r JOIN snapshots s USING (run_id)
-WHERE (r.experiment LIKE 'scale_naming_n%' OR r.experiment LIKE 'scale_similar_n%')
-  AND r.status = 'ok' AND s.t >= r.t_warmup
+WHERE {SCALE_RUNS} AND s.t >= r.t_warmup
 GROUP BY ALL
 ORDER BY r.n_robots, r.game, r.run_id
 """
