@@ -428,7 +428,8 @@ OTHER_STUDIES = (
     ("fidelity.md", "make explore", "which reading of the paper reproduces which claim: "
      "mechanism options, sensitivity, the mean-field model, topology to outcome"),
     ("results_scale.md", "make scale-study", "the naming games at N = 50 to 5000 on the "
-     "scaled arena: convergence time against N with its exponent, classes against N"),
+     "scaled and on the similar arena: convergence time and games against N with their "
+     "exponents, classes against N, the spatial game's bias at each N"),
     ("results_environment.md", "make environment", "sources that vanish, appear and "
      "deplete; lost messages, failed robots, missed entries"),
     ("results_beyond.md", "make beyond-language", "frequency-biased speaking and quorum "
@@ -437,15 +438,17 @@ OTHER_STUDIES = (
 )
 
 
-def _other_studies(path: Path) -> list[str]:
+def _other_studies(path: Path, quoted: str | None = None) -> list[str]:
     """Links to the other generated pages beside the results file ``path`` (each from its
-    own database and make target), those that exist."""
+    own database and make target), those that exist; ``quoted``: the section above that
+    copies one of them."""
     found = [s for s in OTHER_STUDIES if s[0] != path.name and (path.parent / s[0]).is_file()]
     if not found:
         return []
+    but = f" (but for {quoted})" if quoted else ""
     lines = ["", "## The other studies", "",
              "Each page is generated from its own database by its make target; their numbers "
-             "are not repeated here.", ""]
+             f"are not repeated here{but}.", ""]
     lines += [f"- [{name}]({name}) (`{target}`): {what}." for name, target, what in found]
     return lines
 
@@ -483,7 +486,13 @@ def write_results(store: Store, path: Path, runs_filter_sql: str | None = None,
     lines += ["### Parts of each claim", ""]
     lines += [f"- **{row.id}** ({row.verdict}): {row.detail}" for row in claims.itertuples()]
     path = Path(path)
-    lines += _other_studies(path)
+    scale_page, section = path.parent / "results_scale.md", []
+    if profile is None and scale_page.is_file():  # the scale study ran the default model
+        from analysis.scale import at_scale_section
+
+        section = at_scale_section(scale_page.read_text(), path.parent)
+        lines += ["", *section[:-1]] if section else []  # (the next section opens blank)
+    lines += _other_studies(path, "the scale study's short reading above" if section else None)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -231,6 +231,25 @@ def test_results_link_the_other_studies_that_exist(small_paper_db, tmp_path):
     assert "## The other studies" not in text
 
 
+def test_results_carry_the_scale_study_in_short_under_the_default_profile(small_paper_db,
+                                                                          tmp_path):
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    (docs / "results_scale.md").write_text("# scale\n\n## In short\n\n- **Scaled arena**: "
+                                           "N^-0.25 [-0.27, -0.24].\n\n## The scaled arena\n")
+    (docs / "results_scale.png").write_bytes(b"png")
+    with Store(small_paper_db, read_only=True) as store:
+        text = report.write_results(store, docs / "results.md").read_text()
+        fit = report.write_results(store, docs / "results_fit.md", profile="fit").read_text()
+    section = text.split("## At scale\n", 1)[1].split("\n## ", 1)[0]
+    assert "- **Scaled arena**: N^-0.25 [-0.27, -0.24]." in section
+    assert "![the naming games at scale, results_scale](results_scale.png)" in section
+    assert "## The scaled arena" not in text  # the short reading only
+    assert text.index("## At scale") < text.index("## The other studies")
+    assert "not repeated here (but for the scale study's short reading above)." in text
+    assert "## At scale" not in fit  # the scale study ran the default model
+
+
 def test_results_name_their_profile(small_paper_db, tmp_path):
     with Store(small_paper_db, read_only=True) as store:
         fit = report.write_results(store, tmp_path / "results_fit.md", profile="fit")
