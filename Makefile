@@ -42,7 +42,7 @@ bench-scale: $(STAMP)  ## the scaling study: wall, CPU and memory against N (50.
 	$(BIN)/python -m abm.bench_scale
 
 S := results/scale
-scale-study: $(STAMP)  ## naming games at N = 50..5000 on the scaled arena (N = 200 on Dask) and on the similar arena, with its contacts (about 2 h on 2 cores, 1 h of it the similar N = 1000), docs/results_scale.md
+scale-study: $(STAMP)  ## naming games at N = 50..5000 on the scaled arena (N = 200 on Dask) and on the similar arena, with its contacts (about 2 h on 2 cores, 1 h of it the similar arena at N = 1000), docs/results_scale.md
 	$(BIN)/abm run configs/scale/naming_n50.yaml configs/scale/naming_n1000.yaml configs/scale/naming_n5000.yaml --workers $(WORKERS) --db $(S)/scale.duckdb
 	$(BIN)/abm run configs/scale/similar_n50.yaml configs/scale/similar_n200.yaml configs/scale/similar_n1000.yaml configs/scale/similar_n5000.yaml configs/scale/contacts_similar.yaml --workers $(WORKERS) --db $(S)/scale.duckdb
 	$(BIN)/abm run configs/scale/naming_n200.yaml --dask local --workers $(WORKERS) --db $(S)/scale.duckdb

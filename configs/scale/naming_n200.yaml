@@ -2,11 +2,11 @@ experiment: scale_naming_n200
 description: >-
   Both naming games on the scaled arena (arena_scale density, docs/model.md §1.1) with
   N = 200 robots, strong cross-inhibition, P_s = 0.001, stop at convergence or 12000 s
-  (100 seeds: the scale study's budget; this one runs on Dask, docs/results_scale.md).
+  (300 seeds: the scale study's budget; this one runs on Dask, docs/results_scale.md).
 n_robots: 200
 arena_scale: density
 p_s: 0.001
 stop_at_convergence: true
 grid:
   game: [classic, spatial]
-seeds: 100
+seeds: 300
