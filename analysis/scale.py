@@ -506,6 +506,11 @@ def bias_rows(summary: pd.DataFrame) -> pd.DataFrame:
     return rows
 
 
+def _p(p: float) -> str:
+    """'= 0.012', or '< 0.001'."""
+    return "< 0.001" if p < 0.001 else f"= {p:.3f}"
+
+
 def _bias(summary: pd.DataFrame) -> str | None:
     """The spatial game's bias against the classic game's at each N, or None."""
     rows = bias_rows(summary)
@@ -514,7 +519,7 @@ def _bias(summary: pd.DataFrame) -> str | None:
     parts = [f"N = {r.n}: first letter O (w_f names the selected source) in "
              f"{r.po_spatial:.2f} of spatial against {r.po_classic:.2f} of classic runs "
              f"(difference {r.diff:+.2f}, 95 % interval [{r.lo:+.2f}, {r.hi:+.2f}], "
-             f"z = {r.z:.1f}, Holm-adjusted p = {r.p_holm:.3f}), OO {r.oo_spatial:.2f} against "
+             f"z = {r.z:.1f}, Holm-adjusted p {_p(r.p_holm)}), OO {r.oo_spatial:.2f} against "
              f"{r.oo_classic:.2f} ({r.classed_spatial} and {r.classed_classic} classed runs)"
              for r in rows.itertuples()]
     beyond = rows.n[rows.z.abs() > 2].tolist()

@@ -242,6 +242,7 @@ def test_the_bias_reading_gives_the_difference_its_interval_and_a_verdict():
             ) in page
     assert "beyond |z| = 2 at N = 1000, of 1 sizes compared" in page
     assert "0.05 at n = 100." in page
+    assert "z = 8.5, Holm-adjusted p < 0.001)" in render(runs(80, 20))
     page = render(runs(51, 49))
     assert "At no N is the difference beyond |z| = 2" in page
     # two sizes: Holm multiplies the smaller p by 2, the larger by 1 (kept monotone)
