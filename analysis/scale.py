@@ -21,9 +21,13 @@ import argparse
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
+
+if TYPE_CHECKING:
+    from analysis.stats import Interval
 
 # the study's runs: the scaled arena's experiments and the similar arena's
 SCALE_RUNS = ("(r.experiment LIKE 'scale_naming_n%' OR r.experiment LIKE 'scale_similar_n%') "
@@ -65,6 +69,32 @@ ORDER BY r.n_robots, r.run_id
 """
 
 
+def _iv(r, column: str) -> Interval:
+    """A summary row's estimate of ``column`` with its interval (``<column>_lo``, ``_hi``)."""
+    from analysis.stats import Interval
+
+    return Interval(getattr(r, column), getattr(r, f"{column}_lo"), getattr(r, f"{column}_hi"),
+                    r.runs)
+
+
+def _fmt(r, column: str, digits: int = 2) -> str:
+    """'0.25 [0.21, 0.29]': ``_iv`` formatted."""
+    from analysis.stats import fmt_value
+
+    return fmt_value(_iv(r, column), digits)
+
+
+def _means(g: pd.DataFrame, columns) -> dict[str, float]:
+    """The mean over the rows of ``g`` of each column, with its 95 % Student-t interval."""
+    from analysis import stats
+
+    row = {}
+    for column in columns:
+        iv = stats.mean(g[column])
+        row.update({column: iv.estimate, f"{column}_lo": iv.lo, f"{column}_hi": iv.hi})
+    return row
+
+
 def load_runs(db: Path) -> pd.DataFrame:
     from abm.store import Store
 
@@ -103,10 +133,7 @@ def load_contacts(db: Path) -> pd.DataFrame:
     from abm.config import make_config, world_geometry
     from abm.store import Store
 
-    with Store(db, read_only=True) as store:
-        if "contacts" not in set(store.query("SELECT table_name FROM information_schema."
-                                             "tables").table_name):
-            return pd.DataFrame()
+    with Store(db, read_only=True) as store:  # (sql/schema.sql gives every file the table)
         runs = store.query(CONTACTS_SQL)
     if runs.empty:
         return runs
@@ -123,30 +150,15 @@ CONTACT_COLUMNS = ("rate", "mean_duration", "duration_k", "neighbours")
 def summarise_contacts(contacts: pd.DataFrame) -> pd.DataFrame:
     """One row per N: the mean over runs of each contact column with its 95 % Student-t
     interval (``<column>_lo``, ``<column>_hi``)."""
-    from analysis import stats
-
-    rows = []
-    for n, g in contacts.groupby("n_robots"):
-        row = {"n": int(n), "k": float(g.k.iloc[0]), "runs": len(g),
-               "contacts": int(g.contacts.sum())}
-        for column in CONTACT_COLUMNS:
-            iv = stats.mean(g[column])
-            row.update({column: iv.estimate, f"{column}_lo": iv.lo, f"{column}_hi": iv.hi})
-        rows.append(row)
-    return pd.DataFrame(rows)
+    return pd.DataFrame([{"n": int(n), "k": float(g.k.iloc[0]), "runs": len(g),
+                          "contacts": int(g.contacts.sum()), **_means(g, CONTACT_COLUMNS)}
+                         for n, g in contacts.groupby("n_robots")])
 
 
 def _contacts_section(contacts: pd.DataFrame) -> list[str]:
     """How long a contact lasts on the similar arena against N, and what that changes."""
-    from analysis.stats import Interval, fmt_value
-
     if contacts is None or contacts.empty:
         return []
-
-    def iv(r, column: str, digits: int) -> str:
-        return fmt_value(Interval(getattr(r, column), getattr(r, f"{column}_lo"),
-                                  getattr(r, f"{column}_hi"), r.runs), digits)
-
     lines = ["### Contacts", "",
              "From `configs/scale/contacts_similar.yaml` (the spatial game, 2000 s, every "
              "contact recorded): a contact is a time two robots spend within d_I of each "
@@ -158,9 +170,9 @@ def _contacts_section(contacts: pd.DataFrame) -> list[str]:
              "", "| N | k | runs | contacts | contacts per robot and second | mean duration "
              "(s) | duration times k (s) | robots in range |", "|---|---|---|---|---|---|---|---|"]
     for r in contacts.itertuples():
-        lines.append(f"| {r.n} | {r.k:.2f} | {r.runs} | {r.contacts} | {iv(r, 'rate', 3)} | "
-                     f"{iv(r, 'mean_duration', 2)} | {iv(r, 'duration_k', 2)} | "
-                     f"{iv(r, 'neighbours', 2)} |")
+        lines.append(f"| {r.n} | {r.k:.2f} | {r.runs} | {r.contacts} | {_fmt(r, 'rate', 3)} | "
+                     f"{_fmt(r, 'mean_duration')} | {_fmt(r, 'duration_k')} | "
+                     f"{_fmt(r, 'neighbours')} |")
     lines.append("")
     if len(contacts) >= 2:
         first, last = contacts.iloc[0], contacts.iloc[-1]
@@ -193,16 +205,9 @@ OCCUPANCY = ("share_nest", "share_sources", "share_between", "density_nest", "de
 def summarise_occupancy(occ: pd.DataFrame) -> pd.DataFrame:
     """One row per (game, N): the mean over runs of each occupancy column, with its 95 %
     Student-t interval (``<column>_lo``, ``<column>_hi``)."""
-    from analysis import stats
-
-    rows = []
-    for (game, n), g in occ.groupby(["game", "n_robots"]):
-        row = {"game": game, "n": int(n), "runs": int(g[OCCUPANCY[0]].notna().sum())}
-        for column in OCCUPANCY:
-            iv = stats.mean(g[column])
-            row.update({column: iv.estimate, f"{column}_lo": iv.lo, f"{column}_hi": iv.hi})
-        rows.append(row)
-    return pd.DataFrame(rows)
+    return pd.DataFrame([{"game": game, "n": int(n), "runs": int(g[OCCUPANCY[0]].notna().sum()),
+                          **_means(g, OCCUPANCY)}
+                         for (game, n), g in occ.groupby(["game", "n_robots"])])
 
 
 CLASSES = ("oo", "ox", "xo", "xx")
@@ -225,11 +230,6 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (game, n), g in runs.groupby(["game", "n_robots"]):
         conv = g[g.converged.fillna(False).astype(bool)]
-        t_since = (conv.t_conv - conv.t_warmup).to_numpy()
-        censored = len(g) - len(conv)
-        # the median with censored runs counted as longer than any converged one
-        all_t = np.concatenate([t_since, np.full(censored, np.inf)])
-        med_all = float(np.median(all_t)) if censored < len(g) / 2 else math.inf
         weights = conv[["w_oo", "w_ox", "w_xo", "w_xx"]].astype(float)
         classed = weights.dropna()
         shares = classed.sum() / len(classed) if len(classed) else weights.sum() * math.nan
@@ -239,10 +239,7 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
         rate = stats.median(conv.games / (n * (conv.t_conv - conv.t_warmup)))
         row = {
             "game": game, "n": int(n), "runs": len(g), "converged": len(conv),
-            "censored": censored, "t_conv_median": float(np.median(t_since)) if len(conv)
-            else math.nan, "t_conv_median_censored": med_all,
-            "games_median": float(np.median(conv.games)) if len(conv) else math.nan,
-            "t_km": km_t.median.estimate, "t_km_lo": km_t.median.lo,
+            "censored": len(g) - len(conv), "t_km": km_t.median.estimate, "t_km_lo": km_t.median.lo,
             "t_km_hi": km_t.median.hi,
             "games_km": km_games.median.estimate, "games_km_lo": km_games.median.lo,
             "games_km_hi": km_games.median.hi,
@@ -388,14 +385,8 @@ def figure(summary: pd.DataFrame, out: Path, occupancy: pd.DataFrame | None = No
 
 
 def _summary_table(summary: pd.DataFrame) -> list[str]:
-    from analysis.stats import Interval, fmt_value
-
-    def iv(r, column: str, digits: int) -> str:
-        value = Interval(getattr(r, column), getattr(r, f"{column}_lo"),
-                         getattr(r, f"{column}_hi"), r.runs)
-        if math.isinf(value.estimate):  # half the runs or more censored
-            return "not reached"
-        return fmt_value(value, digits)
+    def iv(r, column: str, digits: int) -> str:  # inf: half the runs or more censored
+        return "not reached" if math.isinf(getattr(r, column)) else _fmt(r, column, digits)
 
     lines = ["| game | N | runs | converged | censored (no t* by 12000 s) | t* - t_warmup "
              "(s), Kaplan-Meier median | games until t*, Kaplan-Meier median | classed "
@@ -410,6 +401,12 @@ def _summary_table(summary: pd.DataFrame) -> list[str]:
             "interval), a run that never converged counting as censored at its end; class "
             "shares are over the classed runs (a run whose last two words tie splits its "
             "weight), with Clopper-Pearson intervals."]
+
+
+def _bent(local: pd.DataFrame, column: str) -> bool:
+    """Whether two of the local exponents of ``column`` have disjoint intervals (one power
+    law over the range would give them a common value)."""
+    return len(local) > 0 and local[f"{column}_lo"].max() > local[f"{column}_hi"].min()
 
 
 def _fits(fits: pd.DataFrame) -> str:
@@ -434,7 +431,7 @@ def _fits(fits: pd.DataFrame) -> str:
     bent = []
     for game, g in local.groupby("game"):
         for column, what in (("t", "time"), ("games", "games")):
-            if g[f"{column}_lo"].max() > g[f"{column}_hi"].min():  # two disjoint intervals
+            if _bent(g, column):
                 bent.append(f"{game} {what}")
     text += (". Local exponents between consecutive sizes (the table after this list): "
              + ("their intervals are disjoint for " + ", ".join(bent) + ", so one power law "
@@ -445,8 +442,6 @@ def _fits(fits: pd.DataFrame) -> str:
 
 
 def _local_table(fits: pd.DataFrame) -> list[str]:
-    from analysis.stats import Interval, fmt_value
-
     local = fits.drop(_overall(fits).index)
     if local.empty:
         return []
@@ -454,19 +449,14 @@ def _local_table(fits: pd.DataFrame) -> list[str]:
              "|---|---|---|---|---|"]
     for r in local.itertuples():
         lines.append(f"| {r.game} | {r.n_from} | {r.n_to} | "
-                     f"{fmt_value(Interval(r.t, r.t_lo, r.t_hi, r.runs))} | "
-                     f"{fmt_value(Interval(r.games, r.games_lo, r.games_hi, r.runs))} |")
+                     f"{_fmt(r, 't')} | {_fmt(r, 'games')} |")
     return ["Local exponents, each from the runs at two consecutive sizes (the same model, "
             "95 % intervals):", "", *lines, ""]
 
 
 def _rates(summary: pd.DataFrame) -> str:
-    from analysis.stats import Interval, fmt_value
-
-    def rate(r) -> str:
-        return fmt_value(Interval(r.rate_median, r.rate_median_lo, r.rate_median_hi, r.runs), 3)
-
-    return "; ".join(f"{game}: " + ", ".join(f"{rate(r)} at N = {r.n}" for r in g.itertuples())
+    return "; ".join(f"{game}: " + ", ".join(f"{_fmt(r, 'rate_median', 3)} at N = {r.n}"
+                                             for r in g.itertuples())
                      for game, g in summary.groupby("game"))
 
 
@@ -550,20 +540,15 @@ def _censored(summary: pd.DataFrame) -> str:
     if len(censored):
         return ("Censored runs (no convergence by 12000 s): " + "; ".join(
             f"{r.game} N = {r.n}: {r.censored} of {r.runs}" for r in censored.itertuples())
-            + ". Their convergence times are unknown and left out of the medians of "
-            "converged runs; the median with censored runs counts them as longer.")
+            + ". Their convergence times are unknown: they enter the Kaplan-Meier medians "
+            "and the exponents as censored at their end, and the class shares and hearing "
+            "rates are over converged runs.")
     return "Every run converged before t_max: no censored run."
 
 
 def _arena_in_short(label: str, summary: pd.DataFrame, fits: pd.DataFrame,
                     occupancy: pd.DataFrame | None) -> str:
     """One arena's findings in a sentence or three, every number from the summaries."""
-    from analysis.stats import Interval, fmt_value
-
-    def iv(r, column: str) -> str:
-        return fmt_value(Interval(getattr(r, column), getattr(r, f"{column}_lo"),
-                                  getattr(r, f"{column}_hi"), r.runs))
-
     parts = []
     if occupancy is not None and not occupancy.empty and occupancy.density_nest.notna().all():
         g = occupancy.sort_values("n").groupby("n").density_nest.mean()
@@ -573,11 +558,11 @@ def _arena_in_short(label: str, summary: pd.DataFrame, fits: pd.DataFrame,
         if np.isfinite(r.t):
             local = fits[(fits.game == r.game) & ~fits.index.isin(_overall(fits).index)]
             shape = ""
-            if len(local) and local.t_lo.max() > local.t_hi.min():
+            if _bent(local, "t"):
                 shape = (f" (not one power law: the local exponent runs from "
                          f"{local.t.iloc[0]:.2f} to {local.t.iloc[-1]:.2f})")
-            parts.append(f"{r.game}: convergence time ~ N^{iv(r, 't')}{shape}, games to "
-                         f"convergence ~ N^{iv(r, 'games')}")
+            parts.append(f"{r.game}: convergence time ~ N^{_fmt(r, 't')}{shape}, games to "
+                         f"convergence ~ N^{_fmt(r, 'games')}")
     rows = bias_rows(summary)
     if not rows.empty:
         beyond = rows.n[rows.z.abs() > 2].tolist()
@@ -598,15 +583,22 @@ def _arena_in_short(label: str, summary: pd.DataFrame, fits: pd.DataFrame,
 IN_SHORT = "## In short"
 
 
+def _section(lines: list[str], heading: str) -> tuple[int, int] | None:
+    """Where the section under ``heading`` is: its heading's line and the next "## "
+    heading's (or the end), or None without it."""
+    if heading not in lines:
+        return None
+    start = lines.index(heading)
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")),
+               len(lines))
+    return start, end
+
+
 def in_short(page: str) -> list[str]:
     """The "In short" section of a generated page (its heading excluded), or []."""
     lines = page.splitlines()
-    if IN_SHORT not in lines:
-        return []
-    start = lines.index(IN_SHORT) + 1
-    end = next((i for i in range(start, len(lines)) if lines[i].startswith("## ")),
-               len(lines))
-    return lines[start:end]
+    where = _section(lines, IN_SHORT)
+    return lines[where[0] + 1:where[1]] if where else []
 
 
 AT_SCALE = "## At scale"
@@ -637,11 +629,10 @@ def refresh_at_scale(results: Path, page: str) -> bool:
     if not results.is_file():
         return False
     lines = results.read_text().splitlines()
-    if AT_SCALE not in lines:
+    where = _section(lines, AT_SCALE)
+    if where is None:
         return False
-    start = lines.index(AT_SCALE)
-    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")),
-               len(lines))
+    start, end = where
     fresh = lines[:start] + at_scale_section(page, results.parent) + lines[end:]
     if fresh == lines:
         return False
@@ -723,11 +714,7 @@ def _similar_section(summary: pd.DataFrame, fits: pd.DataFrame,
 
 def _occupancy_table(occupancy: pd.DataFrame, arena: str = "density",
                      heading: str = "##") -> list[str]:
-    from analysis.stats import Interval, fmt_share, fmt_value
-
-    def iv(r, column: str) -> Interval:
-        return Interval(getattr(r, column), getattr(r, f"{column}_lo"),
-                        getattr(r, f"{column}_hi"), r.runs)
+    from analysis.stats import fmt_share
 
     lines = [f"{heading} Where the robots are", "",
              "Each run's mean over its snapshots from the end of warm-up on (`n_in_nest`, "
@@ -739,11 +726,10 @@ def _occupancy_table(occupancy: pd.DataFrame, arena: str = "density",
              "| robots per m² in the nest | robots per m² in the sources |",
              "|---|---|---|---|---|---|---|---|"]
     for r in occupancy.itertuples():
-        lines.append(f"| {r.game} | {r.n} | {r.runs} | {fmt_share(iv(r, 'share_nest'))} | "
-                     f"{fmt_share(iv(r, 'share_sources'))} | "
-                     f"{fmt_share(iv(r, 'share_between'))} | "
-                     f"{fmt_value(iv(r, 'density_nest'), 1)} | "
-                     f"{fmt_value(iv(r, 'density_sources'), 1)} |")
+        lines.append(f"| {r.game} | {r.n} | {r.runs} | {fmt_share(_iv(r, 'share_nest'))} | "
+                     f"{fmt_share(_iv(r, 'share_sources'))} | "
+                     f"{fmt_share(_iv(r, 'share_between'))} | "
+                     f"{_fmt(r, 'density_nest', 1)} | {_fmt(r, 'density_sources', 1)} |")
     return [*lines, ""]
 
 

@@ -60,15 +60,17 @@ def test_the_scale_page_counts_what_the_database_holds(pool_db, tmp_path):
     summary = scale.summarise(runs)
     with Store(pool_db, read_only=True) as store:
         truth = store.query("SELECT game, count(*) AS runs, sum(converged::INT) AS conv, "
-                            "median(t_conv - t_warmup) FILTER (WHERE converged) AS med "
+                            "quantile_disc(t_conv - t_warmup, 0.5) AS med "
                             "FROM runs GROUP BY game ORDER BY game")
         games = store.query("SELECT count(*) AS n FROM games").n[0]
     assert summary.game.tolist() == truth.game.tolist()
     assert summary.runs.tolist() == truth.runs.tolist()
     assert summary.converged.tolist() == truth.conv.tolist()
     assert (summary.censored == summary.runs - summary.converged).all()
-    for got, want in zip(summary.t_conv_median, truth.med, strict=True):
-        assert got == pytest.approx(want) if pd.notna(want) else pd.isna(got)
+    # without censoring a Kaplan-Meier median is the lower middle order statistic
+    uncensored = (truth.conv == truth.runs).to_numpy()
+    assert uncensored.any()
+    assert summary.t_km[uncensored].to_numpy() == pytest.approx(truth.med[uncensored].to_numpy())
     assert runs.games.sum() == games
     classed = summary.classed.to_numpy()
     shares = summary[["oo", "ox", "xo", "xx"]].sum(axis=1).to_numpy()
@@ -132,9 +134,6 @@ def test_summaries_count_censored_runs_and_weigh_the_classes():
         "wall_s": [1.0] * 4, "games": [100, 120, 300, 999]})
     row = scale.summarise(runs).iloc[0]
     assert (row.runs, row.converged, row.censored, row.classed) == (4, 3, 1, 2)
-    assert row.t_conv_median == 1200.0  # of 1000, 1200, 3000 s after warm-up
-    assert row.t_conv_median_censored == 2100.0  # 1000, 1200, 3000, > 12000
-    assert row.games_median == 120
     # Kaplan-Meier: S falls to 3/4 at 1000 s and to 1/2 at 1200 s (the censored run at
     # 11800 s stays at risk); games likewise, the censored run counting its 999 games
     assert (row.t_km, row.games_km) == (1200.0, 120.0)
@@ -255,20 +254,22 @@ def test_the_bias_reading_gives_the_difference_its_interval_and_a_verdict():
     assert "after Holm's correction for the 2 sizes it holds at N = 1000" in render(two)
 
 
+def spread_runs(t_since: float, n: int, o_runs: int = 5) -> pd.DataFrame:
+    """Five converged runs per game at N = ``n``, t* - t_warmup spread 0.8 to 1.2 times
+    ``t_since``; the first ``o_runs`` end on OO, the others on XX."""
+    return pd.DataFrame([{
+        "game": game, "n_robots": n, "seed": k, "converged": True,
+        "t_conv": 200.0 + t_since * (0.8 + 0.1 * k), "t_warmup": 200.0,
+        "t_end": 200.0 + t_since * (0.8 + 0.1 * k), "w_oo": float(k < o_runs), "w_ox": 0.0,
+        "w_xo": 0.0, "w_xx": float(k >= o_runs), "wall_s": 1.0, "games": 10 * n * (k + 1)}
+        for game in ("classic", "spatial") for k in range(5)])
+
+
 def test_the_page_gives_the_similar_arena_its_own_section():
     """Runs of each arena are summarised apart: the similar arena's table, figure,
     occupancy and reading follow the scaled arena's, with their own numbers."""
-    def runs(t_since: float, n: int) -> pd.DataFrame:
-        """Five runs per game, t* - t_warmup spread 0.8 to 1.2 times ``t_since``."""
-        return pd.DataFrame([{
-            "game": game, "n_robots": n, "seed": k, "converged": True,
-            "t_conv": 200.0 + t_since * (0.8 + 0.1 * k), "t_warmup": 200.0,
-            "t_end": 200.0 + t_since * (0.8 + 0.1 * k), "w_oo": 1.0, "w_ox": 0.0,
-            "w_xo": 0.0, "w_xx": 0.0, "wall_s": 1.0, "games": 10 * n * (k + 1)}
-            for game in ("classic", "spatial") for k in range(5)])
-
-    scaled_runs = pd.concat([runs(1000.0, 50), runs(600.0, 1000)])
-    similar_runs = pd.concat([runs(1000.0, 50), runs(3000.0, 1000)])
+    scaled_runs = pd.concat([spread_runs(1000.0, 50), spread_runs(600.0, 1000)])
+    similar_runs = pd.concat([spread_runs(1000.0, 50), spread_runs(3000.0, 1000)])
     scaled, similar = scale.summarise(scaled_runs), scale.summarise(similar_runs)
     occupancy = pd.DataFrame([{"game": "classic", "n": 1000, "runs": 5,
                                **{f"{c}{end}": v for c, v in
@@ -295,16 +296,8 @@ def test_the_results_page_carries_the_scale_study_in_short(tmp_path):
     """docs/results.md's "At scale" section is the scale page's "In short" with its
     figures; a new scale page replaces that section alone, and a results file without it
     is left as it is."""
-    def runs(t_since: float, n: int) -> pd.DataFrame:
-        return pd.DataFrame([{
-            "game": game, "n_robots": n, "seed": k, "converged": True,
-            "t_conv": 200.0 + t_since * (0.8 + 0.1 * k), "t_warmup": 200.0,
-            "t_end": 200.0 + t_since * (0.8 + 0.1 * k), "w_oo": float(k < 3), "w_ox": 0.0,
-            "w_xo": 0.0, "w_xx": float(k >= 3), "wall_s": 1.0, "games": 10 * n * (k + 1)}
-            for game in ("classic", "spatial") for k in range(5)])
-
     def page(t_large: float) -> str:
-        data = pd.concat([runs(1000.0, 50), runs(t_large, 1000)])
+        data = pd.concat([spread_runs(1000.0, 50, 3), spread_runs(t_large, 1000, 3)])
         return scale.render(scale.summarise(data), scale.exponents(data), "s.duckdb", "f.png")
 
     first = page(600.0)
