@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 WORKERS ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test baseline bench lint paper explore fig-nss fig-cv fig-topology fig-cat variants environment beyond-language beyond-language-scaled clean \
+.PHONY: help demo test baseline bench lint paper explore fig-nss fig-cv fig-topology fig-cat variants avoidance environment beyond-language beyond-language-scaled clean \
         view-bench view-screenshot bench-scale scale-study
 
 help:  ## list the targets
@@ -67,6 +67,14 @@ explore: $(STAMP)  ## the fidelity study (configs/explore/, ~1 h on 2 cores): ru
 	$(BIN)/abm explore $(EXPLORE_SPECS) --workers $(WORKERS) --db $(EXPLORE_DB) --out results/explore
 	$(BIN)/python -m analysis.fidelity $(EXPLORE_DB) $(EXPLORE_SPECS) --doc docs/fidelity.md \
 	    --figures docs/figures/fidelity
+
+AVOIDANCE_DB := results/avoidance/avoidance.duckdb
+avoidance: $(STAMP)  ## collision avoidance on and off: the claims, the time scales, the topology (configs/explore/avoidance.yaml, ~20 min on 2 cores): docs/results_avoidance.md
+	$(BIN)/abm explore configs/explore/avoidance.yaml --workers $(WORKERS) --db $(AVOIDANCE_DB) --out results/avoidance
+	$(BIN)/python -m analysis.fidelity $(AVOIDANCE_DB) configs/explore/avoidance.yaml \
+	    --doc docs/results_avoidance.md --figures docs/figures/avoidance --made-by "make avoidance" \
+	    --title "Collision avoidance: what the paper's obstacle avoidance does to its claims" \
+	    --no-profile --crowding
 
 fig-nss: $(STAMP)  ## paper Fig. nss_end: 100 runs each of strong and weak cross-inhibition
 	$(BIN)/abm run configs/paper/nss_end.yaml --workers $(WORKERS) --db results/paper/nss_end.duckdb

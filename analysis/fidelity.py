@@ -27,6 +27,8 @@ from analysis import explore, meanfield, stats
 from analysis.explore import Study
 
 MIN_RUNS = 12  # fewer runs: an effect is reported as not estimable
+TITLE = "Which reading of the paper reproduces it: the fidelity study"
+PROFILE = Path("configs/profiles/paper_fit.yaml")  # the profile the studies choose
 TOPOLOGY_COLUMNS = ["run_id", "modularity", "between_share", "tree_depth", "tree_breadth",
                     "reachability"]
 
@@ -160,6 +162,70 @@ def topology_models(topo: pd.DataFrame, point_of: dict[str, str]) -> pd.DataFram
                                  "model": kind, "scope": scope,
                                  **_fit(kind, y, frame[predictor], groups)})
     return pd.DataFrame(rows)
+
+
+# ---------------------------------------------------------------------------------------
+# where the robots are
+# ---------------------------------------------------------------------------------------
+CROWDING_SQL = """
+SELECT r.run_id, r.game, r.p_sigma, r.n_events / r.t_end AS events_per_s,
+       avg(s.n_in_nest) AS nest, avg(s.n_in_sources) AS sources
+FROM runs r JOIN snapshots s USING (run_id)
+WHERE r.run_id IN (SELECT unnest(?)) AND s.t > r.t_warmup AND s.n_in_nest IS NOT NULL
+GROUP BY ALL ORDER BY r.run_id
+"""
+CROWDING = (("nest", "robots in the nest"), ("sources", "robots in the sources"),
+            ("events_per_s", "SimPy events per simulated second"))
+
+
+def crowding_runs(store: Store, ids: dict[str, list[str]]) -> pd.DataFrame:
+    """Per finished run of each point: the mean number of robots in the nest and in the
+    sources over its snapshots after warm-up, and its SimPy events per simulated second
+    (runs whose snapshots predate the occupancy columns are left out)."""
+    frames = [store.query(CROWDING_SQL, [run_ids]).assign(point=point)
+              for point, run_ids in ids.items() if run_ids]
+    if not frames:
+        return pd.DataFrame(columns=["point", "run_id", "game", "p_sigma", "events_per_s",
+                                     "nest", "sources"])
+    runs = pd.concat(frames, ignore_index=True)
+    return runs.assign(condition=runs.p_sigma.map(explore.condition_of))
+
+
+def crowding_section(runs: pd.DataFrame, defaults: set[str]) -> list[str]:
+    """Where each point's robots are (means over runs, Student-t intervals), per game and
+    condition, and for every other point how it differs from the literal defaults (ratios
+    of means over all its runs, Welch intervals on the log scale)."""
+    lines = ["## Where the robots are", "",
+             "Per run, the mean number of robots inside the nest and inside the sources over "
+             "its snapshots after warm-up, and its SimPy events per simulated second (the "
+             "engine's work); means over the runs with 95 % Student-t intervals.", ""]
+    if runs.empty:
+        return lines + ["*No run with occupancy snapshots.*", ""]
+    rows = []
+    for (point, game, condition), g in runs.groupby(["point", "game", "condition"]):
+        rows.append({"point": point, "game": game, "condition": condition, "runs": len(g),
+                     **{label: stats.fmt_value(stats.mean(g[col]), 2)
+                        for col, label in CROWDING}})
+    lines += [_table(pd.DataFrame(rows)), ""]
+    base = runs[runs.point.isin(defaults)]
+    if base.empty:
+        return lines
+    for point, g in runs[~runs.point.isin(defaults)].groupby("point"):
+        ratios = {col: stats.ratio_of_means(g[col], base[col]) for col, _ in CROWDING}
+        parts = [f"{label} x{stats.fmt_value(ratios[col], 2)}" for col, label in CROWDING]
+        nest, sources = ratios["nest"], ratios["sources"]
+        if nest.defined and sources.defined and nest.lo > 1 and sources.hi < 1:
+            reading = ("more of the swarm is in the nest and less in the sources than at the "
+                       "literal defaults: the robots crowd there instead of foraging")
+        elif nest.defined and sources.defined and (nest.lo > 1 or nest.hi < 1
+                                                    or sources.lo > 1 or sources.hi < 1):
+            reading = "where the robots are differs from the literal defaults"
+        else:
+            reading = ("the occupancy of the nest and of the sources is not measurably "
+                       "different from the literal defaults")
+        lines += [f"- {point} against the literal defaults, over all its runs: "
+                  f"{'; '.join(parts)}. So {reading}.", ""]
+    return lines
 
 
 # ---------------------------------------------------------------------------------------
@@ -370,12 +436,18 @@ def best_points(claims: pd.DataFrame) -> pd.DataFrame:
 
 
 def write_fidelity(db: str | Path, studies: Sequence[Study], doc: Path, figures: Path,
-                   command: str = "", progress: bool = False) -> Path:
-    """Write docs/fidelity.md (and its figures) from the study database ``db``."""
+                   command: str = "", progress: bool = False, title: str = TITLE,
+                   made_by: str = "make explore", profile: Path | None = PROFILE,
+                   crowding: bool = False) -> Path:
+    """Write docs/fidelity.md (and its figures) from the study database ``db``; another
+    page of the same form takes its ``title``, the make target that writes it
+    (``made_by``) and the profile its verdict compares with (None: none, for a study that
+    does not choose the profile); ``crowding`` adds where each point's robots are
+    (``crowding_section``)."""
     doc, figures = Path(doc), Path(figures)
     topo = topology_runs(db, progress)
-    lines = ["# Which reading of the paper reproduces it: the fidelity study", "",
-             "Generated by `make explore` (`python -m analysis.fidelity`) from the study "
+    lines = [f"# {title}", "",
+             f"Generated by `{made_by}` (`python -m analysis.fidelity`) from the study "
              f"database `{Path(db).name}`. Do not edit by hand: every number below is read "
              "from the database, and every sentence whose direction depends on a result is "
              "chosen by the generator from the data.", ""]
@@ -403,7 +475,7 @@ def write_fidelity(db: str | Path, studies: Sequence[Study], doc: Path, figures:
                   f"min of simulation summed over the workers), engine {info.code}.", ""]
         lines += sweeps_section(store)
         all_mf, point_of = [], {}
-        sections = []
+        sections, crowded = [], []
         for study in studies:
             ids = explore.plan_run_ids(store, study)
             pts = explore.stored_points(store, study.name)
@@ -421,12 +493,17 @@ def write_fidelity(db: str | Path, studies: Sequence[Study], doc: Path, figures:
             km = km_comparisons(store, study, ids)
             all_mf.append(mf)
             sections.append((study, pts, obs, claims, sens, mf, km))
+            if crowding:
+                defaults = set(pts.point[pts.is_default.astype(bool)])
+                crowded.append((crowding_runs(store, ids), defaults))
     for study, pts, obs, claims, sens, _mf, km in sections:
         lines += study_section(study, pts, obs, claims, sens, km, doc, figures)
+    for runs, defaults in crowded:
+        lines += crowding_section(runs, defaults)
     mf_all = pd.concat(all_mf, ignore_index=True) if all_mf else pd.DataFrame()
     lines += meanfield_section(mf_all, doc, figures)
     lines += topology_section(topo, point_of, doc, figures)
-    lines += verdict_section(sections)
+    lines += verdict_section(sections, profile)
     doc.parent.mkdir(parents=True, exist_ok=True)
     doc.write_text("\n".join(lines) + "\n")
     return doc
@@ -731,7 +808,7 @@ def profile_lines(sections, profile_path: Path) -> list[str]:
     return lines + [""]
 
 
-def verdict_section(sections) -> list[str]:
+def verdict_section(sections, profile: Path | None = PROFILE) -> list[str]:
     lines = ["## Reading", ""]
     for study, pts, _obs, claims, _sens, _mf, _km in sections:
         if claims.empty:
@@ -751,7 +828,7 @@ def verdict_section(sections) -> list[str]:
             verdict = f"reproduces {best.holds} claims"
         lines.append(f"- `{study.name}`: the best point {best.point} "
                      f"({explore.factor_text(values, study)}) {verdict}.")
-    return lines + [""] + profile_lines(sections, Path("configs/profiles/paper_fit.yaml"))
+    return lines + [""] + (profile_lines(sections, profile) if profile is not None else [])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -762,10 +839,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--doc", default="docs/fidelity.md")
     p.add_argument("--figures", default="docs/figures/fidelity")
     p.add_argument("--command", default="", help="a line on how the study was run")
+    p.add_argument("--title", default=TITLE, help="the page's title")
+    p.add_argument("--made-by", default="make explore", help="the make target of the page")
+    p.add_argument("--crowding", action="store_true",
+                   help="add where each point's robots are (nest, sources) and its events")
+    p.add_argument("--no-profile", action="store_true",
+                   help=f"leave out the comparison with {PROFILE.as_posix()} (a study that "
+                        "does not choose the profile)")
     args = p.parse_args(argv)
     studies = [explore.load_study(s) for s in args.spec]
     print(write_fidelity(args.db, studies, Path(args.doc), Path(args.figures), args.command,
-                         progress=True))
+                         progress=True, title=args.title, made_by=args.made_by,
+                         profile=None if args.no_profile else PROFILE,
+                         crowding=args.crowding))
     return 0
 
 

@@ -427,6 +427,8 @@ OTHER_STUDIES = (
      "the paper_fit profile (configs/profiles/)"),
     ("fidelity.md", "make explore", "which reading of the paper reproduces which claim: "
      "mechanism options, sensitivity, the mean-field model, topology to outcome"),
+    ("results_avoidance.md", "make avoidance", "collision avoidance on and off: which "
+     "claims, decision times and contact networks it moves"),
     ("results_scale.md", "make scale-study", "the naming games at N = 50 to 5000 on the "
      "scaled and on the similar arena: convergence time and games against N with their "
      "exponents, classes against N, the spatial game's bias at each N"),

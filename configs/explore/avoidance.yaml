@@ -1,0 +1,26 @@
+# Collision avoidance (docs/model.md §2.6) against point robots that pass through each
+# other (the default): what the paper's obstacle avoidance does to the claims. The paper's
+# e-pucks avoid each other and crowd and queue in the nest; docs/model.md §12.1 names the
+# time robots spend in the nest as one lever of the time scales of foraging against
+# language, and nest_dwell_s as the cheapest stand-in for that crowding. This study runs
+# the mechanism itself: both naming games under strong and weak cross-inhibition
+# (P_s = 0.001, contacts recorded for the topology analysis), 20 seeds each, and foraging
+# only, 12 seeds each (a 12000 s foraging run with avoidance costs about 75 s of CPU).
+# make avoidance, or abm explore configs/explore/avoidance.yaml
+study: avoidance
+description: collision avoidance on and off, both naming games and foraging only
+design: factorial
+seeds: 20
+factors:
+  avoidance: [false, true]
+bases:
+  - spatial_strong: {game: spatial, p_rho: 0.7, p_sigma: 0.7, p_s: 0.001, t_max: 12000,
+                     record_contacts: true}
+  - spatial_weak: {game: spatial, p_rho: 0.7, p_sigma: 0.1, p_s: 0.001, t_max: 12000,
+                   record_contacts: true}
+  - classic_strong: {game: classic, p_rho: 0.7, p_sigma: 0.7, p_s: 0.001, t_max: 12000,
+                     record_contacts: true}
+  - classic_weak: {game: classic, p_rho: 0.7, p_sigma: 0.1, p_s: 0.001, t_max: 12000,
+                   record_contacts: true}
+  - forage_strong: {game: none, p_rho: 0.7, p_sigma: 0.7, t_max: 12000, seeds: 12}
+  - forage_weak: {game: none, p_rho: 0.7, p_sigma: 0.1, t_max: 12000, seeds: 12}
