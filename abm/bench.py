@@ -3,8 +3,10 @@
 Reports, for 12000 s runs of 50 robots (foraging only, the spatial naming game, the
 per-step scheme, trajectories recorded): wall-clock seconds, SimPy events per second,
 and SimPy's own floor (a bare timeout loop with the same number of events and processes,
-measured in the same session), so the engine's overhead over SimPy is visible; then one
-paper condition of 100 runs on 2 workers, and the speed-up of 2 workers over 1.
+measured in the same session), so the engine's overhead over SimPy is visible; the cost
+of options (contacts recorded, collision avoidance, five sources) as CPU ratios paired by
+seed, with intervals; then one paper condition of 100 runs on 2 workers, and the speed-up
+of 2 workers over 1.
 """
 
 from __future__ import annotations
@@ -69,6 +71,30 @@ def bench_run(label: str, config, seeds: range) -> dict:
         "simpy_floor_s": floor,
         "overhead_vs_simpy": wall / floor,
     }
+
+
+def paired_ratio(label: str, num, den, seeds: range, target: float | None = None) -> dict:
+    """CPU seconds of runs with an option (``num``) over the same runs without (``den``),
+    seed by seed: each seed's two runs are measured one after the other, in alternating
+    order, so that a drift of the machine's speed (other work on the cores) cancels out of
+    each seed's ratio. The median ratio with its distribution-free 95 % interval (order
+    statistics), and the ratio of the runs' SimPy events (above 1 the option adds work)."""
+    from analysis import stats
+
+    for cfg in (num, den):
+        run(cfg.replace(t_max=max(cfg.t_warmup, 300.0)), 1000)  # warm caches, imports
+    ratios, events = [], []
+    for i, seed in enumerate(seeds):
+        cost: dict[str, tuple[float, int]] = {}
+        for key in (("num", "den") if i % 2 == 0 else ("den", "num")):
+            cpu = time.process_time()
+            result = run(num if key == "num" else den, seed)
+            cost[key] = (time.process_time() - cpu, result.summary["n_events"])
+        ratios.append(cost["num"][0] / cost["den"][0])
+        events.append(cost["num"][1] / cost["den"][1])
+    iv = stats.median(ratios)
+    return {"benchmark": label, "ratio": iv.estimate, "ratio_lo": iv.lo, "ratio_hi": iv.hi,
+            "runs": len(ratios), "target": target, "events_ratio": statistics.median(events)}
 
 
 def bench_messages(config, seeds: range) -> dict:
@@ -182,23 +208,23 @@ def main(argv: list[str] | None = None) -> int:
               f"CPU {row['cpu_s_median']:.3f} s | "
               f"{row['events_per_run']:.0f} events, {row['events_per_s'] / 1e3:.0f} k events/s | "
               f"SimPy floor {row['simpy_floor_s']:.3f} s, overhead x{row['overhead_vs_simpy']:.1f}")
-    def named(label: str) -> dict:
-        return next(r for r in rows if r["benchmark"] == label)
-
-    # ratios of CPU medians over the same seeds (the machine's load moves wall clocks)
-    # (label, numerator, denominator, the issue tracker's target ratio or None)
-    for label, num, den, target in (
-            ("contact recording overhead (same seeds)", "foraging, contacts recorded",
-             "foraging, 50 robots, 12000 s (strong)", None),
-            ("contact recording overhead at N = 1000 (same seeds)", "same, contacts recorded",
-             "spatial game, N = 1000 scaled, P_s 0.001, 2000 s", 2.0),
+    # paired ratios of CPU over the same seeds (the machine's load moves every clock)
+    # (label, with the option, without, seeds, the issue tracker's target ratio or None)
+    five_cfg = cfg.replace(sources=five)
+    for label, num, den, seeds, target in (
+            ("contact recording overhead (same seeds)", cfg.replace(record_contacts=True),
+             cfg, range(args.runs), None),
+            ("contact recording overhead at N = 1000 (same seeds)",
+             big.replace(record_contacts=True), big, range(6), 2.0),
             ("collision avoidance overhead, N = 50 (same seeds)",
-             "foraging, collision avoidance, 2000 s", "foraging, 2000 s", 3.0),
-            ("K = 5 sources over the paper's 2 (same seeds)",
-             "foraging, K = 5 sources, 12000 s", "foraging, 50 robots, 12000 s (strong)", 1.5)):
-        ratio = named(num)["cpu_s_median"] / named(den)["cpu_s_median"]
-        rows.append({"benchmark": label, "ratio": ratio, "target": target})
-        print(f"{label:<48} x{ratio:.2f} the run without (CPU)")
+             cfg.replace(avoidance=True, t_max=2000.0), cfg.replace(t_max=2000.0), range(6),
+             3.0),
+            ("K = 5 sources over the paper's 2 (same seeds)", five_cfg, cfg,
+             range(args.runs), 1.5)):
+        row = paired_ratio(label, num, den, seeds, target)
+        rows.append(row)
+        print(f"{label:<48} x{row['ratio']:.2f} [{row['ratio_lo']:.2f}, "
+              f"{row['ratio_hi']:.2f}] the run without (CPU, paired over {row['runs']} seeds)")
     messages = bench_messages(cfg, range(args.runs))
     rows.append(messages)
     print(f"{messages['benchmark']}: x{messages['ratio']:.3f} "

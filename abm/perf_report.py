@@ -9,6 +9,7 @@ log-log, with fitted exponents, for this engine and the time-stepped numpy peer)
 from __future__ import annotations
 
 import json
+import math
 import statistics
 from pathlib import Path
 
@@ -193,6 +194,31 @@ def _work_section(rows: list[dict]) -> list[str]:
     return lines
 
 
+def _ratio_text(r: dict) -> str:
+    """'1.63' or, for a ratio paired by seed, '1.63 [1.50, 1.71] (10 seeds)'."""
+    text = f"{r['ratio']:.2f}"
+    if r.get("ratio_lo") is not None and math.isfinite(r["ratio_lo"]):
+        text += f" [{r['ratio_lo']:.2f}, {r['ratio_hi']:.2f}] ({r['runs']} seeds)"
+    return text
+
+
+def _ratio_verdict(r: dict) -> str:
+    """A ratio against its target: met or not met when its interval lies on one side
+    (the point estimate when it has none), undecided when the interval holds the target."""
+    target, lo, hi = r["target"], r.get("ratio_lo"), r.get("ratio_hi")
+    if lo is not None and math.isfinite(lo) and lo <= target < hi:
+        verdict = "undecided: the interval holds the target"
+    else:
+        verdict = "met" if (hi if hi is not None and math.isfinite(hi) else r["ratio"]) <= target \
+            else "not met"
+    work = ""
+    if r.get("events_ratio", 1.0) > 1.5:  # the option adds events, not only cost per event
+        work = (f"; its runs make x{r['events_ratio']:.1f} the SimPy events, so an event "
+                f"costs x{r['ratio'] / r['events_ratio']:.2f} the run without's")
+    return (f"- {r['benchmark']}: x{_ratio_text(r)} (target at most x{target:g}: "
+            f"{verdict}{work})")
+
+
 def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
     """The page's markdown."""
     lines = ["# Performance", "",
@@ -277,11 +303,9 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
                              f"({r['wall_s_min']:.3f} to {r['wall_s_max']:.3f}) | {cpu} | "
                              f"{r['events_per_run']:.0f} | x{r['overhead_vs_simpy']:.0f} |")
             elif "ratio" in r:
-                lines.append(f"| {r['benchmark']} | x{r['ratio']:.2f} | | | |")
+                lines.append(f"| {r['benchmark']} | x{_ratio_text(r)} | | | |")
                 if r.get("target"):
-                    verdicts.append(f"- {r['benchmark']}: x{r['ratio']:.2f} (target at most "
-                                    f"x{r['target']:g}: "
-                                    f"{'met' if r['ratio'] <= r['target'] else 'not met'})")
+                    verdicts.append(_ratio_verdict(r))
             elif "wall_s" in r:
                 lines.append(f"| {r['benchmark']} | {r['wall_s']:.1f} | | | |")
             elif "speedup" in r:
@@ -290,7 +314,9 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
                              f"speed-up x{r['speedup']:.2f} |")
         lines.append("")
         if verdicts:
-            lines += ["Targets (CPU ratios over the same seeds):", "", *verdicts, ""]
+            lines += ["Targets (CPU ratios over the same seeds; a ratio paired by seed has "
+                      "its 95 % interval, from order statistics of the per-seed ratios, each "
+                      "seed's two runs measured one after the other):", "", *verdicts, ""]
     lines += [
         "## How the cost follows the work", "",
         "- Neighbour queries (the hearers of a speaker, the senders near a reader in the "

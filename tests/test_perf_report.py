@@ -19,7 +19,14 @@ def test_page_from_json_judges_every_target(tmp_path):
         {"benchmark": "run A", "wall_s_median": 1.0, "wall_s_min": 0.9, "wall_s_max": 1.2,
          "cpu_s_median": 0.5, "events_per_run": 100, "overhead_vs_simpy": 50.0},
         {"benchmark": "K = 5 over 2", "ratio": 1.25, "target": 1.5},
-        {"benchmark": "avoidance", "ratio": 7.0, "target": 3.0},
+        {"benchmark": "avoidance", "ratio": 7.0, "target": 3.0, "events_ratio": 14.0},
+        {"benchmark": "K = 6 over 2", "ratio": 1.4, "target": 1.5, "events_ratio": 1.2},
+        {"benchmark": "paired met", "ratio": 1.2, "ratio_lo": 1.1, "ratio_hi": 1.4,
+         "runs": 10, "target": 1.5, "events_ratio": 1.0},
+        {"benchmark": "paired undecided", "ratio": 1.45, "ratio_lo": 1.3, "ratio_hi": 1.6,
+         "runs": 10, "target": 1.5},
+        {"benchmark": "paired above", "ratio": 1.45, "ratio_lo": 1.3, "ratio_hi": 1.6,
+         "runs": 6, "target": 1.2},
         {"benchmark": "contacts at N = 50", "ratio": 2.5, "target": None}]}
     scale = {"machine": "m", "python": "3.11", "results": [
         _scaling(50, 4.0), _scaling(1000, 6.4), _scaling(10000, 9.0),
@@ -32,7 +39,14 @@ def test_page_from_json_judges_every_target(tmp_path):
                                    tmp_path / "performance.md")
     text = doc.read_text()
     assert "- K = 5 over 2: x1.25 (target at most x1.5: met)" in text
-    assert "- avoidance: x7.00 (target at most x3: not met)" in text
+    assert ("- avoidance: x7.00 (target at most x3: not met; its runs make x14.0 the SimPy "
+            "events, so an event costs x0.50 the run without's)") in text
+    assert "- K = 6 over 2: x1.40 (target at most x1.5: met)\n" in text  # no work note
+    assert "- paired met: x1.20 [1.10, 1.40] (10 seeds) (target at most x1.5: met)" in text
+    assert ("- paired undecided: x1.45 [1.30, 1.60] (10 seeds) (target at most x1.5: "
+            "undecided: the interval holds the target)") in text
+    assert "- paired above: x1.45 [1.30, 1.60] (6 seeds) (target at most x1.2: not met)" in text
+    assert "| paired met | x1.20 [1.10, 1.40] (10 seeds) | | | |" in text
     assert "contacts at N = 50: x2.50 (target" not in text
     assert "- N = 1000: x1.60 (target at most x1.5: not met)" in text
     assert "- N = 10000: x2.25 (target at most x3: met)" in text
