@@ -106,6 +106,7 @@ class Foraging:
         self.abandonment_u = streams.abandonment
         self.avoidance_u = streams.avoidance
         self.dwell_u = streams.dwell
+        self.visit_where_avoided = cfg.avoidance and cfg.avoid_visit == "end"
         self.sensing_u = streams.sensing
         # per-step probability that a pause at the nest point ends (0: no pause)
         self.dwell_p = min(1.0, cfg.tau_c / cfg.nest_dwell_s) if cfg.nest_dwell_s > 0 else 0.0
@@ -431,14 +432,40 @@ class Foraging:
         return self._install(r, Plan(seg, [*decisions, decision]), t)
 
     def resume(self, r: int, t: float, x: float, y: float, h: float) -> Plan:
-        """Go on with what the robot was doing before an avoidance manoeuvre."""
+        """Go on with what the robot was doing before an avoidance manoeuvre (option
+        ``avoid_visit: end``: a robot the manoeuvre left inside the area it was heading for
+        makes its visit there)."""
         activity = self.activity[r]
+        if self.visit_where_avoided and activity != WALKING:
+            plan = self._visit_here(r, t, x, y, h, activity)
+            if plan is not None:
+                return plan
         if activity == WALKING:
             return self.walk_plan(r, t, x, y, h, new_trip=False)
         if activity == HOMING_TRIP:
             return self.homing_plan(r, t, x, y, h)
         if activity == LOOP and self._outward(r, t):
             return self.loop_plan(r, t, x, y, h)
+        return self.nest_plan(r, t, x, y, h)
+
+    def _visit_here(self, r: int, t: float, x: float, y: float, h: float,
+                    activity: int) -> Plan | None:
+        """Option ``avoid_visit: end`` (docs/model.md §2.6): the visit of a robot inside the
+        area it was heading for ends where it is, as at its target point: a nest visit (a
+        read with probability ``p_read``, then what follows the visit) or, heading for its
+        source, a source visit (a unit taken when sources hold stock), then the way back.
+        None: the robot is not inside that area."""
+        outward = activity == LOOP and self._outward(r, t)
+        area = int(self.swarm.state[r]) if outward else NEST
+        cx, cy, radius = self.arena.discs()[area]
+        if (x - cx) ** 2 + (y - cy) ** 2 >= radius * radius:
+            return None
+        if not outward:
+            self.nest.visit_end(r, t, self.nest.will_read(r, t))
+            return self.after_nest_visit(r, t, x, y, h)
+        if self.sources.checked and not self.sources.take(area, t, x, y):
+            self.commitments.change(r, UNCOMMITTED, t, "depletion")
+            return self.start_exploring(r, t, x, y, h)
         return self.nest_plan(r, t, x, y, h)
 
     def _outward(self, r: int, t: float) -> bool:

@@ -326,6 +326,9 @@ class Config:
     avoidance: bool = _key(_boolean, "collision avoidance on/off")
     avoid_gap: float = _key(_nonnegative, "avoidance distance = 2 body_radius + avoid_gap (m)")
     avoid_straight_s: float = _key(_nonnegative, "straight travel after an avoidance turn (s)")
+    avoid_visit: str = _key(_choice("resume", "end"), "after an avoidance manoeuvre inside "
+                            "the area a robot was heading for: resume the trip to its target "
+                            "point, or end the visit where it is", neutral="resume")
     # language game
     behaviour: str = _key(_registered(BEHAVIOURS), "foraging behaviour plug-in",
                           neutral="foraging")

@@ -216,7 +216,7 @@ def crowding_section(runs: pd.DataFrame, defaults: set[str]) -> list[str]:
         nest, sources = ratios["nest"], ratios["sources"]
         if nest.defined and sources.defined and nest.lo > 1 and sources.hi < 1:
             reading = ("more of the swarm is in the nest and less in the sources than at the "
-                       "literal defaults: the robots crowd there instead of foraging")
+                       "literal defaults: the robots crowd at the nest")
         elif nest.defined and sources.defined and (nest.lo > 1 or nest.hi < 1
                                                     or sources.lo > 1 or sources.hi < 1):
             reading = "where the robots are differs from the literal defaults"

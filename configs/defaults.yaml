@@ -39,6 +39,8 @@ sender_anywhere: false  # [choice] false: a nest message comes from a robot insi
 avoidance: false        # [choice] off by default
 avoid_gap: 0.03         # avoidance triggers at 2 * body_radius + avoid_gap centre distance
 avoid_straight_s: 1.0   # after turning away, travel straight this long before resuming
+avoid_visit: resume     # [choice] resume | end: a manoeuvre that leaves a robot inside the area
+                        # it was heading for ends its visit there (end) or not (resume)
 
 # --- plug-ins (abm.registry; docs/extending.md) ---
 behaviour: foraging     # the foraging state machine of docs/model.md §4

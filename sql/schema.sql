@@ -80,6 +80,7 @@ CREATE TABLE IF NOT EXISTS runs (
     avoidance BOOLEAN,
     avoid_gap DOUBLE,
     avoid_straight_s DOUBLE,
+    avoid_visit VARCHAR,
     behaviour VARCHAR,
     game VARCHAR,
     p_s DOUBLE,

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from abm.avoidance import _rows
+from abm.behaviour import HOMING_TRIP, LOOP, TO_NEST, WALKING
 from abm.config import default_config
 from abm.motion import N_COLUMNS, STRAIGHT
 from abm.simulation import Simulation, run
@@ -82,3 +83,64 @@ def test_avoidance_runs_are_deterministic():
     a, b = run(cfg, 5), run(cfg, 5)
     assert a.tables["snapshots"].equals(b.tables["snapshots"])
     assert a.tables["commitment_events"].equals(b.tables["commitment_events"])
+
+
+def _avoiding(visit: str, t_max: float, seed: int = 3) -> Simulation:
+    cfg = default_config().replace(game="none", p_rho=0.7, p_sigma=0.7, t_max=t_max,
+                                   avoidance=True, avoid_visit=visit)
+    return Simulation(cfg, seed)
+
+
+def test_avoid_visit_end_makes_the_visit_where_the_manoeuvre_left_the_robot():
+    """Option avoid_visit: end (docs/model.md §2.6). Every resume of a homing explorer or
+    a robot bound for the nest that finds itself inside the nest ends its nest visit there
+    and then (the nest's visit_end at that instant, then exploring or its loop); outside,
+    or under the default, the trip resumes and no visit ends at a resume."""
+    seen = {}
+    for visit in ("end", "resume"):
+        sim = _avoiding(visit, 700.0)
+        beh, nest = sim.behaviour, sim.behaviour.nest
+        ends, resumes = [], []
+        real_end, real_resume = nest.visit_end, beh.resume
+
+        def visit_end(r, t, reads, real_end=real_end, ends=ends):
+            ends.append((r, t))
+            return real_end(r, t, reads)
+
+        def resume(r, t, x, y, h, real_resume=real_resume, beh=beh, resumes=resumes):
+            before = int(beh.activity[r])
+            plan = real_resume(r, t, x, y, h)
+            resumes.append((r, t, x * x + y * y < 0.3**2, before, int(beh.activity[r])))
+            return plan
+
+        nest.visit_end, beh.resume = visit_end, resume
+        sim.run()
+        seen[visit] = (set(ends), resumes)
+    ends, resumes = seen["end"]
+    homing_in = [(r, t, after) for r, t, inside, before, after in resumes
+                 if inside and before in (HOMING_TRIP, TO_NEST)]
+    assert len(homing_in) > 20
+    assert all((r, t) in ends for r, t, _ in homing_in)
+    assert all(after in (WALKING, LOOP) for _, _, after in homing_in)
+    outside = [(r, t) for r, t, inside, before, _ in resumes if not inside
+               and before == HOMING_TRIP]
+    assert outside and not any(key in ends for key in outside)
+    ends, resumes = seen["resume"]
+    assert not any((r, t) in ends for r, t, *_ in resumes)
+    assert any(inside and before == HOMING_TRIP == after
+               for _, _, inside, before, after in resumes)
+
+
+def test_avoid_visit_end_undoes_the_jam_of_homing_robots_at_the_nest():
+    """Under the rule of docs/model.md §2.6 homing robots jam at the nest (most of the swarm
+    homing, none in the sources: docs/results_avoidance.md); ending the visit where a
+    manoeuvre leaves a robot lets the swarm forage as without avoidance."""
+    counts = {}
+    for visit in ("resume", "end"):
+        sim = _avoiding(visit, 1500.0)
+        sim.run()
+        homing = int((sim.behaviour.activity == HOMING_TRIP).sum())
+        _, n_a, n_b = sim.swarm.counts()
+        counts[visit] = (homing, n_a + n_b)
+    assert counts["resume"][0] >= 35 and counts["resume"][1] <= 10, counts
+    assert counts["end"][0] <= 10 and counts["end"][1] >= 20, counts

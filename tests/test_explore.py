@@ -379,7 +379,7 @@ def test_the_crowding_reading_follows_the_intervals():
     text = "\n".join(lines)
     assert "| c | spatial | strong | 12 |" in text and "| d | spatial | strong | 12 |" in text
     assert "c against the literal defaults, over all its runs: robots in the nest x2." in text
-    assert "the robots crowd there" in text
+    assert "the robots crowd at the nest" in text
     same = fidelity.crowding_section(pd.concat([runs("d", 6, 3), runs("s", 6, 3)]), {"d"})
     assert "not measurably different" in "\n".join(same)
     assert "*No run with occupancy snapshots.*" in fidelity.crowding_section(pd.DataFrame(),
