@@ -41,17 +41,23 @@ def simpy_floor(n_events: int, n_processes: int = 50) -> float:
     return time.perf_counter() - start
 
 
-def bench_run(label: str, config, seeds: range) -> dict:
-    """Wall-clock statistics of single runs (median, min, max over ``seeds``)."""
-    run(config.replace(t_max=max(config.t_warmup, 300.0)), 1000)  # warm caches, imports
-    walls, cpus, events, t_ends = [], [], [], []
-    for seed in seeds:
-        start, cpu = time.perf_counter(), time.process_time()
-        result = run(config, seed)
-        walls.append(time.perf_counter() - start)
-        cpus.append(time.process_time() - cpu)
-        events.append(result.summary["n_events"])
-        t_ends.append(result.summary["t_end"])
+def _warm(config) -> None:
+    """A short run of ``config`` first: imports and caches, not timed."""
+    run(config.replace(t_max=max(config.t_warmup, 300.0)), 1000)
+
+
+def _measure(config, seed: int) -> tuple[float, float, int, float]:
+    """One run: its wall and CPU seconds, SimPy events and simulated end."""
+    start, cpu = time.perf_counter(), time.process_time()
+    result = run(config, seed)
+    return (time.perf_counter() - start, time.process_time() - cpu,
+            result.summary["n_events"], result.summary["t_end"])
+
+
+def bench_row(label: str, samples: list[tuple[float, float, int, float]]) -> dict:
+    """Wall-clock statistics of single runs (median, min, max over the ``_measure``
+    samples), beside SimPy's floor for as many events."""
+    walls, cpus, events, t_ends = (list(column) for column in zip(*samples, strict=True))
     mean_events = statistics.mean(events)
     floor = statistics.median(simpy_floor(int(mean_events)) for _ in range(3))
     wall = statistics.median(walls)
@@ -73,28 +79,38 @@ def bench_run(label: str, config, seeds: range) -> dict:
     }
 
 
-def paired_ratio(label: str, num, den, seeds: range, target: float | None = None) -> dict:
+def bench_run(label: str, config, seeds: range) -> dict:
+    """``bench_row`` of runs of ``config`` over ``seeds``."""
+    _warm(config)
+    return bench_row(label, [_measure(config, seed) for seed in seeds])
+
+
+def paired_ratio(label: str, num, den, seeds: range, target: float | None = None
+                 ) -> tuple[dict, list, list]:
     """CPU seconds of runs with an option (``num``) over the same runs without (``den``),
     seed by seed: each seed's two runs are measured one after the other, in alternating
     order, so that a drift of the machine's speed (other work on the cores) cancels out of
     each seed's ratio. The median ratio with its distribution-free 95 % interval (order
-    statistics), and the ratio of the runs' SimPy events (above 1 the option adds work)."""
+    statistics), and the ratio of the runs' SimPy events (above 1 the option adds work);
+    with the ``_measure`` samples of both sides (for their own ``bench_row``)."""
     from analysis import stats
 
-    for cfg in (num, den):
-        run(cfg.replace(t_max=max(cfg.t_warmup, 300.0)), 1000)  # warm caches, imports
-    ratios, events = [], []
+    _warm(num)
+    _warm(den)
+    with_option, without = [], []
     for i, seed in enumerate(seeds):
-        cost: dict[str, tuple[float, int]] = {}
-        for key in (("num", "den") if i % 2 == 0 else ("den", "num")):
-            cpu = time.process_time()
-            result = run(num if key == "num" else den, seed)
-            cost[key] = (time.process_time() - cpu, result.summary["n_events"])
-        ratios.append(cost["num"][0] / cost["den"][0])
-        events.append(cost["num"][1] / cost["den"][1])
+        if i % 2 == 0:
+            with_option.append(_measure(num, seed))
+            without.append(_measure(den, seed))
+        else:
+            without.append(_measure(den, seed))
+            with_option.append(_measure(num, seed))
+    ratios = [a[1] / b[1] for a, b in zip(with_option, without, strict=True)]
+    events = [a[2] / b[2] for a, b in zip(with_option, without, strict=True)]
     iv = stats.median(ratios)
-    return {"benchmark": label, "ratio": iv.estimate, "ratio_lo": iv.lo, "ratio_hi": iv.hi,
-            "runs": len(ratios), "target": target, "events_ratio": statistics.median(events)}
+    row = {"benchmark": label, "ratio": iv.estimate, "ratio_lo": iv.lo, "ratio_hi": iv.hi,
+           "runs": len(ratios), "target": target, "events_ratio": statistics.median(events)}
+    return row, with_option, without
 
 
 def bench_messages(config, seeds: range) -> dict:
@@ -174,7 +190,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-scaling", action="store_true")
     args = parser.parse_args(argv)
     cfg = default_config()
-    rows = [bench_run("foraging, 50 robots, 12000 s (strong)", cfg, range(args.runs))]
+    big = cfg.replace(n_robots=1000, arena_scale="density", game="spatial", p_s=0.001,
+                      stop_at_convergence=False, t_max=2000.0)
+    five = [[-2.5, 0.0, 0.3], [2.5, 0.0, 0.3], [0.0, 2.5, 0.3], [0.0, -2.5, 0.3],
+            [1.77, 1.77, 0.3]]  # the paper's two, three more at the same distance
+    short = cfg.replace(t_max=2000.0)
+    # the cost of options: CPU ratios paired by seed (the machine's load moves every clock),
+    # their runs also the option's rows (and the reference's) of the table
+    contacts, contacts_on, strong = paired_ratio(
+        "contact recording overhead (same seeds)", cfg.replace(record_contacts=True), cfg,
+        range(args.runs))
+    big_contacts, big_on, big_off = paired_ratio(
+        "contact recording overhead at N = 1000 (same seeds)",
+        big.replace(record_contacts=True), big, range(6), 2.0)
+    avoidance, avoiding, not_avoiding = paired_ratio(
+        "collision avoidance overhead, N = 50 (same seeds)", short.replace(avoidance=True),
+        short, range(6), 3.0)
+    sources, five_on, _ = paired_ratio("K = 5 sources over the paper's 2 (same seeds)",
+                                       cfg.replace(sources=five), cfg, range(args.runs), 1.5)
+    rows = [bench_row("foraging, 50 robots, 12000 s (strong)", strong)]
     rows.append(bench_run("foraging, 50 robots, 12000 s (weak)", cfg.replace(p_sigma=0.1),
                           range(args.runs)))
     rows.append(bench_run("spatial game, P_s 0.002, no stop at convergence",
@@ -184,46 +218,25 @@ def main(argv: list[str] | None = None) -> int:
                           range(max(2, args.runs // 3))))
     rows.append(bench_run("foraging, trajectories recorded",
                           cfg.replace(record_trajectories=True), range(max(2, args.runs // 3))))
-    rows.append(bench_run("foraging, contacts recorded", cfg.replace(record_contacts=True),
-                          range(args.runs)))
+    rows.append(bench_row("foraging, contacts recorded", contacts_on))
     rows.append(bench_run("category game, r0 0.2, P_s 0.001, 40000 s",
                           cfg.replace(game="category", r0=0.2, p_s=0.001, p_sigma=0.0,
                                       t_max=40000.0, stop_at_convergence=False),
                           range(3)))
-    rows.append(bench_run("foraging, 2000 s", cfg.replace(t_max=2000.0), range(3)))
-    rows.append(bench_run("foraging, collision avoidance, 2000 s",
-                          cfg.replace(avoidance=True, t_max=2000.0), range(3)))
-    big = cfg.replace(n_robots=1000, arena_scale="density", game="spatial", p_s=0.001,
-                      stop_at_convergence=False, t_max=2000.0)
-    rows.append(bench_run("spatial game, N = 1000 scaled, P_s 0.001, 2000 s", big, range(2)))
-    rows.append(bench_run("same, contacts recorded", big.replace(record_contacts=True),
-                          range(2)))
-    five = [[-2.5, 0.0, 0.3], [2.5, 0.0, 0.3], [0.0, 2.5, 0.3], [0.0, -2.5, 0.3],
-            [1.77, 1.77, 0.3]]  # the paper's two, three more at the same distance
-    rows.append(bench_run("foraging, K = 5 sources, 12000 s", cfg.replace(sources=five),
-                          range(args.runs)))
+    rows.append(bench_row("foraging, 2000 s", not_avoiding))
+    rows.append(bench_row("foraging, collision avoidance, 2000 s", avoiding))
+    rows.append(bench_row("spatial game, N = 1000 scaled, P_s 0.001, 2000 s", big_off))
+    rows.append(bench_row("same, contacts recorded", big_on))
+    rows.append(bench_row("foraging, K = 5 sources, 12000 s", five_on))
     for row in rows:
         print(f"{row['benchmark']:<48} wall {row['wall_s_median']:.3f} s median "
               f"(min {row['wall_s_min']:.3f}, max {row['wall_s_max']:.3f}), "
               f"CPU {row['cpu_s_median']:.3f} s | "
               f"{row['events_per_run']:.0f} events, {row['events_per_s'] / 1e3:.0f} k events/s | "
               f"SimPy floor {row['simpy_floor_s']:.3f} s, overhead x{row['overhead_vs_simpy']:.1f}")
-    # paired ratios of CPU over the same seeds (the machine's load moves every clock)
-    # (label, with the option, without, seeds, the issue tracker's target ratio or None)
-    five_cfg = cfg.replace(sources=five)
-    for label, num, den, seeds, target in (
-            ("contact recording overhead (same seeds)", cfg.replace(record_contacts=True),
-             cfg, range(args.runs), None),
-            ("contact recording overhead at N = 1000 (same seeds)",
-             big.replace(record_contacts=True), big, range(6), 2.0),
-            ("collision avoidance overhead, N = 50 (same seeds)",
-             cfg.replace(avoidance=True, t_max=2000.0), cfg.replace(t_max=2000.0), range(6),
-             3.0),
-            ("K = 5 sources over the paper's 2 (same seeds)", five_cfg, cfg,
-             range(args.runs), 1.5)):
-        row = paired_ratio(label, num, den, seeds, target)
+    for row in (contacts, big_contacts, avoidance, sources):
         rows.append(row)
-        print(f"{label:<48} x{row['ratio']:.2f} [{row['ratio_lo']:.2f}, "
+        print(f"{row['benchmark']:<48} x{row['ratio']:.2f} [{row['ratio_lo']:.2f}, "
               f"{row['ratio_hi']:.2f}] the run without (CPU, paired over {row['runs']} seeds)")
     messages = bench_messages(cfg, range(args.runs))
     rows.append(messages)

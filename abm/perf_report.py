@@ -205,12 +205,12 @@ def _ratio_text(r: dict) -> str:
 def _ratio_verdict(r: dict) -> str:
     """A ratio against its target: met or not met when its interval lies on one side
     (the point estimate when it has none), undecided when the interval holds the target."""
-    target, lo, hi = r["target"], r.get("ratio_lo"), r.get("ratio_hi")
-    if lo is not None and math.isfinite(lo) and lo <= target < hi:
-        verdict = "undecided: the interval holds the target"
-    else:
-        verdict = "met" if (hi if hi is not None and math.isfinite(hi) else r["ratio"]) <= target \
-            else "not met"
+    target = r["target"]
+    lo, hi = r.get("ratio_lo"), r.get("ratio_hi")
+    if lo is None or not math.isfinite(lo):  # no interval: the point estimate decides
+        lo = hi = r["ratio"]
+    verdict = ("met" if hi <= target else "not met" if lo > target
+               else "undecided: the interval holds the target")
     work = ""
     if r.get("events_ratio", 1.0) > 1.5:  # the option adds events, not only cost per event
         work = (f"; its runs make x{r['events_ratio']:.1f} the SimPy events, so an event "
