@@ -11,10 +11,10 @@ a window the distance of a pair is at least ``(d_k + d_k+1) / 2 - v * window`` (
 ``d + v * window`` at one of the window's ends, so only the pairs that a cell grid of that
 side puts near each other at a grid instant are evaluated (abm/spatial.py): the pass costs
 what the neighbourhoods hold, not N^2. Only the (pair, window) candidates that bound
-allows are solved exactly, with numpy, in (pair, time) order: a run of consecutive
-candidate windows of a pair is one span, cut only at the robots' own segment breakpoints.
-The spans are solved a block at a time (the same result as all at once, with temporaries
-that stay in cache). The in-range pieces are then joined into maximal contacts.
+allows are solved exactly, in (pair, time) order: a run of consecutive candidate windows
+of a pair is one span, cut only at the robots' own segment breakpoints. The spans are
+solved in one compiled loop (abm/compiled.py; ``_exact`` is its numpy reference, the same
+to the bit), and the in-range pieces joined into maximal contacts.
 """
 
 from __future__ import annotations
@@ -127,7 +127,10 @@ def _contacts(data: _Tracks, t_end: float, d: float, v: float,
     if len(pair) == 0:
         return empty
     pair_i, pair_j = np.divmod(pair, n)
-    starts, ends, span, seg_i, seg_j = _exact(data, grid, rows, pair_i, pair_j, w0, w1, d)
+    from abm.compiled import exact_spans  # (Numba, compiled on first use: imported late)
+
+    starts, ends, span, seg_i, seg_j = exact_spans(data.segs, rows.ravel(), rows.shape[1],
+                                                   grid, pair_i, pair_j, w0, w1, d)
     return pair_i[span], pair_j[span], starts, ends, seg_i, seg_j
 
 
@@ -147,7 +150,8 @@ def _candidates(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
 _PACKED_MAX = np.iinfo(np.int64).max  # the largest key with its length packed in
 
 def _spans(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
-           points: int = 8192) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+           points: int = 8192, compiled: bool = True
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The maximal runs of consecutive candidate windows of a pair (``_candidates``), in
     (pair, time) order: pair code ``i * n + j``, first window, window past the last.
 
@@ -156,7 +160,7 @@ def _spans(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
     candidates is made."""
     n_windows = len(grid) - 1
     firsts, lengths = [], []
-    for code in _candidate_chunks(data, grid, rows, reach, points):
+    for code in _candidate_chunks(data, grid, rows, reach, points, compiled):
         code.sort()
         first, last = _runs(code, 1, n_windows)
         firsts.append(code[first])
@@ -194,7 +198,8 @@ def _runs(code: np.ndarray, length: np.ndarray | int,
 
 
 def _candidate_chunks(data: _Tracks, grid: np.ndarray, rows: np.ndarray,
-                      reach: float, points: int) -> Iterator[np.ndarray]:
+                      reach: float, points: int, compiled: bool = False
+                      ) -> Iterator[np.ndarray]:
     """The codes of ``_candidates``, unsorted, chunk by chunk of grid instants (some
     ``points`` positions each); a window is in one chunk only.
 
@@ -204,12 +209,17 @@ def _candidate_chunks(data: _Tracks, grid: np.ndarray, rows: np.ndarray,
     window starting there and the one ending there; a window is kept from its nearer end
     only (its start on a tie), so once. The cost grows with the pairs near each other,
     not with N^2. The test itself is the single-precision one of the all-pairs pass it
-    replaces (the same candidates, to the bit)."""
+    replaces (the same candidates, to the bit). ``compiled``: the same codes, in another
+    order, from ``abm.compiled.candidate_codes`` (its own cell grid, one loop, no
+    temporaries); this numpy form is its reference."""
     n = data.n
     n_windows = len(grid) - 1
     limit = np.float32((2.0 * reach + 1e-6) ** 2)
     # the nearer end of a candidate is within reach, up to float32 rounding (~1e-6 m)
     near = np.float32((reach + 1e-5) ** 2)
+    bound = np.float32(2.0 * reach + 1e-6)  # (a float32 sum is compared in float32)
+    if compiled:
+        from abm.compiled import candidate_codes  # (Numba, compiled on first use)
     cell = reach + 1e-3  # float32 positions are within 1e-4 m of the float64 ones
     chunk = max(points // n, 1)  # grid instants at a time
     for k0 in range(0, n_windows + 1, chunk):
@@ -228,8 +238,12 @@ def _candidate_chunks(data: _Tracks, grid: np.ndarray, rows: np.ndarray,
         first = c0 - (k0 - 1)  # column of instant c0
         x[:, first:first + c1 - c0] = x64
         y[:, first:first + c1 - c0] = y64
-        x, y = x.ravel(), y.ravel()
         mid = slice(1 - first, 1 - first + frames)  # instants k0 .. k1 - 1 in x64
+        if compiled:  # the same tests in one compiled loop (abm/compiled.py)
+            yield candidate_codes(x, y, x64[:, mid], y64[:, mid], k0, n_windows, cell, near,
+                                  limit, bound)
+            continue
+        x, y = x.ravel(), y.ravel()
         frame = np.broadcast_to(np.arange(frames), (n, frames)).ravel()
         # labelled by their flat place in x, y (which orders them by robot in a frame)
         label = (np.arange(n)[:, None] * cols + np.arange(1, frames + 1)).ravel()
@@ -250,7 +264,7 @@ def _candidate_chunks(data: _Tracks, grid: np.ndarray, rows: np.ndarray,
             other = dx * dx + dy * dy
             sq0, sq1 = (sq, other) if step == 1 else (other, sq)
             ok = (sq0 <= limit) & (sq1 <= limit)
-            ok &= np.sqrt(sq0) + np.sqrt(sq1) <= 2.0 * reach + 1e-6
+            ok &= np.sqrt(sq0) + np.sqrt(sq1) <= bound
             ok &= (sq <= other) if step == 1 else (sq < other)
             ok = np.flatnonzero(ok)
             ri, ci = np.divmod(fi[ok], cols)
@@ -269,7 +283,10 @@ def _exact(data: _Tracks, grid: np.ndarray, rows: np.ndarray, ci: np.ndarray, cj
     order.
 
     The spans are solved ``block`` at a time, so that the temporaries stay small (in
-    cache, not freshly mapped memory); the result is the same as in one go."""
+    cache, not freshly mapped memory); the result is the same as in one go. Runs use the
+    compiled ``abm.compiled.exact_spans``, the same to the bit and about twice as fast
+    (its breakpoint merge and roots are one loop, not many numpy passes); this numpy form
+    is the reference the tests compare it with."""
     whole: list[tuple[np.ndarray, ...]] = []
     parts: list[tuple[np.ndarray, ...]] = []
     n_cut = 0  # spans cut into pieces so far

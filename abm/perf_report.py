@@ -347,9 +347,12 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "within `d_comm + v * window` at one of the window's ends, so the coarse pass "
         "grids the robots at the window instants with cells of that side, a few thousand "
         "positions at a time, and keeps each candidate window once; runs of candidate "
-        "windows of a pair (spans) are solved exactly in blocks whose temporaries stay in "
-        "cache, roots computed only on pieces whose relative motion passes within "
-        "`d_comm`.",
+        "windows of a pair (spans) are cut at both robots' breakpoints and solved exactly, "
+        "roots computed only on pieces whose relative motion passes within `d_comm`. The "
+        "coarse tests and the exact solve are compiled loops (Numba, abm/compiled.py) that "
+        "compute what their numpy references in abm/contacts.py compute, to the bit (the "
+        "tests compare them), in one pass without temporaries instead of many numpy "
+        "passes over every piece: a crowded nest cuts the spans into many short pieces.",
         "- Every result is the one of the all-pairs engine: the golden baseline is "
         "unchanged and tests compare each query with brute force on random scenes.", ""]
     if not bench and not scale:

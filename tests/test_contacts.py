@@ -140,3 +140,54 @@ def test_segregation_table_reads_populations_from_a_recorded_locked_run(tmp_path
     assert sorted(np.bincount(states)[1:]) == [10, 40]
     assert table.share.iloc[0] == pytest.approx(nest_segregation(seg, states, 300.0, 600.0))
     assert 0.0 < table.share.iloc[0] < 1.0
+
+
+def _both_exact_solves(tracks, t_end: float, d: float = D, v: float = 0.1):
+    """The spans of ``tracks`` solved by the numpy reference and by the compiled loop."""
+    from abm.compiled import exact_spans
+
+    data = tracks if isinstance(tracks, contacts._Tracks) else contacts._Tracks(tracks, t_end)
+    grid = np.append(np.arange(0.0, t_end, 2.0), t_end)
+    rows = data.grid_index(grid)
+    pair, w0, w1 = contacts._spans(data, grid, rows, d + v * 2.0)
+    pi, pj = np.divmod(pair, data.n)
+    want = contacts._exact(data, grid, rows, pi, pj, w0, w1, d, block=512)
+    got = exact_spans(data.segs, rows.ravel(), rows.shape[1], grid, pi, pj, w0, w1, d)
+    return want, got
+
+
+@pytest.mark.parametrize("n", [40, 300])
+def test_the_compiled_exact_solve_is_its_numpy_reference_to_the_bit(n):
+    from abm.config import default_config
+    from abm.simulation import Simulation
+
+    cfg = default_config().replace(n_robots=n, arena_scale="density", t_max=500.0,
+                                   record_contacts=True)
+    sim = Simulation(cfg, 5)
+    sim.run()
+    sim.swarm.flush(sim.env.now)
+    tracks = contacts.robot_tracks(sim.records.trajectory_log, n)
+    want, got = _both_exact_solves(tracks, sim.t_end)
+    # spans cut into pieces and spans of one piece, over several reference blocks
+    assert len(want[0]) > 1000 and len(set(want[2].tolist())) > 600
+    for a, b in zip(want, got, strict=True):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+
+
+def test_the_compiled_exact_solve_breaks_ties_of_breakpoints_as_the_reference():
+    # two robots side by side, 0.1 m apart, changing segment at the same instants (every
+    # 0.5 s, and a few instants 1e-12 s apart): pieces of zero length, order keys that tie
+    rng = np.random.default_rng(3)
+    times = np.sort(np.concatenate((np.arange(0.0, 30.0, 0.5), [7.0 + 1e-12, 13.0 - 1e-12])))
+    tracks = []
+    for y in (0.0, 0.1, 0.25):
+        legs, x = [], 0.0
+        for t0, t1 in zip(times[:-1], times[1:], strict=True):
+            vx = float(rng.uniform(-0.1, 0.1))
+            legs.append(straight(t0, t1, x, y, vx, 0.0))
+            x += vx * (t1 - t0)
+        tracks.append(np.array(legs))
+    want, got = _both_exact_solves(tracks, float(times[-1]))
+    assert len(want[0]) >= 2
+    for a, b in zip(want, got, strict=True):
+        assert np.array_equal(a, b)

@@ -186,10 +186,13 @@ def test_the_gridded_coarse_pass_finds_the_all_pairs_candidates(n):
     # the spans (found chunk by chunk, then joined) are the runs of the candidates
     n_windows = len(grid) - 1
     first, last = contacts._runs(want, 1, n_windows)
-    for points, packed_max in ((1, contacts._PACKED_MAX), (8192, contacts._PACKED_MAX),
-                               (8192, 0)):  # 0: keys never packed, an argsort instead
+    # ... whether the candidates come from the compiled loop (abm/compiled.py) or numpy
+    for points, packed_max, compiled in ((1, contacts._PACKED_MAX, True),
+                                         (8192, contacts._PACKED_MAX, True),
+                                         (8192, contacts._PACKED_MAX, False),
+                                         (8192, 0, True)):  # 0: an argsort, keys not packed
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(contacts, "_PACKED_MAX", packed_max)
-            pair, w0, w1 = contacts._spans(data, grid, rows, reach, points)
+            pair, w0, w1 = contacts._spans(data, grid, rows, reach, points, compiled)
         assert np.array_equal(pair * n_windows + w0, want[first])
         assert np.array_equal(pair * n_windows + w1 - 1, want[last])

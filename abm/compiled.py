@@ -1,0 +1,236 @@
+"""Compiled kernels (Numba) for the loops numpy can only do with many passes and
+temporaries. Each kernel computes, operation for operation, what the numpy code it
+replaces computes (the same IEEE double arithmetic in the same order, no fused
+multiply-add, no fast-math), so its results are the same to the bit; the numpy code
+stays as the reference the tests compare with.
+
+Compiled on first use and cached beside this file (``cache=True``), so a process pays
+the compilation once per machine and a later one only loads it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+MERGE_EPS = 1e-9  # abm.contacts._MERGE_EPS: touching in-range parts are one contact
+
+
+@njit(cache=True, inline="always")
+def _solve(segs, si, sj, p0, p1, dd):
+    """``abm.contacts._in_range`` for one piece: (hit, start, end)."""
+    t0i, x0i, y0i, vxi, vyi = segs[si, 0], segs[si, 1], segs[si, 2], segs[si, 3], segs[si, 4]
+    t0j, x0j, y0j, vxj, vyj = segs[sj, 0], segs[sj, 1], segs[sj, 2], segs[sj, 3], segs[sj, 4]
+    dti = p0 - t0i
+    dtj = p0 - t0j
+    px = (x0i - x0j) + (vxi * dti - vxj * dtj)
+    py = (y0i - y0j) + (vyi * dti - vyj * dtj)
+    dvx = vxi - vxj
+    dvy = vyi - vyj
+    a = dvx * dvx + dvy * dvy
+    b = px * dvx + py * dvy
+    c = px * px + py * py - dd
+    disc = b * b - a * c
+    moving = a > 0
+    if moving:
+        if not disc > 0:
+            return False, 0.0, 0.0
+    elif not c < 0:
+        return False, 0.0, 0.0
+    length = p1 - p0
+    root = np.sqrt(max(disc, 0.0))
+    if moving:
+        s1 = (-b - root) / a
+        s2 = (-b + root) / a
+    else:  # within d and not moving apart: the whole piece
+        s1 = 0.0
+        s2 = length
+    if s1 < 0.0:
+        s1 = 0.0
+    if s2 > length:
+        s2 = length
+    if s2 > s1:
+        return True, p0 + s1, p0 + s2
+    return False, 0.0, 0.0
+
+
+@njit(cache=True)
+def exact_spans(segs, flat, width, grid, ci, cj, w0, w1, d):
+    """``abm.contacts._exact`` in one pass: the maximal in-range intervals within every
+    candidate span of a pair, those of the spans solved as one piece first, then those of
+    the spans cut at the robots' breakpoints, each in span order. Returns starts, ends,
+    span index and the segments of i and j at each interval's start."""
+    n = len(ci)
+    n_simple = 0
+    n_pieces = 0
+    for s in range(n):
+        ri, rj = ci[s] * width, cj[s] * width
+        inner_i = flat[ri + w1[s]] - flat[ri + w0[s]]
+        inner_j = flat[rj + w1[s]] - flat[rj + w0[s]]
+        if inner_i == 0 and inner_j == 0:
+            n_simple += 1
+        else:
+            n_pieces += 1 + inner_i + inner_j
+    total = n_simple + n_pieces
+    starts = np.empty(total)
+    ends = np.empty(total)
+    span = np.empty(total, np.int64)
+    seg_i = np.empty(total, np.int64)
+    seg_j = np.empty(total, np.int64)
+    dd = d * d
+    k = 0  # the spans solved as one piece: one interval at most each
+    for s in range(n):
+        ri, rj = ci[s] * width, cj[s] * width
+        fi, fj = flat[ri + w0[s]], flat[rj + w0[s]]
+        if flat[ri + w1[s]] != fi or flat[rj + w1[s]] != fj:
+            continue
+        hit, a, b = _solve(segs, fi, fj, grid[w0[s]], grid[w1[s]], dd)
+        if hit:
+            starts[k], ends[k], span[k], seg_i[k], seg_j[k] = a, b, s, fi, fj
+            k += 1
+    cut = 0  # the spans cut into pieces so far (the order key of abm.contacts._pieces)
+    for s in range(n):
+        ri, rj = ci[s] * width, cj[s] * width
+        fi, fj = flat[ri + w0[s]], flat[rj + w0[s]]
+        li, lj = flat[ri + w1[s]], flat[rj + w1[s]]
+        if li == fi and lj == fj:
+            continue
+        lo, hi = grid[w0[s]], grid[w1[s]]
+        scale = hi - lo
+        base = float(cut)
+        cut += 1
+        # the breakpoints of i (rows fi + 1 .. li) and j (fj + 1 .. lj), merged by the
+        # order key base + frac * 0.999 (i first on a tie), as the stable sort does
+        ni, nj = fi + 1, fj + 1
+        cur_i, cur_j = fi, fj
+        t = lo
+        open_ = False
+        o_start = o_end = o_last = 0.0
+        o_i = o_j = 0
+        while True:
+            # the keys grow with the times, so i comes first unless j's time is earlier;
+            # only then can a tie of keys (i first) disagree with the times
+            label = 0
+            if ni <= li:
+                label = 1
+            if nj <= lj:
+                if label == 0:
+                    label = 2
+                else:
+                    tj, ti = segs[nj, 0], segs[ni, 0]
+                    if tj < ti:
+                        key_i = base + min(max((ti - lo) / scale, 0.0), 1.0) * 0.999
+                        key_j = base + min(max((tj - lo) / scale, 0.0), 1.0) * 0.999
+                        if key_j < key_i:
+                            label = 2
+            if label == 1:
+                nxt = max(segs[ni, 0], lo)
+            elif label == 2:
+                nxt = max(segs[nj, 0], lo)
+            else:
+                nxt = hi
+            if nxt > t:  # the piece [t, nxt] on segments cur_i, cur_j
+                hit, a, b = _solve(segs, cur_i, cur_j, t, nxt, dd)
+                if hit:
+                    if open_ and not a > o_last + MERGE_EPS:
+                        o_end = max(o_end, b)
+                    else:
+                        if open_:
+                            starts[k], ends[k], span[k], seg_i[k], seg_j[k] = (
+                                o_start, o_end, s, o_i, o_j)
+                            k += 1
+                        open_ = True
+                        o_start, o_end, o_i, o_j = a, b, cur_i, cur_j
+                    o_last = b
+            if label == 0:
+                break
+            if label == 1:
+                cur_i = ni
+                ni += 1
+            else:
+                cur_j = nj
+                nj += 1
+            t = nxt
+        if open_:
+            starts[k], ends[k], span[k], seg_i[k], seg_j[k] = o_start, o_end, s, o_i, o_j
+            k += 1
+    return starts[:k], ends[:k], span[:k], seg_i[:k], seg_j[:k]
+
+
+@njit(cache=True)
+def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
+    """``abm.contacts._candidate_chunks`` for one chunk, in one pass: the codes
+    ``(i * n + j) * n_windows + window`` (i < j, unsorted) of the windows whose distance
+    bound allows a contact. ``x``, ``y``: float32 positions ``(n, frames + 2)`` at
+    instants ``k0 - 1 .. k0 + frames`` (NaN past the grid); ``x64``, ``y64``: the float64
+    ones ``(n, frames)`` at ``k0 ..``, which place robots in cells of side ``cell``. Each
+    pair of a frame within the cells' reach is tested in float32 as the numpy pass tests
+    it (``near``, ``limit`` and ``reach2``, the bound on the sum of the two distances,
+    are float32), and a window is kept from its nearer end only (its start on a tie)."""
+    n, frames = x64.shape
+    cap = 1024
+    out = np.empty(cap, np.int64)
+    k = 0
+    cx = np.empty(n, np.int64)
+    cy = np.empty(n, np.int64)
+    for f in range(frames):
+        c = f + 1  # this frame's column of x, y
+        lox, loy = np.inf, np.inf
+        for r in range(n):
+            lox = min(lox, x64[r, f])
+            loy = min(loy, y64[r, f])
+        wx = 0
+        wy = 0
+        for r in range(n):
+            cx[r] = int(np.floor((x64[r, f] - lox) / cell))
+            cy[r] = int(np.floor((y64[r, f] - loy) / cell))
+            wx = max(wx, cx[r] + 1)
+            wy = max(wy, cy[r] + 1)
+        # robots by cell (a counting sort): members of cell q are order[head[q]:head[q + 1]]
+        head = np.zeros(wx * wy + 1, np.int64)
+        for r in range(n):
+            head[cx[r] * wy + cy[r] + 1] += 1
+        for q in range(wx * wy):
+            head[q + 1] += head[q]
+        fill = head[:-1].copy()
+        order = np.empty(n, np.int64)
+        for r in range(n):
+            q = cx[r] * wy + cy[r]
+            order[fill[q]] = r
+            fill[q] += 1
+        for i in range(n):
+            xi, yi = x[i, c], y[i, c]
+            for gx in range(max(cx[i] - 1, 0), min(cx[i] + 2, wx)):
+                for gy in range(max(cy[i] - 1, 0), min(cy[i] + 2, wy)):
+                    q = gx * wy + gy
+                    for m in range(head[q], head[q + 1]):
+                        j = order[m]
+                        if j <= i:
+                            continue
+                        dx = x[j, c] - xi
+                        dy = y[j, c] - yi
+                        sq = dx * dx + dy * dy
+                        if not sq <= near:
+                            continue
+                        for step in (1, -1):
+                            dx = x[j, c + step] - x[i, c + step]
+                            dy = y[j, c + step] - y[i, c + step]
+                            other = dx * dx + dy * dy
+                            if step == 1:
+                                sq0, sq1 = sq, other
+                                nearer = sq <= other
+                            else:
+                                sq0, sq1 = other, sq
+                                nearer = sq < other
+                            if not (sq0 <= limit and sq1 <= limit and nearer
+                                    and np.sqrt(sq0) + np.sqrt(sq1) <= reach2):
+                                continue
+                            if k == cap:
+                                cap *= 2
+                                grown = np.empty(cap, np.int64)
+                                grown[:k] = out[:k]
+                                out = grown
+                            start = k0 + f if step == 1 else k0 + f - 1
+                            out[k] = (i * n + j) * n_windows + start
+                            k += 1
+    return out[:k]
