@@ -234,3 +234,178 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
                             out[k] = (i * n + j) * n_windows + start
                             k += 1
     return out[:k]
+
+
+
+# ---------------------------------------------------------------- motion (abm/motion.py)
+# Columns of a segment row: T0, T1, X0, Y0, H0, VX, VY, W, KIND; kinds ROTATE 0, STRAIGHT 1.
+@njit(cache=True)
+def walk_rows(t, x, y, turns, runs, heading, cos_h, sin_h, v, omega):
+    """``abm.motion.walk`` from its headings and their cosines and sines (numpy's, so
+    that the same values enter): the same sums in the same order as its cumulative sums,
+    so the same rows to the bit."""
+    n = len(turns)
+    seg = np.empty((2 * n, 9))
+    acc = 0.0  # the cumulative duration
+    px = 0.0   # the cumulative displacement
+    py = 0.0
+    for i in range(n):
+        rot = 2 * i
+        run = rot + 1
+        start = t if i == 0 else seg[rot - 1, 1]
+        acc += abs(turns[i]) / omega
+        seg[rot, 1] = acc + t
+        acc += runs[i]
+        seg[run, 1] = acc + t
+        seg[rot, 0] = start
+        seg[run, 0] = seg[rot, 1]
+        x0 = x if i == 0 else x + px
+        y0 = y if i == 0 else y + py
+        step = v * runs[i]
+        px += step * cos_h[i]
+        py += step * sin_h[i]
+        seg[rot, 2] = x0
+        seg[run, 2] = x0
+        seg[rot, 3] = y0
+        seg[run, 3] = y0
+        seg[rot, 4] = heading[i] - turns[i]
+        seg[run, 4] = heading[i]
+        seg[rot, 5] = 0.0
+        seg[rot, 6] = 0.0
+        seg[run, 5] = v * cos_h[i]
+        seg[run, 6] = v * sin_h[i]
+        seg[rot, 7] = np.sign(turns[i]) * omega
+        seg[run, 7] = 0.0
+        seg[rot, 8] = 0.0
+        seg[run, 8] = 1.0
+    return seg
+
+
+@njit(cache=True)
+def first_entry_rows(seg, centres, radii, areas, after, before, edge):
+    """``abm.motion.first_entry`` into the areas ``areas`` (rows of ``centres`` and
+    ``radii``): (found, t, place of the area in ``areas``, x, y), the earliest entry (the
+    first in (row, area) order on a tie, as ``argmin`` takes it), after the same
+    bounding-square test."""
+    m = len(seg)
+    x_lo, x_hi = seg[0, 2], seg[0, 2]
+    y_lo, y_hi = seg[0, 3], seg[0, 3]
+    for i in range(1, m):
+        x_lo = min(x_lo, seg[i, 2])
+        x_hi = max(x_hi, seg[i, 2])
+        y_lo = min(y_lo, seg[i, 3])
+        y_hi = max(y_hi, seg[i, 3])
+    dt = seg[m - 1, 1] - seg[m - 1, 0]
+    xe = seg[m - 1, 2] + seg[m - 1, 5] * dt
+    ye = seg[m - 1, 3] + seg[m - 1, 6] * dt
+    x_lo, x_hi = min(x_lo, xe), max(x_hi, xe)
+    y_lo, y_hi = min(y_lo, ye), max(y_hi, ye)
+    near = False
+    for k in range(len(areas)):
+        a = areas[k]
+        reach = radii[a] + 1e-6
+        if not (x_hi < centres[a, 0] - reach or x_lo > centres[a, 0] + reach
+                or y_hi < centres[a, 1] - reach or y_lo > centres[a, 1] + reach):
+            near = True
+            break
+    best = np.inf
+    bi, bj, bs = -1, -1, 0.0
+    if not near:
+        return False, best, bj, 0.0, 0.0
+    for i in range(m):
+        if not (seg[i, 8] == 1.0 and seg[i, 1] > after and seg[i, 0] < before):
+            continue
+        vx, vy = seg[i, 5], seg[i, 6]
+        for j in range(len(areas)):
+            area = areas[j]
+            dx = seg[i, 2] - centres[area, 0]
+            dy = seg[i, 3] - centres[area, 1]
+            b = dx * vx + dy * vy
+            a = vx * vx + vy * vy
+            disc = b * b - a * (dx * dx + dy * dy - radii[area] * radii[area])
+            if not (disc > 0.0 and b < 0.0):
+                continue
+            s = (-b - np.sqrt(disc)) / a
+            te = seg[i, 0] + s
+            if s > edge and te <= seg[i, 1] and te > after and te < best:
+                best, bi, bj, bs = te, i, j, s
+    if bi < 0:
+        return False, best, bj, 0.0, 0.0
+    return True, best, bj, seg[bi, 2] + seg[bi, 5] * bs, seg[bi, 3] + seg[bi, 6] * bs
+
+
+# ---------------------------------------------------------------- the swarm's pose queries
+# (abm/swarm.py: ``cur`` holds each robot's active segment as columns, ``at`` its slot)
+@njit(cache=True, inline="always")
+def _refresh_one(cur, at, P, ends, r, t):
+    """``Swarm._refresh`` for robot ``r``: when its segment has ended before ``t`` (or its
+    plan changed), its active slot at ``t`` (the first whose end is at or after ``t``, as
+    ``argmax`` finds it) and that slot's segment."""
+    if cur[1, r] < t:
+        row = ends[r]
+        k = 0
+        while k < len(row) and not row[k] >= t:
+            k += 1
+        if k == len(row):  # (argmax of no True)
+            k = 0
+        at[r] = k
+        for c in range(cur.shape[0]):
+            cur[c, r] = P[r, k, c]
+
+
+@njit(cache=True)
+def refresh(cur, at, P, ends, t, rows):
+    """``Swarm._refresh`` of the robots ``rows``."""
+    for m in range(len(rows)):
+        _refresh_one(cur, at, P, ends, rows[m], t)
+
+
+@njit(cache=True)
+def refresh_all(cur, at, P, ends, t):
+    """``Swarm._refresh`` of every robot."""
+    for r in range(cur.shape[1]):
+        _refresh_one(cur, at, P, ends, r, t)
+
+
+@njit(cache=True)
+def positions(cur, at, P, ends, t, rows):
+    """``Swarm.positions(t, rows)``: each robot's segment refreshed, then
+    ``x0 + vx (t - t0)``, ``y0 + vy (t - t0)``."""
+    x = np.empty(len(rows))
+    y = np.empty(len(rows))
+    for m in range(len(rows)):
+        r = rows[m]
+        _refresh_one(cur, at, P, ends, r, t)
+        dt = t - cur[0, r]
+        x[m] = cur[2, r] + cur[5, r] * dt
+        y[m] = cur[3, r] + cur[6, r] * dt
+    return x, y
+
+
+@njit(cache=True)
+def positions_all(cur, at, P, ends, t):
+    """``Swarm.positions(t)``: every robot's."""
+    n = cur.shape[1]
+    x = np.empty(n)
+    y = np.empty(n)
+    for r in range(n):
+        _refresh_one(cur, at, P, ends, r, t)
+        dt = t - cur[0, r]
+        x[r] = cur[2, r] + cur[5, r] * dt
+        y[r] = cur[3, r] + cur[6, r] * dt
+    return x, y
+
+
+@njit(cache=True)
+def in_range_of(x, y, s, d2):
+    """``(x - x[s]) ** 2 + (y - y[s]) ** 2 < d2``, ``s`` itself excluded: the robots that
+    hear speaker ``s`` (abm/speaking.py)."""
+    n = len(x)
+    reach = np.empty(n, np.bool_)
+    xs, ys = x[s], y[s]
+    for r in range(n):
+        dx = x[r] - xs
+        dy = y[r] - ys
+        reach[r] = dx * dx + dy * dy < d2
+    reach[s] = False
+    return reach

@@ -60,6 +60,7 @@ class Arena:
                         else np.array(present, dtype=bool))
         self.version = 0  # bumped at every change of the sources
         self._discs: tuple[int, list[tuple[float, float, float]]] | None = None
+        self._sources: tuple[int, tuple[int, ...]] | None = None
 
     @classmethod
     def from_config(cls, cfg) -> Arena:
@@ -94,8 +95,11 @@ class Arena:
         return len(self.radii) - 1
 
     def sources(self) -> tuple[int, ...]:
-        """The sources present now."""
-        return tuple(int(i) for i in np.flatnonzero(self.present[1:]) + 1)
+        """The sources present now (kept until the sources change)."""
+        if self._sources is None or self._sources[0] != self.version:
+            present = tuple(int(i) for i in np.flatnonzero(self.present[1:]) + 1)
+            self._sources = (self.version, present)
+        return self._sources[1]
 
     def area_of(self, x, y):
         """Index of the area containing each point (NO_AREA outside all)."""
@@ -222,7 +226,19 @@ def run_durations(rng: np.random.Generator, n: int, sigma: float, alpha: float) 
 # ---------------------------------------------------------------------------------------
 def walk(t: float, x: float, y: float, h: float, turns: np.ndarray, runs: np.ndarray,
          v: float, omega: float) -> np.ndarray:
-    """Correlated-random-walk steps: rotate by ``turns[i]``, then go straight ``runs[i]`` s."""
+    """Correlated-random-walk steps: rotate by ``turns[i]``, then go straight ``runs[i]`` s.
+    The rows come from a compiled loop (abm/compiled.py), the same to the bit as
+    ``walk_reference``'s numpy passes."""
+    from abm.compiled import walk_rows  # (Numba: imported on first use)
+
+    heading = h + np.cumsum(turns)
+    return walk_rows(t, x, y, turns, runs, heading, np.cos(heading), np.sin(heading), v,
+                     omega)
+
+
+def walk_reference(t: float, x: float, y: float, h: float, turns: np.ndarray,
+                   runs: np.ndarray, v: float, omega: float) -> np.ndarray:
+    """``walk`` in numpy passes: the reference the tests compare the compiled loop with."""
     n = len(turns)
     heading = h + np.cumsum(turns)
     cos_h, sin_h = np.cos(heading), np.sin(heading)
@@ -334,10 +350,31 @@ def segment_entry(row: np.ndarray | list[float], cx: float, cy: float, radius: f
     return float(t)
 
 
+_AREAS: dict[tuple[int, ...], np.ndarray] = {}  # areas tuples as arrays, for the loop
+
+
 def first_entry(seg: np.ndarray, arena: Arena, areas: tuple[int, ...], after: float,
                 before: float = math.inf) -> tuple[float, int, float, float] | None:
     """First entry into one of ``areas`` in (after, before]: (t, area, x, y), on a contiguous
-    segment array (each row starts where the previous one ends, as plans do)."""
+    segment array (each row starts where the previous one ends, as plans do). A compiled
+    loop (abm/compiled.py), the same to the bit as ``first_entry_reference``."""
+    from abm.compiled import first_entry_rows  # (Numba: imported on first use)
+
+    if not areas:
+        return None
+    areas = tuple(areas)
+    rows = _AREAS.get(areas)
+    if rows is None:
+        rows = _AREAS[areas] = np.array(areas, dtype=np.int64)
+    found, t, k, x, y = first_entry_rows(seg, arena.centres, arena.radii, rows, after,
+                                         before, EDGE_EPS_S)
+    return (t, areas[k], x, y) if found else None
+
+
+def first_entry_reference(seg: np.ndarray, arena: Arena, areas: tuple[int, ...],
+                          after: float, before: float = math.inf
+                          ) -> tuple[float, int, float, float] | None:
+    """``first_entry`` in numpy passes: the reference of the compiled loop."""
     # a path whose segments' starts and ends keep out of an area's bounding square (with a
     # margin) never enters it: a cheap exact test that most walks pass
     xs, ys = seg[:, X0], seg[:, Y0]

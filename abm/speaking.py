@@ -22,6 +22,7 @@ import numpy as np
 import pyarrow as pa
 import simpy
 
+from abm.compiled import in_range_of
 from abm.context import RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame
 from abm.streams import Uniforms
@@ -212,9 +213,7 @@ class Speaking:
             x, y = swarm.positions(t, ids)
             loc = np.searchsorted(ids, who)  # each speaker's place in ids
         if len(said) == 1:  # the common case: every robot in range hears the one speaker
-            s = loc[0]
-            reach = (x - x[s]) ** 2 + (y - y[s]) ** 2 < self.d2
-            reach[s] = False
+            reach = in_range_of(x, y, int(loc[0]), self.d2)  # (one compiled loop)
             if not self.uncommitted_hear:
                 reach &= swarm.state[ids] != UNCOMMITTED
             if self.failures:

@@ -17,6 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from abm import compiled
 from abm.motion import H0, N_COLUMNS, ROTATE, SOURCE_NAMES, T0, T1, VX, VY, X0, Y0, W, cut
 from abm.spatial import MovingIndex
 
@@ -109,10 +110,23 @@ class Swarm:
         (``_at``, its segment in ``_cur``) and only the queried robots whose segment has
         ended since, or whose plan changed (``_cur[T1]`` set to -inf), are searched again:
         a query touches its own robots' rows, never all N."""
-        if t < self._last_query:  # a query back in time (analysis code): search afresh
+        self._since(t)
+        if rows is None:
+            compiled.refresh_all(self._cur, self._at, self.P, self.ends, t)
+        else:
+            compiled.refresh(self._cur, self._at, self.P, self.ends, t,
+                             np.asarray(rows, dtype=np.int64))
+
+    def _since(self, t: float) -> None:
+        """Note a query at ``t``; one back in time (analysis code) searches afresh."""
+        if t < self._last_query:
             self._at[:] = 0
             self._cur[T1] = -np.inf
         self._last_query = t
+
+    def _refresh_reference(self, t: float, rows: np.ndarray | None = None) -> None:
+        """``_refresh`` in numpy passes: the reference of the compiled loop."""
+        self._since(t)
         ends = self._cur[T1]
         moved = np.flatnonzero(ends < t) if rows is None else rows[ends[rows] < t]
         if len(moved):
@@ -135,18 +149,19 @@ class Swarm:
     def positions(self, t: float, robots: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
         """Positions at time ``t`` (not before their plans' starts) of all robots, or of
-        the distinct robots ``robots`` in that order."""
-        a = self._active(t, None if robots is None else np.asarray(robots, dtype=np.int64))
-        dt = t - a[T0]
-        return a[X0] + a[VX] * dt, a[Y0] + a[VY] * dt
+        the distinct robots ``robots`` in that order: each robot's segment refreshed and
+        evaluated in one compiled loop (abm/compiled.py), the same floats as
+        ``x0 + vx (t - t0)`` over the ``_active`` columns."""
+        self._since(t)
+        if robots is None:
+            return compiled.positions_all(self._cur, self._at, self.P, self.ends, t)
+        return compiled.positions(self._cur, self._at, self.P, self.ends, t,
+                                  np.asarray(robots, dtype=np.int64))
 
     def position(self, r: int, t: float) -> tuple[float, float]:
         """Position of one robot at ``t``: ``positions(t, [r])`` with scalar arithmetic
         (the same operations, so the same floats)."""
-        if t < self._last_query:
-            self._at[:] = 0
-            self._cur[T1] = -np.inf
-        self._last_query = t
+        self._since(t)
         ends = self.ends[r]
         at = int(self._at[r])
         if ends[at] < t:

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from abm import motion
 from abm.config import default_config
@@ -272,3 +274,49 @@ def test_first_entry_finds_a_source_larger_than_the_nest():
     assert area == motion.SOURCE_A
     assert x == pytest.approx(-1.5, abs=1e-9) and y == 0.0
     assert t == pytest.approx(1.0 + 0.3 / V, abs=1e-9)
+
+
+# ------------------------------------------------------------ compiled loops (abm/compiled.py)
+walk_inputs = st.tuples(
+    st.integers(0, 2**32 - 1), st.integers(1, 60), st.floats(0.0, 1e4),
+    st.floats(-3.0, 3.0), st.floats(-3.0, 3.0), st.floats(-math.pi, math.pi),
+    st.floats(0.0, 0.99))
+
+
+@settings(max_examples=150, deadline=None)
+@given(walk_inputs)
+def test_the_compiled_walk_is_the_numpy_walk_to_the_bit(case):
+    seed, n, t, x, y, h, rho = case
+    rng = np.random.default_rng(seed)
+    turns = motion.wrapped_cauchy(rng.random(n), rho)
+    turns[rng.random(n) < 0.1] = 0.0  # turns of zero: no rotation, sign 0
+    runs = motion.run_durations(rng, n, CFG.crw_sigma, CFG.crw_alpha)
+    want = motion.walk_reference(t, x, y, h, turns, runs, V, OMEGA)
+    got = motion.walk(t, x, y, h, turns, runs, V, OMEGA)
+    assert got.shape == want.shape and np.array_equal(got, want)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 300.0), st.floats(0.0, 600.0),
+       st.sampled_from([(1,), (2,), (1, 2), (0, 1, 2), (2, 1)]))
+def test_the_compiled_first_entry_is_the_numpy_one_to_the_bit(seed, after, span, areas):
+    # walks from around the arena, often crossing the nest and the sources
+    rng = np.random.default_rng(seed)
+    x, y = rng.uniform(-3.0, 3.0, 2)
+    seg = random_walk(seed % 1000, n_steps=int(rng.integers(1, 48)), x=x, y=y)
+    before = after + span if span < 500.0 else math.inf
+    want = motion.first_entry_reference(seg, ARENA, areas, after=after, before=before)
+    got = motion.first_entry(seg, ARENA, areas, after=after, before=before)
+    assert got == want
+
+
+def test_the_compiled_first_entry_finds_what_the_reference_finds_on_many_walks():
+    found = 0
+    for seed in range(400):
+        rng = np.random.default_rng(seed)
+        seg = random_walk(seed, n_steps=48, x=float(rng.uniform(-2.5, 2.5)),
+                          y=float(rng.uniform(-1.0, 1.0)))
+        want = motion.first_entry_reference(seg, ARENA, (0, 1, 2), after=0.0)
+        assert motion.first_entry(seg, ARENA, (0, 1, 2), after=0.0) == want
+        found += want is not None
+    assert found > 100  # most of these walks enter an area: the exact path is exercised
