@@ -105,6 +105,37 @@ def test_positions_of_some_robots_equal_those_of_all(running):
         assert np.array_equal(x, ax[robots]) and np.array_equal(y, ay[robots])
 
 
+def test_compiled_pose_queries_equal_their_numpy_reference(running):
+    # the same swarm queried twice at the same instants, once by the compiled loops, once
+    # by the numpy reference: slots, segments and positions to the bit
+    import copy
+
+    from abm.motion import T0, VX, VY, X0, Y0
+
+    swarm = running.swarm
+    ref = copy.copy(swarm)  # its own query state, the same plans
+    ref._cur, ref._at = swarm._cur.copy(), swarm._at.copy()
+    rng = np.random.default_rng(2)
+    t0 = running.env.now
+    for t in np.sort(t0 + rng.uniform(0.0, 60.0, 40)).tolist():  # segments end meanwhile
+        robots = np.sort(rng.choice(swarm.n, int(rng.integers(1, 12)), replace=False))
+        x, y = swarm.positions(t, robots)
+        ref._refresh_reference(t, robots)
+        a = ref._cur[:, robots]
+        dt = t - a[T0]
+        assert np.array_equal(x, a[X0] + a[VX] * dt) and np.array_equal(y, a[Y0] + a[VY] * dt)
+        x, y = swarm.positions(t)
+        ref._refresh_reference(t)
+        a = ref._cur
+        dt = t - a[T0]
+        assert np.array_equal(x, a[X0] + a[VX] * dt) and np.array_equal(y, a[Y0] + a[VY] * dt)
+        assert np.array_equal(swarm._at, ref._at) and np.array_equal(swarm._cur, ref._cur)
+    # a query back in time searches afresh, in both
+    x, y = swarm.positions(t0)
+    ref._refresh_reference(t0)
+    assert np.array_equal(swarm._cur, ref._cur) and np.array_equal(swarm._at, ref._at)
+
+
 def test_the_swarm_index_finds_every_robot_in_range(running):
     swarm = running.swarm
     rng = np.random.default_rng(1)
