@@ -264,8 +264,10 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
                       "at the time of each run (other sessions' simulations share the 2 "
                       "cores); CPU seconds depend on it less, though a saturated machine "
                       "still inflates them (up to about 2x here). The engine's process also "
-                      "holds the store's libraries (DuckDB, pandas, pyarrow: about 190 MiB "
-                      "before the first robot); the peer holds only numpy.", ""]
+                      "holds the store's libraries (DuckDB, pandas, pyarrow) and Numba with "
+                      "the compiled loops (abm/compiled.py) before the first robot; the "
+                      "peer's process loads the configuration, and with it the engine's "
+                      "modules and Numba, but its arrays are numpy's alone.", ""]
         lines += _versus_peer(eng["sim_cpu_s"], stp["sim_cpu_s"])
         lines += _work_section(rows)
         lines += _similar_section(rows)
@@ -331,6 +333,14 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "(`Swarm.positions(t, robots)`, `Swarm.position(r, t)`), each robot keeping its "
         "active plan slot and its segment from its last query (`Swarm._cur`), so an event "
         "touches its own robots' rows and a query of the whole swarm gathers nothing.",
+        "- The per-event loops over a few dozen numbers (refreshing and evaluating the "
+        "queried robots' segments, the hearers of a single speaker, a random walk's rows "
+        "and its first entry into an area) are compiled with Numba (abm/compiled.py): a "
+        "numpy call costs about a microsecond whatever its size, and these loops made "
+        "dozens of them per event. Each computes the same IEEE operations in the same "
+        "order as the numpy form it replaced, which stays as the reference the tests "
+        "compare it with, so every run is the same to the bit (the golden baseline is "
+        "unchanged).",
         "- Python's cyclic garbage collector is paused while a run is built, simulated and "
         "tabled (`abm.simulation.collector_paused`): its passes over the long-lived "
         "objects (plans, random-draw buffers, one process per robot) took about a quarter "
