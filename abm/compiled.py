@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-MERGE_EPS = 1e-9  # abm.contacts._MERGE_EPS: touching in-range parts are one contact
+MERGE_EPS = 1e-9  # touching in-range parts closer than this are one contact
 
 
 @njit(cache=True, inline="always")
@@ -361,13 +361,6 @@ def refresh(cur, at, P, ends, t, rows):
 
 
 @njit(cache=True)
-def refresh_all(cur, at, P, ends, t):
-    """``Swarm._refresh`` of every robot."""
-    for r in range(cur.shape[1]):
-        _refresh_one(cur, at, P, ends, r, t)
-
-
-@njit(cache=True)
 def positions(cur, at, P, ends, t, rows):
     """``Swarm.positions(t, rows)``: each robot's segment refreshed, then
     ``x0 + vx (t - t0)``, ``y0 + vy (t - t0)``."""
@@ -379,20 +372,6 @@ def positions(cur, at, P, ends, t, rows):
         dt = t - cur[0, r]
         x[m] = cur[2, r] + cur[5, r] * dt
         y[m] = cur[3, r] + cur[6, r] * dt
-    return x, y
-
-
-@njit(cache=True)
-def positions_all(cur, at, P, ends, t):
-    """``Swarm.positions(t)``: every robot's."""
-    n = cur.shape[1]
-    x = np.empty(n)
-    y = np.empty(n)
-    for r in range(n):
-        _refresh_one(cur, at, P, ends, r, t)
-        dt = t - cur[0, r]
-        x[r] = cur[2, r] + cur[5, r] * dt
-        y[r] = cur[3, r] + cur[6, r] * dt
     return x, y
 
 

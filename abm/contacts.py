@@ -24,12 +24,12 @@ from collections.abc import Iterator
 import numpy as np
 import pyarrow as pa
 
+from abm.compiled import MERGE_EPS as _MERGE_EPS
+from abm.compiled import candidate_codes, exact_spans
 from abm.context import CommitmentEvent
 from abm.motion import T0, T1, VX, VY, X0, Y0
 from abm.spatial import pairs_in_frames
 from abm.swarm import STATE_NAMES
-
-_MERGE_EPS = 1e-9
 
 
 def robot_tracks(log: list[tuple[int, int, np.ndarray]], n_robots: int) -> list[np.ndarray]:
@@ -127,8 +127,6 @@ def _contacts(data: _Tracks, t_end: float, d: float, v: float,
     if len(pair) == 0:
         return empty
     pair_i, pair_j = np.divmod(pair, n)
-    from abm.compiled import exact_spans  # (Numba, compiled on first use: imported late)
-
     starts, ends, span, seg_i, seg_j = exact_spans(data.segs, rows.ravel(), rows.shape[1],
                                                    grid, pair_i, pair_j, w0, w1, d)
     return pair_i[span], pair_j[span], starts, ends, seg_i, seg_j
@@ -218,8 +216,6 @@ def _candidate_chunks(data: _Tracks, grid: np.ndarray, rows: np.ndarray,
     # the nearer end of a candidate is within reach, up to float32 rounding (~1e-6 m)
     near = np.float32((reach + 1e-5) ** 2)
     bound = np.float32(2.0 * reach + 1e-6)  # (a float32 sum is compared in float32)
-    if compiled:
-        from abm.compiled import candidate_codes  # (Numba, compiled on first use)
     cell = reach + 1e-3  # float32 positions are within 1e-4 m of the float64 ones
     chunk = max(points // n, 1)  # grid instants at a time
     for k0 in range(0, n_windows + 1, chunk):

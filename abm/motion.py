@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from abm import compiled
+
 # columns of a segment array
 T0, T1, X0, Y0, H0, VX, VY, W, KIND = range(9)
 N_COLUMNS = 9
@@ -229,11 +231,9 @@ def walk(t: float, x: float, y: float, h: float, turns: np.ndarray, runs: np.nda
     """Correlated-random-walk steps: rotate by ``turns[i]``, then go straight ``runs[i]`` s.
     The rows come from a compiled loop (abm/compiled.py), the same to the bit as
     ``walk_reference``'s numpy passes."""
-    from abm.compiled import walk_rows  # (Numba: imported on first use)
-
     heading = h + np.cumsum(turns)
-    return walk_rows(t, x, y, turns, runs, heading, np.cos(heading), np.sin(heading), v,
-                     omega)
+    return compiled.walk_rows(t, x, y, turns, runs, heading, np.cos(heading),
+                              np.sin(heading), v, omega)
 
 
 def walk_reference(t: float, x: float, y: float, h: float, turns: np.ndarray,
@@ -358,16 +358,14 @@ def first_entry(seg: np.ndarray, arena: Arena, areas: tuple[int, ...], after: fl
     """First entry into one of ``areas`` in (after, before]: (t, area, x, y), on a contiguous
     segment array (each row starts where the previous one ends, as plans do). A compiled
     loop (abm/compiled.py), the same to the bit as ``first_entry_reference``."""
-    from abm.compiled import first_entry_rows  # (Numba: imported on first use)
-
     if not areas:
         return None
     areas = tuple(areas)
     rows = _AREAS.get(areas)
     if rows is None:
         rows = _AREAS[areas] = np.array(areas, dtype=np.int64)
-    found, t, k, x, y = first_entry_rows(seg, arena.centres, arena.radii, rows, after,
-                                         before, EDGE_EPS_S)
+    found, t, k, x, y = compiled.first_entry_rows(seg, arena.centres, arena.radii, rows,
+                                                  after, before, EDGE_EPS_S)
     return (t, areas[k], x, y) if found else None
 
 

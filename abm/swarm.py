@@ -111,11 +111,8 @@ class Swarm:
         ended since, or whose plan changed (``_cur[T1]`` set to -inf), are searched again:
         a query touches its own robots' rows, never all N."""
         self._since(t)
-        if rows is None:
-            compiled.refresh_all(self._cur, self._at, self.P, self.ends, t)
-        else:
-            compiled.refresh(self._cur, self._at, self.P, self.ends, t,
-                             np.asarray(rows, dtype=np.int64))
+        rows = self._rows if rows is None else np.asarray(rows, dtype=np.int64)
+        compiled.refresh(self._cur, self._at, self.P, self.ends, t, rows)
 
     def _since(self, t: float) -> None:
         """Note a query at ``t``; one back in time (analysis code) searches afresh."""
@@ -153,10 +150,8 @@ class Swarm:
         evaluated in one compiled loop (abm/compiled.py), the same floats as
         ``x0 + vx (t - t0)`` over the ``_active`` columns."""
         self._since(t)
-        if robots is None:
-            return compiled.positions_all(self._cur, self._at, self.P, self.ends, t)
-        return compiled.positions(self._cur, self._at, self.P, self.ends, t,
-                                  np.asarray(robots, dtype=np.int64))
+        rows = self._rows if robots is None else np.asarray(robots, dtype=np.int64)
+        return compiled.positions(self._cur, self._at, self.P, self.ends, t, rows)
 
     def position(self, r: int, t: float) -> tuple[float, float]:
         """Position of one robot at ``t``: ``positions(t, [r])`` with scalar arithmetic
