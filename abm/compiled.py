@@ -336,28 +336,30 @@ def first_entry_rows(seg, centres, radii, areas, after, before, edge):
 
 # ---------------------------------------------------------------- the swarm's pose queries
 # (abm/swarm.py: ``cur`` holds each robot's active segment as columns, ``at`` its slot)
-@njit(cache=True, inline="always")
-def _refresh_one(cur, at, P, ends, r, t):
-    """``Swarm._refresh`` for robot ``r``: when its segment has ended before ``t`` (or its
-    plan changed), its active slot at ``t`` (the first whose end is at or after ``t``, as
-    ``argmax`` finds it) and that slot's segment."""
-    if cur[1, r] < t:
-        row = ends[r]
+@njit(cache=True)
+def _search_slot(cur, at, P, ends, r, t):
+    """Robot ``r``'s active slot at ``t`` (the first whose end is at or after ``t``, as
+    ``argmax`` finds it) and that slot's segment, into ``at`` and ``cur``. The queries
+    call it, not inline it (``inline="always"``): inlined, the query of 50 robots took
+    3.5 us instead of 1.2, though no search ran."""
+    row = ends[r]
+    k = 0
+    while k < len(row) and not row[k] >= t:
+        k += 1
+    if k == len(row):  # (argmax of no True)
         k = 0
-        while k < len(row) and not row[k] >= t:
-            k += 1
-        if k == len(row):  # (argmax of no True)
-            k = 0
-        at[r] = k
-        for c in range(cur.shape[0]):
-            cur[c, r] = P[r, k, c]
+    at[r] = k
+    for c in range(cur.shape[0]):
+        cur[c, r] = P[r, k, c]
 
 
 @njit(cache=True)
 def refresh(cur, at, P, ends, t, rows):
     """``Swarm._refresh`` of the robots ``rows``."""
     for m in range(len(rows)):
-        _refresh_one(cur, at, P, ends, rows[m], t)
+        r = rows[m]
+        if cur[1, r] < t:  # its segment has ended before t (or its plan changed)
+            _search_slot(cur, at, P, ends, r, t)
 
 
 @njit(cache=True)
@@ -368,7 +370,8 @@ def positions(cur, at, P, ends, t, rows):
     y = np.empty(len(rows))
     for m in range(len(rows)):
         r = rows[m]
-        _refresh_one(cur, at, P, ends, r, t)
+        if cur[1, r] < t:
+            _search_slot(cur, at, P, ends, r, t)
         dt = t - cur[0, r]
         x[m] = cur[2, r] + cur[5, r] * dt
         y[m] = cur[3, r] + cur[6, r] * dt
@@ -376,15 +379,94 @@ def positions(cur, at, P, ends, t, rows):
 
 
 @njit(cache=True)
-def in_range_of(x, y, s, d2):
-    """``(x - x[s]) ** 2 + (y - y[s]) ** 2 < d2``, ``s`` itself excluded: the robots that
-    hear speaker ``s`` (abm/speaking.py)."""
-    n = len(x)
-    reach = np.empty(n, np.bool_)
-    xs, ys = x[s], y[s]
-    for r in range(n):
-        dx = x[r] - xs
-        dy = y[r] - ys
-        reach[r] = dx * dx + dy * dy < d2
-    reach[s] = False
-    return reach
+def hearers(cur, at, P, ends, t, rows, loc, d2, listen, speakers_hear, xy, out):
+    """One control step's receptions (abm/speaking.py). Writes the positions of the
+    robots ``rows`` at ``t`` (as ``positions``) into ``xy[0]`` and ``xy[1]``, and the
+    candidates in range of the speakers ``rows[loc]``, in candidate order, into ``out``:
+    ``out[0, :h]`` their places in ``rows``, ``out[1, :h]`` how many speakers each hears,
+    ``out[2:].ravel()[:o]`` those speakers, concatenated (places in ``loc``, in speaker
+    order); returns ``(h, o)``. A robot hears a speaker within ``d2`` (squared, strict) of
+    it, never itself; it hears only when ``listen[robot]``, and a speaker of the step hears
+    the others only with ``speakers_hear``. The arithmetic of the numpy form, ``(x[loc,
+    None] - x) ** 2 + (y[loc, None] - y) ** 2 < d2``. The buffers are the caller's (no
+    array is made per step): ``xy`` of shape ``(2, >= n)``, ``out`` ``(2 + k, >= n)``."""
+    n, k = len(rows), len(loc)
+    x, y = xy[0], xy[1]
+    for m in range(n):
+        r = rows[m]
+        if cur[1, r] < t:
+            _search_slot(cur, at, P, ends, r, t)
+        dt = t - cur[0, r]
+        x[m] = cur[2, r] + cur[5, r] * dt
+        y[m] = cur[3, r] + cur[6, r] * dt
+    options = out[2:].reshape(-1)  # (a view: the rows are contiguous)
+    n_heard = 0
+    n_opt = 0
+    for m in range(n):
+        if not listen[rows[m]]:
+            continue
+        if not speakers_hear:
+            speaks = False
+            for j in range(k):
+                if loc[j] == m:
+                    speaks = True
+            if speaks:
+                continue
+        first = n_opt
+        for j in range(k):
+            s = loc[j]
+            if s == m:
+                continue
+            dx = x[s] - x[m]
+            dy = y[s] - y[m]
+            if dx * dx + dy * dy < d2:
+                options[n_opt] = j
+                n_opt += 1
+        if n_opt > first:
+            out[0, n_heard] = m
+            out[1, n_heard] = n_opt - first
+            n_heard += 1
+    return n_heard, n_opt
+
+
+@njit(cache=True)
+def senders(cur, at, P, ends, t, rows, reader, d2, nest_x, nest_y, r_nest2, anywhere,
+            working):
+    """The robots a nest reader can read (abm/interactions.py): the positions ``x, y`` of
+    the robots ``rows`` at ``t`` (as ``positions``) and the places in ``rows`` of those
+    within ``d2`` (squared, strict) of the reader ``rows[reader]``, inside the nest unless
+    ``anywhere``, working, the reader excluded. The arithmetic of the numpy form,
+    ``(x - rx) ** 2 + (y - ry) ** 2 < d2``, ``dx * dx + dy * dy < r_nest2``."""
+    x, y = positions(cur, at, P, ends, t, rows)
+    rx, ry = x[reader], y[reader]
+    found = np.empty(len(rows), np.int64)
+    k = 0
+    for m in range(len(rows)):
+        dx = x[m] - rx
+        dy = y[m] - ry
+        if not dx * dx + dy * dy < d2 or m == reader or not working[rows[m]]:
+            continue
+        if not anywhere:
+            ex = x[m] - nest_x
+            ey = y[m] - nest_y
+            if not ex * ex + ey * ey < r_nest2:
+                continue
+        found[k] = m
+        k += 1
+    return found[:k], x, y
+
+
+@njit(cache=True)
+def area_of(x, y, centres, radii, present, none):
+    """``Arena.area_of`` of the points ``(x, y)`` (1-D): the first present area holding
+    each point, ``dx * dx + dy * dy < radius * radius``, else ``none``."""
+    out = np.empty(len(x), np.int64)
+    for m in range(len(x)):
+        out[m] = none
+        for a in range(len(radii)):
+            dx = x[m] - centres[a, 0]
+            dy = y[m] - centres[a, 1]
+            if present[a] and dx * dx + dy * dy < radii[a] * radii[a]:
+                out[m] = a
+                break
+    return out

@@ -60,20 +60,13 @@ class NestCommunication:
         swarm = self.swarm
         if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
             ids = swarm.all_robots
-            x, y = swarm.positions(t)
-            rx, ry = x[r], y[r]
+            reader = r
         else:
             rx, ry = swarm.position(r, t)
             ids = swarm.near_point(t, rx, ry, self.cfg.d_comm)
-            x, y = swarm.positions(t, ids)
-        near = (x - rx) ** 2 + (y - ry) ** 2 < self.d2
-        if not self.cfg.sender_anywhere:
-            dx = x - self.nest_x
-            dy = y - self.nest_y
-            near &= dx * dx + dy * dy < self.r_nest2
-        if self.failures:
-            near &= swarm.working[ids]  # a failed robot sends nothing
-        near &= ids != r
+            reader = int(np.searchsorted(ids, r))  # (the reader is its own neighbour)
+        near, x, y = swarm.senders(t, ids, reader, self.d2, self.nest_x, self.nest_y,
+                                   self.r_nest2, self.cfg.sender_anywhere)
         return ids[near], x[near], y[near]
 
     def _in_nest(self, x: float, y: float) -> bool:

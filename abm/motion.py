@@ -107,6 +107,8 @@ class Arena:
         """Index of the area containing each point (NO_AREA outside all)."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
+        if x.ndim == 1 and x.shape == y.shape:  # (the same test in one compiled loop)
+            return compiled.area_of(x, y, self.centres, self.radii, self.present, NO_AREA)
         dx = x[..., None] - self.centres[:, 0]
         dy = y[..., None] - self.centres[:, 1]
         inside = (dx * dx + dy * dy < self.radii * self.radii) & self.present

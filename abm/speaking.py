@@ -22,7 +22,6 @@ import numpy as np
 import pyarrow as pa
 import simpy
 
-from abm.compiled import in_range_of
 from abm.context import RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame
 from abm.streams import Uniforms
@@ -128,6 +127,7 @@ class Speaking:
         self.u = Uniforms(ctx.streams.speaking)
         self.rng = ctx.streams.speaking
         self.log = GamesLog()
+        self._everyone = np.ones(self.n, dtype=bool)
         self.n_steps = 0
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
         self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
@@ -185,79 +185,88 @@ class Speaking:
         if game.converged:
             self.control.on_converged(t)
 
-    def _lose(self, reach: np.ndarray) -> None:
-        """Option message_loss: drop each reception (a True of ``reach``) independently,
-        one draw per reception in (speaker, robot) order, whatever the candidates."""
-        hits = np.flatnonzero(reach)
-        lost = hits[self.loss_rng.random(len(hits)) < self.loss]
-        reach.flat[lost] = False
+    def _lose(self, heard: np.ndarray, n_options: np.ndarray,
+              options: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Option message_loss: drop each reception independently, one draw per reception
+        in (speaker, robot) order, whatever the candidates; the receptions left, in the
+        form of ``compiled.hearers``."""
+        robot = np.repeat(heard, n_options)
+        order = np.lexsort((robot, options))  # (speaker, robot) order
+        lost = np.empty(len(options), dtype=bool)
+        lost[order] = self.loss_rng.random(len(options)) < self.loss
+        options, robot = options[~lost], robot[~lost]
+        heard, n_options = np.unique(robot, return_counts=True)
+        return heard, n_options, options
 
     def deliver(self, t: float, said: list[tuple[int, object]]) -> None:
-        """Each robot within ``d_comm`` of a speaker hears one message. Only the speakers'
-        neighbourhoods are evaluated (the swarm's spatial index gives the candidates, in
-        robot order; the exact range test decides), so a step costs what those
-        neighbourhoods hold, whatever N."""
+        """Each robot within ``d_comm`` of a speaker hears one message, chosen uniformly
+        among the speakers it hears. Only the speakers' neighbourhoods are evaluated (the
+        swarm's spatial index gives the candidates, in robot order; the exact range test
+        of one compiled loop decides), so a step costs what those neighbourhoods hold,
+        whatever N."""
         swarm = self.swarm
-        who = np.array([s for s, _ in said], dtype=np.int64)
         if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
             ids = swarm.all_robots
-            x, y = swarm.positions(t)
-            loc = who
+            loc = np.array([s for s, _ in said], dtype=np.int64)
         else:
             if len(said) == 1:  # sorted candidates, the speakers among them
                 sx, sy = swarm.position(said[0][0], t)
                 ids = swarm.near_point(t, sx, sy, self.d_comm)
             else:
+                who = np.array([s for s, _ in said], dtype=np.int64)
                 wx, wy = swarm.positions(t, who)
                 ids = swarm.near(t, wx, wy, self.d_comm)
-            x, y = swarm.positions(t, ids)
-            loc = np.searchsorted(ids, who)  # each speaker's place in ids
-        if len(said) == 1:  # the common case: every robot in range hears the one speaker
-            reach = in_range_of(x, y, int(loc[0]), self.d2)  # (one compiled loop)
-            if not self.uncommitted_hear:
-                reach &= swarm.state[ids] != UNCOMMITTED
-            if self.failures:
-                reach &= swarm.working[ids]
-            if self.loss > 0.0:  # option message_loss: each reception lost independently
-                self._lose(reach)
-            hearers = reach.nonzero()[0].tolist()
-            choice = None
-        else:
-            reach2 = (x[loc, None] - x) ** 2 + (y[loc, None] - y) ** 2 < self.d2
-            reach2[np.arange(len(who)), loc] = False
-            if not self.hear_while_speaking:
-                reach2[:, loc] = False
-            if not self.uncommitted_hear:
-                reach2[:, swarm.state[ids] == UNCOMMITTED] = False
-            if self.failures:
-                reach2[:, ~swarm.working[ids]] = False
-            if self.loss > 0.0:
-                self._lose(reach2)
-            hearers = np.flatnonzero(reach2.any(axis=0)).tolist()
-            choice = reach2
-        if not hearers:
+            loc = np.searchsorted(ids, [s for s, _ in said])  # each speaker's place in ids
+        listen = self._listening()
+        x, y, heard, n_options, options = swarm.hearers(t, ids, loc, self.d2, listen,
+                                                        self.hear_while_speaking)
+        if self.loss > 0.0 and len(options):  # option message_loss
+            heard, n_options, options = self._lose(heard, n_options, options)
+        if not len(heard):
             return
-        xs, ys = x.tolist(), y.tolist()
-        robot = ids.tolist()
-        where = loc.tolist()
+        robot = ids[heard]
+        hx, hy = x[heard].tolist(), y[heard].tolist()
+        states = swarm.state[robot].tolist()
         r2 = self.r2
-        state = swarm.state[ids].tolist()
         game = self.game
         log = self.log
-        for h in hearers:
-            if choice is None:
-                k = 0
-            else:
-                options = np.flatnonzero(choice[:, h])
-                k = int(options[0]) if len(options) == 1 else int(
-                    options[self.u.index(len(options))])
+        if len(said) == 1:  # the common case: every hearer hears the one speaker
+            s, message = said[0]
+            i = int(loc[0])
+            sx, sy, speaker_state = float(x[i]), float(y[i]), int(swarm.state[s])
+            speaker_in_nest = sx * sx + sy * sy < r2
+            for hr, h_state, hxi, hyi in zip(robot.tolist(), states, hx, hy, strict=True):
+                word, outcome = game.hear(hr, message, s, t)
+                log.append((t, s, hr, word, outcome, speaker_state, h_state, speaker_in_nest,
+                            hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
+            return
+        xs, ys = x.tolist(), y.tolist()
+        where = loc.tolist()
+        speaker_states = swarm.state[ids[loc]].tolist()
+        u = self.u
+        ends = np.cumsum(n_options).tolist()
+        opts = options.tolist()
+        first = 0
+        for hr, h_state, hxi, hyi, end in zip(robot.tolist(), states, hx, hy, ends,
+                                              strict=True):
+            k = opts[first] if end - first == 1 else opts[first + u.index(end - first)]
+            first = end
             s, message = said[k]
-            hr = robot[h]
             word, outcome = game.hear(hr, message, s, t)
             i = where[k]
-            sx, sy, hx, hy = xs[i], ys[i], xs[h], ys[h]
-            log.append((t, s, hr, word, outcome, state[i], state[h], sx * sx + sy * sy < r2,
-                        hx * hx + hy * hy < r2, sx, sy, hx, hy))
+            sx, sy = xs[i], ys[i]
+            log.append((t, s, hr, word, outcome, speaker_states[k], h_state,
+                        sx * sx + sy * sy < r2, hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
+
+    def _listening(self) -> np.ndarray:
+        """Which robots may hear now (options uncommitted_play and failures)."""
+        swarm = self.swarm
+        if self.uncommitted_hear and not self.failures:
+            return self._everyone
+        listen = swarm.working.copy() if self.failures else np.ones(swarm.n, dtype=bool)
+        if not self.uncommitted_hear:
+            listen &= swarm.state != UNCOMMITTED
+        return listen
 
     def table(self) -> dict:
         log = self.log

@@ -136,6 +136,38 @@ def test_compiled_pose_queries_equal_their_numpy_reference(running):
     assert np.array_equal(swarm._cur, ref._cur) and np.array_equal(swarm._at, ref._at)
 
 
+def test_the_receptions_of_a_step_equal_the_all_pairs_matrix(running):
+    # compiled.hearers against the numpy matrix of (speaker, robot) distances, with the
+    # listening mask and both values of hear_while_speaking, on crowded steps of 1 to 6
+    # speakers among some robots or all of them
+    swarm = running.swarm
+    rng = np.random.default_rng(4)
+    t0 = running.env.now
+    d2 = 0.2**2
+    seen_multi = 0
+    for t in np.sort(t0 + rng.uniform(0.0, 20.0, 60)).tolist():
+        rows = (swarm.all_robots if rng.random() < 0.5 else
+                np.sort(rng.choice(swarm.n, int(rng.integers(8, swarm.n)), replace=False)))
+        loc = np.sort(rng.choice(len(rows), int(rng.integers(1, 7)), replace=False))
+        listen = rng.random(swarm.n) < 0.8
+        speakers_hear = bool(rng.random() < 0.5)
+        x, y, heard, n_options, options = swarm.hearers(t, rows, loc, d2, listen,
+                                                        speakers_hear)
+        ax, ay = swarm.positions(t, rows)
+        assert np.array_equal(x, ax) and np.array_equal(y, ay)
+        reach = (x[loc, None] - x) ** 2 + (y[loc, None] - y) ** 2 < d2
+        reach[np.arange(len(loc)), loc] = False
+        if not speakers_hear:
+            reach[:, loc] = False
+        reach[:, ~listen[rows]] = False
+        expected = np.flatnonzero(reach.any(axis=0))
+        assert heard.tolist() == expected.tolist()
+        assert n_options.tolist() == reach[:, expected].sum(axis=0).tolist()
+        assert options.tolist() == [j for m in expected for j in np.flatnonzero(reach[:, m])]
+        seen_multi += int((n_options > 1).sum())
+    assert seen_multi > 0  # some robots hear two speakers at once
+
+
 def test_the_swarm_index_finds_every_robot_in_range(running):
     swarm = running.swarm
     rng = np.random.default_rng(1)

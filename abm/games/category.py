@@ -205,8 +205,10 @@ class CategoryGame(LanguageGame):
     def watches_entry(self, robot: int, source: int, x: float, y: float) -> bool:
         """An entry point already covered stays covered: a robot's categories only grow
         (a merge encloses both discs, nothing is ever removed otherwise)."""
-        return not any((x - c.x) ** 2 + (y - c.y) ** 2 <= c.r * c.r + 1e-12
-                       for c in self.cats[robot])
+        for c in self.cats[robot]:  # noqa: SIM110 (a loop: no generator on a hot path)
+            if (x - c.x) ** 2 + (y - c.y) ** 2 <= c.r * c.r + 1e-12:
+                return False
+        return True
 
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
         if t <= self.config.t_warmup or any(c.covers(x, y) for c in self.cats[robot]):
