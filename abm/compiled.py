@@ -470,3 +470,28 @@ def area_of(x, y, centres, radii, present, none):
                 out[m] = a
                 break
     return out
+
+
+@njit(cache=True)
+def cells_near(keys, ids, cx0, cx1, cy0, cy1, span):
+    """``CellGrid.near_point``'s gathering (abm/spatial.py): the sorted labels ``ids`` of
+    the points whose sorted cell ``keys`` lie in columns ``cx0..cx1`` (offset, times
+    ``span``) between rows ``cy0`` and ``cy1`` (offset)."""
+    n_cols = cx1 - cx0 + 1
+    lo = np.empty(n_cols, np.int64)
+    hi = np.empty(n_cols, np.int64)
+    total = 0
+    for k in range(n_cols):
+        base = (cx0 + k) * span
+        lo[k] = np.searchsorted(keys, base + cy0, side="left")
+        hi[k] = np.searchsorted(keys, base + cy1, side="right")
+        if hi[k] > lo[k]:
+            total += hi[k] - lo[k]
+    found = np.empty(total, ids.dtype)
+    m = 0
+    for k in range(n_cols):
+        for i in range(lo[k], hi[k]):
+            found[m] = ids[i]
+            m += 1
+    found.sort()
+    return found

@@ -261,8 +261,9 @@ class Simulation:
     def _finish(self) -> None:
         t_end = self.env.now
         self.t_end = t_end
-        # SimPy numbers every scheduled event; the next number is how many there were
-        self.n_events = next(self.env._eid)
+        # SimPy numbers every scheduled event; the next number is how many there were,
+        # and the speaking steps taken without one count as the events they replace
+        self.n_events = next(self.env._eid) + self.speaking.inline_steps
         last = self.records.snapshot_rows[-1][0] if self.records.snapshot_rows else -1.0
         if last < t_end:
             self.take_snapshot(t_end)

@@ -23,6 +23,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from abm import compiled
+
 _OFFSET = 1 << 20          # cell coordinates are clipped to [-2^20, 2^20)
 _SPAN = 1 << 21            # keys: (cx + _OFFSET) * _SPAN + (cy + _OFFSET)
 _MARGIN = 1e-6             # metres added to every radius against rounding
@@ -91,14 +93,8 @@ class CellGrid:
         cx1 = min(max(math.floor((px + r) / c), -_OFFSET), _OFFSET - 1)
         cy0 = min(max(math.floor((py - r) / c), -_OFFSET), _OFFSET - 1) + _OFFSET
         cy1 = min(max(math.floor((py + r) / c), -_OFFSET), _OFFSET - 1) + _OFFSET
-        base = [(cx + _OFFSET) * _SPAN for cx in range(cx0, cx1 + 1)]
-        lo = np.searchsorted(self.keys, [b + cy0 for b in base], side="left").tolist()
-        hi = np.searchsorted(self.keys, [b + cy1 for b in base], side="right").tolist()
-        ids = self.ids
-        parts = [ids[i:j] for i, j in zip(lo, hi, strict=True) if j > i]
-        if not parts:
-            return ids[:0]
-        return np.sort(parts[0] if len(parts) == 1 else np.concatenate(parts))
+        return compiled.cells_near(self.keys, self.ids, cx0 + _OFFSET, cx1 + _OFFSET, cy0,
+                                   cy1, _SPAN)
 
     def pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """Every pair of labels ``(i, j)``, ``i < j``, whose points lie in the same or in

@@ -129,6 +129,7 @@ class Speaking:
         self.log = GamesLog()
         self._everyone = np.ones(self.n, dtype=bool)
         self.n_steps = 0
+        self.inline_steps = 0  # speaking steps taken without a SimPy event (``loop``)
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
         self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
 
@@ -154,13 +155,21 @@ class Speaking:
         return [first, *sorted(rest.tolist())]
 
     def loop(self):
+        """The speaking steps. A step due before every scheduled event is taken at once,
+        the clock moved to it, without a timeout: SimPy would have handled nothing in
+        between, so the order of everything is the same, at the cost of an event fewer
+        (``inline_steps`` counts them; the run's ``n_events`` includes them)."""
         env = self.env
         clock = self.ctx.clock
         step = clock.steps_after(self.ctx.config.t_warmup) - 1
         while True:  # after convergence games go on (all successes), for the topology
             step += self.u.steps(self.q)
             t = clock.time_of(step)
-            yield env.timeout(max(0.0, t - env.now))
+            if env.now < t < env.peek():  # strictly: an event due at t goes first
+                env._now = t  # (SimPy's clock: what a timeout's step would have set)
+                self.inline_steps += 1
+            else:
+                yield env.timeout(max(0.0, t - env.now))
             self.step(t, self.speakers())
 
     def step(self, t: float, speakers) -> None:
