@@ -473,25 +473,74 @@ def area_of(x, y, centres, radii, present, none):
 
 
 @njit(cache=True)
-def cells_near(keys, ids, cx0, cx1, cy0, cy1, span):
-    """``CellGrid.near_point``'s gathering (abm/spatial.py): the sorted labels ``ids`` of
-    the points whose sorted cell ``keys`` lie in columns ``cx0..cx1`` (offset, times
-    ``span``) between rows ``cy0`` and ``cy1`` (offset)."""
-    n_cols = cx1 - cx0 + 1
-    lo = np.empty(n_cols, np.int64)
-    hi = np.empty(n_cols, np.int64)
+def _cell(v, cell, offset):
+    """``min(max(floor(v / cell), -offset), offset - 1)`` (abm/spatial.py)."""
+    return int(min(max(np.floor(v / cell), -offset), offset - 1))
+
+
+@njit(cache=True)
+def cells_near(keys, ids, px, py, radius, cell, offset, span):
+    """``CellGrid.near_point`` of each query point ``(px[p], py[p])`` (abm/spatial.py):
+    the labels ``ids`` of the points whose sorted cell ``keys`` lie in a cell that the
+    disc of ``radius`` around it touches, sorted, and distinct over the query points."""
+    n_points = len(px)
+    n_cols = np.empty(n_points, np.int64)
+    for p in range(n_points):
+        n_cols[p] = _cell(px[p] + radius, cell, offset) - _cell(px[p] - radius, cell, offset) + 1
+    lo = np.empty(n_cols.sum(), np.int64)
+    hi = np.empty(len(lo), np.int64)
     total = 0
-    for k in range(n_cols):
-        base = (cx0 + k) * span
-        lo[k] = np.searchsorted(keys, base + cy0, side="left")
-        hi[k] = np.searchsorted(keys, base + cy1, side="right")
-        if hi[k] > lo[k]:
-            total += hi[k] - lo[k]
+    k = 0
+    for p in range(n_points):
+        cx0 = _cell(px[p] - radius, cell, offset) + offset
+        cy0 = _cell(py[p] - radius, cell, offset) + offset
+        cy1 = _cell(py[p] + radius, cell, offset) + offset
+        for c in range(n_cols[p]):
+            base = (cx0 + c) * span
+            lo[k] = np.searchsorted(keys, base + cy0, side="left")
+            hi[k] = np.searchsorted(keys, base + cy1, side="right")
+            if hi[k] > lo[k]:
+                total += hi[k] - lo[k]
+            k += 1
     found = np.empty(total, ids.dtype)
     m = 0
-    for k in range(n_cols):
+    for k in range(len(lo)):
         for i in range(lo[k], hi[k]):
             found[m] = ids[i]
             m += 1
-    found.sort()
-    return found
+    if n_points == 1:  # (the cells of one point are distinct)
+        found.sort()
+        return found
+    return np.unique(found)
+
+
+@njit(cache=True)
+def install(P, ends, r, seg, old_len, rotate):
+    """``Swarm.set_plan``'s copy of plan ``seg`` into robot ``r``'s slots (abm/swarm.py):
+    its rows, their ends, the final-pose slot after them (``x0 + vx dt`` at the plan's
+    end, a rotation ``rotate`` that never ends) and inf over the ends of the old plan's
+    slots past it; returns the plan's largest squared speed."""
+    n = seg.shape[0]
+    speed2 = 0.0
+    for i in range(n):
+        for c in range(seg.shape[1]):
+            P[r, i, c] = seg[i, c]
+        ends[r, i] = seg[i, 1]
+        s2 = seg[i, 5] * seg[i, 5] + seg[i, 6] * seg[i, 6]
+        if s2 > speed2:
+            speed2 = s2
+    t0, t1 = seg[n - 1, 0], seg[n - 1, 1]
+    dt = t1 - t0 if t1 < np.inf else 0.0  # (a hold plan never ends)
+    P[r, n, 0] = t1
+    P[r, n, 1] = np.inf
+    P[r, n, 2] = seg[n - 1, 2] + seg[n - 1, 5] * dt
+    P[r, n, 3] = seg[n - 1, 3] + seg[n - 1, 6] * dt
+    P[r, n, 4] = seg[n - 1, 4] + seg[n - 1, 7] * dt
+    P[r, n, 5] = 0.0
+    P[r, n, 6] = 0.0
+    P[r, n, 7] = 0.0
+    P[r, n, 8] = rotate
+    ends[r, n] = np.inf
+    for i in range(n + 1, old_len):  # (searches read ends only, and never pass the end)
+        ends[r, i] = np.inf
+    return speed2

@@ -18,7 +18,6 @@ period.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -86,15 +85,15 @@ class CellGrid:
         return np.unique(found) if len(px) > 1 or len(cx) > 1 else np.sort(found)
 
     def near_point(self, px: float, py: float, radius: float) -> np.ndarray:
-        """``near`` for one query point, with scalar arithmetic (the common query)."""
-        r = radius + _MARGIN
-        c = self.cell
-        cx0 = min(max(math.floor((px - r) / c), -_OFFSET), _OFFSET - 1)
-        cx1 = min(max(math.floor((px + r) / c), -_OFFSET), _OFFSET - 1)
-        cy0 = min(max(math.floor((py - r) / c), -_OFFSET), _OFFSET - 1) + _OFFSET
-        cy1 = min(max(math.floor((py + r) / c), -_OFFSET), _OFFSET - 1) + _OFFSET
-        return compiled.cells_near(self.keys, self.ids, cx0 + _OFFSET, cx1 + _OFFSET, cy0,
-                                   cy1, _SPAN)
+        """``near`` for one query point given as floats (the common query)."""
+        return self.near_points(np.array([px]), np.array([py]), radius)
+
+    def near_points(self, px: np.ndarray, py: np.ndarray, radius: float) -> np.ndarray:
+        """``near`` for a few query points: the cells of each, gathered in one compiled
+        loop, with the scalar arithmetic of ``math.floor``."""
+        return compiled.cells_near(self.keys, self.ids, np.asarray(px, dtype=float),
+                                   np.asarray(py, dtype=float), radius + _MARGIN,
+                                   self.cell, _OFFSET, _SPAN)
 
     def pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """Every pair of labels ``(i, j)``, ``i < j``, whose points lie in the same or in
@@ -199,9 +198,6 @@ class MovingIndex:
         """Sorted robots that may be within ``radius`` of one of the points at ``t``, when
         no robot moves faster than ``speed``."""
         grid, slack = self._grid_at(t, speed)
-        if len(px) <= 8:  # a few points (speakers of a step): one scalar query each
-            parts = [grid.near_point(qx, qy, radius + slack)
-                     for qx, qy in zip(np.asarray(px).tolist(), np.asarray(py).tolist(),
-                                       strict=True)]
-            return parts[0] if len(parts) == 1 else np.unique(np.concatenate(parts))
+        if len(px) <= 8:  # a few points (speakers of a step): one compiled loop
+            return grid.near_points(px, py, radius + slack)
         return grid.near(px, py, radius + slack)

@@ -73,20 +73,10 @@ class Swarm:
         self.plans[r] = seg
         self.plan_state[r] = self.state[r]
         self.generation[r] += 1
-        if self.n > BRUTE_FORCE_N:  # the speed bound of the spatial index
-            speed2 = float(np.max(seg[:, VX] * seg[:, VX] + seg[:, VY] * seg[:, VY]))
-            if speed2 > self.max_speed * self.max_speed:
-                self.max_speed = math.sqrt(speed2)
-        P, ends = self.P[r], self.ends[r]
-        P[:n] = seg
-        t0, t1, x0, y0, h0, vx, vy, w, _ = seg[-1].tolist()  # plain floats, the same values
-        dt = t1 - t0 if t1 < math.inf else 0.0  # (a hold plan never ends)
-        P[n] = (t1, math.inf, x0 + vx * dt, y0 + vy * dt, h0 + w * dt, 0.0, 0.0, 0.0, ROTATE)
-        ends[:n] = seg[:, T1]
-        ends[n] = math.inf
-        old_len = int(self._len[r])
-        if old_len > n + 1:  # (searches read ends only, and never pass the final slot)
-            ends[n + 1:old_len] = np.inf
+        # the rows, their ends and the final-pose slot, in one compiled loop
+        speed2 = compiled.install(self.P, self.ends, r, seg, int(self._len[r]), float(ROTATE))
+        if self.n > BRUTE_FORCE_N and speed2 > self.max_speed * self.max_speed:
+            self.max_speed = math.sqrt(speed2)  # the speed bound of the spatial index
         self._len[r] = n + 1
         self._at[r] = 0
         self._cur[T1, r] = -np.inf

@@ -53,6 +53,8 @@ def test_near_holds_every_point_within_the_radius(scene):
         one = grid.near_point(float(qx[k]), float(qy[k]), radius)
         assert one.tolist() == grid.near(qx[k:k + 1], qy[k:k + 1], radius).tolist()
         assert set(np.flatnonzero(d2[:, k] <= radius * radius)) <= set(one)
+    # the compiled few-point query is the vector query
+    assert grid.near_points(qx, qy, radius).tolist() == found.tolist()
 
 
 @settings(max_examples=200, deadline=None)
