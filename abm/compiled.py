@@ -544,3 +544,17 @@ def install(P, ends, r, seg, old_len, rotate):
     for i in range(n + 1, old_len):  # (searches read ends only, and never pass the end)
         ends[r, i] = np.inf
     return speed2
+
+
+@njit(cache=True)
+def pose(P, ends, r, t, n):
+    """``Swarm.pose``: robot ``r``'s position and heading at ``t`` on its plan, the ``n``
+    rows of ``P[r]`` (at the plan's end when ``t`` is past it)."""
+    last = n - 1
+    if t >= P[r, last, 1]:
+        i = last
+        dt = P[r, last, 1] - P[r, last, 0]
+    else:
+        i = np.searchsorted(ends[r, :n], t, side="left")
+        dt = t - P[r, i, 0]
+    return P[r, i, 2] + P[r, i, 5] * dt, P[r, i, 3] + P[r, i, 6] * dt, P[r, i, 4] + P[r, i, 7] * dt

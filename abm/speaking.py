@@ -54,11 +54,11 @@ class GamesLog:
         if not rows:
             return
         codes = self._outcome_code
-        for outcome in {row[4] for row in rows} - codes.keys():
+        cols = list(zip(*rows, strict=True))
+        for outcome in set(cols[4]) - codes.keys():
             codes[outcome] = len(self.outcomes)
             self.outcomes.append(outcome)
-        cols = list(zip(*rows, strict=True))
-        cols[4] = [codes[o] for o in cols[4]]
+        cols[4] = list(map(codes.__getitem__, cols[4]))
         for column, values in zip(self.columns, cols, strict=True):
             column.extend(values)
 

@@ -216,16 +216,9 @@ class Swarm:
         return self._index().near_point(t, x, y, radius, self.max_speed)
 
     def pose(self, r: int, t: float) -> tuple[float, float, float]:
-        """Position and heading of one robot at time ``t``."""
-        seg = self.plans[r]
-        if t >= seg[-1, T1]:
-            t0, t1, x0, y0, h0, vx, vy, w, _ = seg[-1].tolist()
-            dt = t1 - t0
-        else:
-            i = int(np.searchsorted(seg[:, T1], t, side="left"))
-            t0, _, x0, y0, h0, vx, vy, w, _ = seg[i].tolist()
-            dt = t - t0
-        return x0 + vx * dt, y0 + vy * dt, h0 + w * dt
+        """Position and heading of one robot at time ``t`` (on its plan; at its end past
+        it), in one compiled loop over the plan's rows in ``P``."""
+        return compiled.pose(self.P, self.ends, r, t, int(self._len[r]) - 1)
 
     def counts(self) -> tuple[int, int, int]:
         """(|P_U|, |P_A|, |P_B|) now (failed robots are in none of them)."""
