@@ -202,12 +202,12 @@ def main(argv: list[str] | None = None) -> int:
         range(args.runs))
     big_contacts, big_on, big_off = paired_ratio(
         "contact recording overhead at N = 1000 (same seeds)",
-        big.replace(record_contacts=True), big, range(10), 2.0)
+        big.replace(record_contacts=True), big, range(16), 2.0)
     avoidance, avoiding, not_avoiding = paired_ratio(
         "collision avoidance overhead, N = 50 (same seeds)", short.replace(avoidance=True),
         short, range(6), 3.0)
     sources, five_on, _ = paired_ratio("K = 5 sources over the paper's 2 (same seeds)",
-                                       cfg.replace(sources=five), cfg, range(3 * args.runs),
+                                       cfg.replace(sources=five), cfg, range(6 * args.runs),
                                        1.5)
     rows = [bench_row("foraging, 50 robots, 12000 s (strong)", strong)]
     rows.append(bench_run("foraging, 50 robots, 12000 s (weak)", cfg.replace(p_sigma=0.1),

@@ -334,13 +334,19 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "active plan slot and its segment from its last query (`Swarm._cur`), so an event "
         "touches its own robots' rows and a query of the whole swarm gathers nothing.",
         "- The per-event loops over a few dozen numbers (refreshing and evaluating the "
-        "queried robots' segments, the hearers of a single speaker, a random walk's rows "
-        "and its first entry into an area) are compiled with Numba (abm/compiled.py): a "
-        "numpy call costs about a microsecond whatever its size, and these loops made "
-        "dozens of them per event. Each computes the same IEEE operations in the same "
-        "order as the numpy form it replaced, which stays as the reference the tests "
-        "compare it with, so every run is the same to the bit (the golden baseline is "
-        "unchanged).",
+        "queried robots' segments, a robot's pose, installing a plan, a speaking step's "
+        "receptions, a nest reader's senders, the cell grid's few-point queries, the "
+        "areas of the robots at a snapshot, a random walk's rows and its first entry into "
+        "an area) are compiled with Numba (abm/compiled.py): a numpy call costs about a "
+        "microsecond whatever its size, and these loops made dozens of them per event. "
+        "Each computes the same IEEE operations in the same order as the numpy form it "
+        "replaced, which stays as the reference the tests compare it with (or, for the "
+        "receptions, the all-pairs matrix the tests build), so every run is the same to "
+        "the bit (the golden baseline is unchanged).",
+        "- A speaking step due before every scheduled event is taken at once, the clock "
+        "moved to it, without a SimPy timeout (`Speaking.loop`): SimPy would have handled "
+        "nothing in between, so the order of everything is the same; the run's "
+        "`n_events` counts these steps as the events they replace.",
         "- Python's cyclic garbage collector is paused while a run is built, simulated and "
         "tabled (`abm.simulation.collector_paused`): its passes over the long-lived "
         "objects (plans, random-draw buffers, one process per robot) took about a quarter "
