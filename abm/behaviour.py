@@ -352,11 +352,21 @@ class Foraging:
         dwell_u = self.dwell_u[r] if pauses is not None else None
         will_read = self.nest.will_read
         target_point = self.target_point
+        if not self.depth_visits:  # target_point's uniform points, without the calls
+            discs = self.arena.discs()
+            (scx, scy, s_r), (ncx, ncy, n_r) = discs[source], discs[NEST]
+            uniform = visit_point.next
         px, py = x, y
         reads = False
         while not reads and per_round * (len(points) // 2 + 1) < MAX_PLAN_ROWS:
-            sx, sy = target_point(r, source, px, py)
-            nx, ny = target_point(r, NEST, sx, sy)
+            if self.depth_visits:
+                sx, sy = target_point(r, source, px, py)
+                nx, ny = target_point(r, NEST, sx, sy)
+            else:
+                dx, dy = uniform()
+                sx, sy = scx + s_r * dx, scy + s_r * dy
+                dx, dy = uniform()
+                nx, ny = ncx + n_r * dx, ncy + n_r * dy
             points += [(sx, sy), (nx, ny)]
             if pauses is not None:
                 pauses += [0.0, self.dwell_time(r)]

@@ -385,11 +385,12 @@ def hearers(cur, at, P, ends, t, rows, loc, d2, listen, speakers_hear, xy, out):
     candidates in range of the speakers ``rows[loc]``, in candidate order, into ``out``:
     ``out[0, :h]`` their places in ``rows``, ``out[1, :h]`` how many speakers each hears,
     ``out[2:].ravel()[:o]`` those speakers, concatenated (places in ``loc``, in speaker
-    order); returns ``(h, o)``. A robot hears a speaker within ``d2`` (squared, strict) of
-    it, never itself; it hears only when ``listen[robot]``, and a speaker of the step hears
-    the others only with ``speakers_hear``. The arithmetic of the numpy form, ``(x[loc,
-    None] - x) ** 2 + (y[loc, None] - y) ** 2 < d2``. The buffers are the caller's (no
-    array is made per step): ``xy`` of shape ``(2, >= n)``, ``out`` ``(2 + k, >= n)``."""
+    order), and their positions into ``xy[2, :h]`` and ``xy[3, :h]``; returns ``(h, o)``.
+    A robot hears a speaker within ``d2`` (squared, strict) of it, never itself; it hears
+    only when ``listen[robot]``, and a speaker of the step hears the others only with
+    ``speakers_hear``. The arithmetic of the numpy form, ``(x[loc, None] - x) ** 2 +
+    (y[loc, None] - y) ** 2 < d2``. The buffers are the caller's (no array is made per
+    step): ``xy`` of shape ``(4, >= n)``, ``out`` ``(2 + k, >= n)``."""
     n, k = len(rows), len(loc)
     x, y = xy[0], xy[1]
     for m in range(n):
@@ -425,6 +426,8 @@ def hearers(cur, at, P, ends, t, rows, loc, d2, listen, speakers_hear, xy, out):
         if n_opt > first:
             out[0, n_heard] = m
             out[1, n_heard] = n_opt - first
+            xy[2, n_heard] = x[m]
+            xy[3, n_heard] = y[m]
             n_heard += 1
     return n_heard, n_opt
 

@@ -132,6 +132,7 @@ class Speaking:
         self.inline_steps = 0  # speaking steps taken without a SimPy event (``loop``)
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
         self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
+        self.log1m_p = math.log1p(-self.p) if self.p < 1 else -math.inf
 
     def start(self) -> None:
         if self.game.speaks and self.p > 0:
@@ -144,7 +145,7 @@ class Speaking:
             return list(range(n))
         # smallest speaker index i: P(i <= k | any) = (1 - (1 - p)^(k + 1)) / q
         u = self.u.next()
-        first = math.ceil(math.log1p(-u * self.q) / math.log1p(-p)) - 1
+        first = math.ceil(math.log1p(-u * self.q) / self.log1m_p) - 1
         first = min(max(first, 0), n - 1)
         # each later robot speaks independently: a binomial count, uniformly placed
         later = n - first - 1
@@ -226,44 +227,45 @@ class Speaking:
                 wx, wy = swarm.positions(t, who)
                 ids = swarm.near(t, wx, wy, self.d_comm)
             loc = np.searchsorted(ids, [s for s, _ in said])  # each speaker's place in ids
-        listen = self._listening()
-        x, y, heard, n_options, options = swarm.hearers(t, ids, loc, self.d2, listen,
-                                                        self.hear_while_speaking)
-        if self.loss > 0.0 and len(options):  # option message_loss
-            heard, n_options, options = self._lose(heard, n_options, options)
-        if not len(heard):
+        n_heard, n_opt, xy, out = swarm.hearers(t, ids, loc, self.d2, self._listening(),
+                                                self.hear_while_speaking)
+        if n_heard == 0:
             return
-        robot = ids[heard]
-        hx, hy = x[heard].tolist(), y[heard].tolist()
-        states = swarm.state[robot].tolist()
+        heard, n_options, options = out[0, :n_heard], out[1, :n_heard], out[2:].ravel()
+        if self.loss > 0.0:  # option message_loss: the receptions left
+            heard, n_options, options = self._lose(heard, n_options, options[:n_opt])
+            if not len(heard):
+                return
+            hx, hy = xy[0, heard].tolist(), xy[1, heard].tolist()
+        else:
+            hx, hy = xy[2:4, :n_heard].tolist()  # (the hearers' positions, in order)
+        robots = heard if ids is swarm.all_robots else ids[heard]
+        robot, states = robots.tolist(), swarm.state[robots].tolist()
         r2 = self.r2
         game = self.game
         log = self.log
         if len(said) == 1:  # the common case: every hearer hears the one speaker
             s, message = said[0]
             i = int(loc[0])
-            sx, sy, speaker_state = float(x[i]), float(y[i]), int(swarm.state[s])
+            sx, sy, speaker_state = float(xy[0, i]), float(xy[1, i]), int(swarm.state[s])
             speaker_in_nest = sx * sx + sy * sy < r2
-            for hr, h_state, hxi, hyi in zip(robot.tolist(), states, hx, hy, strict=True):
+            for hr, h_state, hxi, hyi in zip(robot, states, hx, hy, strict=True):
                 word, outcome = game.hear(hr, message, s, t)
                 log.append((t, s, hr, word, outcome, speaker_state, h_state, speaker_in_nest,
                             hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
             return
-        xs, ys = x.tolist(), y.tolist()
-        where = loc.tolist()
+        speaker_x, speaker_y = xy[0, loc].tolist(), xy[1, loc].tolist()
         speaker_states = swarm.state[ids[loc]].tolist()
         u = self.u
         ends = np.cumsum(n_options).tolist()
-        opts = options.tolist()
+        opts = options[:ends[-1]].tolist()
         first = 0
-        for hr, h_state, hxi, hyi, end in zip(robot.tolist(), states, hx, hy, ends,
-                                              strict=True):
+        for hr, h_state, hxi, hyi, end in zip(robot, states, hx, hy, ends, strict=True):
             k = opts[first] if end - first == 1 else opts[first + u.index(end - first)]
             first = end
             s, message = said[k]
             word, outcome = game.hear(hr, message, s, t)
-            i = where[k]
-            sx, sy = xs[i], ys[i]
+            sx, sy = speaker_x[k], speaker_y[k]
             log.append((t, s, hr, word, outcome, speaker_states[k], h_state,
                         sx * sx + sy * sy < r2, hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
 

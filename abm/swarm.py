@@ -43,7 +43,7 @@ class Swarm:
         self._cur = np.zeros((N_COLUMNS, n))  # that slot's segment; T1 -inf: search again
         self._cur[T1] = -np.inf
         self._last_query = -np.inf
-        self._xy = np.empty((2, n))  # buffers of the speaking steps (``hearers``)
+        self._xy = np.empty((4, n))  # buffers of the speaking steps (``hearers``)
         self._out = np.empty((3, n), dtype=np.int64)
         self.plans: list[np.ndarray | None] = [None] * n
         self.plan_state = np.zeros(n, dtype=np.int8)
@@ -146,24 +146,25 @@ class Swarm:
         return compiled.positions(self._cur, self._at, self.P, self.ends, t, rows)
 
     def hearers(self, t: float, rows: np.ndarray, loc: np.ndarray, d2: float,
-                listen: np.ndarray, speakers_hear: bool) -> tuple[np.ndarray, ...]:
+                listen: np.ndarray, speakers_hear: bool
+                ) -> tuple[int, int, np.ndarray, np.ndarray]:
         """The receptions of one control step among the distinct robots ``rows``, the
-        speakers at places ``loc`` of them (``compiled.hearers``): ``(x, y, heard,
-        n_options, options)``, the positions of ``rows`` as ``positions(t, rows)``, the
-        hearers' places in ``rows``, how many speakers each hears and, concatenated, those
-        speakers (places in ``loc``). Views of buffers the next call overwrites."""
+        speakers at places ``loc`` of them, by ``compiled.hearers``: ``(h, o, xy, out)``,
+        the number of hearers and of receptions and the swarm's buffers the loop wrote
+        (the next call overwrites them): ``xy[0, :n]``, ``xy[1, :n]`` the positions of
+        ``rows`` (as ``positions(t, rows)``), ``xy[2, :h]``, ``xy[3, :h]`` the hearers',
+        ``out[0, :h]`` the hearers' places in ``rows``, ``out[1, :h]`` how many speakers
+        each hears, ``out[2:].ravel()[:o]`` those speakers (places in ``loc``)."""
         self._since(t)
         rows = np.asarray(rows, dtype=np.int64)
         n, k = len(rows), len(loc)
         if self._xy.shape[1] < n or self._out.shape[0] < k + 2:
-            self._xy = np.empty((2, max(n, self._xy.shape[1])))
+            self._xy = np.empty((4, max(n, self._xy.shape[1])))
             self._out = np.empty((k + 2, self._xy.shape[1]), dtype=np.int64)
         n_heard, n_opt = compiled.hearers(self._cur, self._at, self.P, self.ends, t, rows,
                                           loc, d2, listen, speakers_hear, self._xy,
                                           self._out)
-        out = self._out
-        return (self._xy[0, :n], self._xy[1, :n], out[0, :n_heard], out[1, :n_heard],
-                out[2:].ravel()[:n_opt])
+        return n_heard, n_opt, self._xy, self._out
 
     def senders(self, t: float, rows: np.ndarray, reader: int, d2: float, nest_x: float,
                 nest_y: float, r_nest2: float, anywhere: bool) -> tuple[np.ndarray, ...]:

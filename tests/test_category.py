@@ -30,7 +30,7 @@ def give(game, robot, x, y, words, r=R0):
     cat = game._create(robot, 0.0, x, y, set(words), "created")
     if r != R0:
         game._count(cat, -1)
-        cat.r = r
+        cat.set_disc((cat.x, cat.y, r))
         game._count(cat, +1)
     return cat
 

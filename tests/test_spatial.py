@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import simpy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -153,8 +154,12 @@ def test_the_receptions_of_a_step_equal_the_all_pairs_matrix(running):
         loc = np.sort(rng.choice(len(rows), int(rng.integers(1, 7)), replace=False))
         listen = rng.random(swarm.n) < 0.8
         speakers_hear = bool(rng.random() < 0.5)
-        x, y, heard, n_options, options = swarm.hearers(t, rows, loc, d2, listen,
-                                                        speakers_hear)
+        n_heard, n_opt, xy, out = swarm.hearers(t, rows, loc, d2, listen, speakers_hear)
+        x, y = xy[0, :len(rows)].copy(), xy[1, :len(rows)].copy()
+        heard, n_options = out[0, :n_heard].copy(), out[1, :n_heard].copy()
+        options = out[2:].ravel()[:n_opt].copy()
+        assert np.array_equal(xy[2, :n_heard], x[heard])  # the hearers' positions
+        assert np.array_equal(xy[3, :n_heard], y[heard])
         ax, ay = swarm.positions(t, rows)
         assert np.array_equal(x, ax) and np.array_equal(y, ay)
         reach = (x[loc, None] - x) ** 2 + (y[loc, None] - y) ** 2 < d2
@@ -168,6 +173,95 @@ def test_the_receptions_of_a_step_equal_the_all_pairs_matrix(running):
         assert options.tolist() == [j for m in expected for j in np.flatnonzero(reach[:, m])]
         seen_multi += int((n_options > 1).sum())
     assert seen_multi > 0  # some robots hear two speakers at once
+
+
+def test_a_readers_senders_equal_the_numpy_tests(running):
+    # compiled.senders against the numpy form: in range, inside the nest (or anywhere),
+    # working, the reader excluded
+    swarm = running.swarm
+    nest_x, nest_y, nest_r = running.arena.discs()[0]
+    rng = np.random.default_rng(5)
+    t0 = running.env.now
+    found_some = 0
+    for t in np.sort(t0 + rng.uniform(0.0, 20.0, 40)).tolist():
+        rows = np.sort(rng.choice(swarm.n, int(rng.integers(5, swarm.n + 1)), replace=False))
+        reader = int(rng.integers(len(rows)))
+        anywhere = bool(rng.random() < 0.5)
+        d2 = float(rng.uniform(0.05, 0.6)) ** 2
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(swarm, "working", rng.random(swarm.n) < 0.8)
+            near, x, y = swarm.senders(t, rows, reader, d2, nest_x, nest_y, nest_r**2,
+                                       anywhere)
+            ax, ay = swarm.positions(t, rows)
+            want = (ax - ax[reader]) ** 2 + (ay - ay[reader]) ** 2 < d2
+            if not anywhere:
+                want &= (ax - nest_x) ** 2 + (ay - nest_y) ** 2 < nest_r**2
+            want &= swarm.working[rows] & (rows != rows[reader])
+        assert np.array_equal(x, ax) and np.array_equal(y, ay)
+        assert near.tolist() == np.flatnonzero(want).tolist()
+        found_some += len(near)
+    assert found_some > 0
+
+
+def test_the_compiled_areas_equal_the_numpy_areas(running):
+    # Arena.area_of of 1-D points (one compiled loop) and of the same points in 2-D (numpy)
+    arena = running.arena
+    rng = np.random.default_rng(6)
+    x, y = rng.uniform(-4.0, 4.0, 2000), rng.uniform(-2.0, 2.0, 2000)
+    cx, cy, _ = zip(*arena.discs(), strict=True)
+    x[:3], y[:3] = cx, cy  # the centres themselves
+    one = arena.area_of(x, y)
+    assert one.tolist() == arena.area_of(x[None, :], y[None, :])[0].tolist()
+    assert set(one.tolist()) == {-1, 0, 1, 2}
+
+
+def test_an_installed_plan_and_its_poses_follow_the_plan(running):
+    # compiled.install and compiled.pose against the plan itself: its rows and ends, the
+    # final pose after them, inf past it, and the pose of the numpy search at any instant
+    from abm import motion
+    from abm.motion import H0, T0, T1, VX, VY, X0, Y0, W
+    from abm.swarm import Swarm
+
+    swarm = Swarm(3)
+    rng = np.random.default_rng(7)
+    for size in (40, 3, 17):  # a shorter plan after a longer one: the old ends are cleared
+        seg = motion.walk(1.0, 0.2, -0.3, 0.5, rng.uniform(-3, 3, size), rng.uniform(
+            0.5, 4.0, size), 0.1, 2.0)
+        swarm.set_plan(1, seg, 1.0)
+        n = len(seg)
+        assert np.array_equal(swarm.P[1, :n], seg) and np.array_equal(swarm.ends[1, :n],
+                                                                      seg[:, T1])
+        t0, t1, x0, y0, h0, vx, vy, w, _ = seg[-1].tolist()
+        dt = t1 - t0
+        assert swarm.P[1, n].tolist() == [t1, np.inf, x0 + vx * dt, y0 + vy * dt,
+                                          h0 + w * dt, 0.0, 0.0, 0.0, motion.ROTATE]
+        assert np.all(swarm.ends[1, n:] == np.inf)
+        for t in [*rng.uniform(0.5, t1 + 5.0, 50).tolist(), *seg[:, T1].tolist()]:
+            i = min(int(np.searchsorted(seg[:, T1], t, side="left")), n - 1)
+            dt = (t if t < seg[-1, T1] else seg[i, T1]) - seg[i, T0]
+            assert swarm.pose(1, t) == (seg[i, X0] + seg[i, VX] * dt,
+                                        seg[i, Y0] + seg[i, VY] * dt,
+                                        seg[i, H0] + seg[i, W] * dt)
+
+
+def test_speaking_steps_without_events_change_nothing():
+    # the speaking steps taken at once (no SimPy timeout) against the same run made with
+    # a timeout for every step: the same tables, the same event count
+    from abm.simulation import result_of, run
+
+    cfg = default_config().replace(game="spatial", p_s=0.01, t_max=1500.0)
+    sim = Simulation(cfg, 4)
+    sim.run()
+    fast = result_of(sim)
+    assert sim.speaking.inline_steps > 100  # most steps
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(simpy.Environment, "peek", lambda self: -np.inf)  # never before
+        slow = run(cfg, 4)
+    assert fast.summary["n_events"] == slow.summary["n_events"]
+    for name, table in fast.tables.items():
+        if name != "runs":
+            assert table.equals(slow.tables[name]), name
+    assert len(fast.tables["games"]) > 100
 
 
 def test_the_swarm_index_finds_every_robot_in_range(running):

@@ -40,16 +40,21 @@ from abm.swarm import UNCOMMITTED
 class Category:
     """One robot's category: a disc, its words, its associated source."""
 
-    __slots__ = ("id", "robot", "x", "y", "r", "source", "words")
+    __slots__ = ("id", "robot", "x", "y", "r", "reach2", "source", "words")
 
     def __init__(self, cid: int, robot: int, disc: Disc, source: int, words: set[int]) -> None:
         self.id, self.robot = cid, robot
-        self.x, self.y, self.r = disc
+        self.set_disc(disc)
         self.source = source
         self.words = words
 
+    def set_disc(self, disc: Disc) -> None:
+        """The category's disc, and the squared reach the tests of a point compare with."""
+        self.x, self.y, self.r = disc
+        self.reach2 = self.r * self.r + 1e-12
+
     def covers(self, x: float, y: float) -> bool:
-        return (x - self.x) ** 2 + (y - self.y) ** 2 <= self.r * self.r + 1e-12
+        return (x - self.x) ** 2 + (y - self.y) ** 2 <= self.reach2
 
     @property
     def disc(self) -> Disc:
@@ -150,7 +155,7 @@ class CategoryGame(LanguageGame):
         self._count(into, -1)
         for other in matches[1:]:
             self._count(other, -1)
-            into.x, into.y, into.r = enclosing_disc(into.disc, other.disc)
+            into.set_disc(enclosing_disc(into.disc, other.disc))
             into.words = into.words | other.words
             self.cats[other.robot].remove(other)
             self._log(t, other, "absorbed")
@@ -206,7 +211,7 @@ class CategoryGame(LanguageGame):
         """An entry point already covered stays covered: a robot's categories only grow
         (a merge encloses both discs, nothing is ever removed otherwise)."""
         for c in self.cats[robot]:  # noqa: SIM110 (a loop: no generator on a hot path)
-            if (x - c.x) ** 2 + (y - c.y) ** 2 <= c.r * c.r + 1e-12:
+            if (x - c.x) ** 2 + (y - c.y) ** 2 <= c.reach2:
                 return False
         return True
 
@@ -253,7 +258,7 @@ class CategoryGame(LanguageGame):
                        if (x - c.x) ** 2 + (y - c.y) ** 2 < (r0 + c.r) ** 2]
         else:  # docs/model.md §9: categories containing the received prototype centre
             matches = [c for c in self.cats[hearer]
-                       if (x - c.x) ** 2 + (y - c.y) ** 2 <= c.r * c.r + 1e-12]
+                       if (x - c.x) ** 2 + (y - c.y) ** 2 <= c.reach2]
         if self.counts is not None:  # §15.1: hearing a word in a played game counts 1
             self.counts.bump(hearer, word, t)
         if not matches:
