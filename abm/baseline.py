@@ -2,7 +2,8 @@
 
 Each scenario is a short run covering one part of the engine (foraging, abandonment, both
 naming games, the category game, contacts, trajectories, avoidance, the per-step scheme,
-depth visits, locked populations). For every table a run writes, the baseline keeps the
+depth visits, locked populations, a swarm of 300 on the scaled arena with lost messages,
+the options of who may hear). For every table a run writes, the baseline keeps the
 row count and a hash of its sorted rows; wall-clock, provenance and identity columns are
 left out (they say when, where and under which name a run was made, not what it did).
 Floats are hashed at 10 significant digits, so a refactor that reorders an addition passes
@@ -61,6 +62,14 @@ SCENARIOS: dict[str, dict[str, Any]] = {
                        "visit": "depth"},
     "locked": {"seed": 9, "t_max": 1200.0, "locked": "committed", "locked_p": 10,
                "record_contacts": True},
+    # the spatial index's queries, steps of several speakers, lost messages
+    "scaled_n300_loss": {"seed": 10, "t_max": 800.0, "n_robots": 300,
+                         "arena_scale": "density", "game": "classic", "p_s": 0.003,
+                         "message_loss": 0.3},
+    # who may hear: uncommitted hearers only, speakers hearing, failed robots
+    "speaking_options": {"seed": 11, "t_max": 1500.0, "game": "spatial", "p_s": 0.02,
+                         "uncommitted_play": "hear", "hear_while_speaking": True,
+                         "failure_fraction": 0.3, "failure_at": 600.0},
 }
 
 
