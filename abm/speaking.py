@@ -163,10 +163,12 @@ class Speaking:
         env = self.env
         clock = self.ctx.clock
         step = clock.steps_after(self.ctx.config.t_warmup) - 1
+        # (a SimPy whose clock is not ``_now`` gets a timeout for every step)
+        inline = isinstance(getattr(env, "_now", None), int | float)
         while True:  # after convergence games go on (all successes), for the topology
             step += self.u.steps(self.q)
             t = clock.time_of(step)
-            if env.now < t < env.peek():  # strictly: an event due at t goes first
+            if inline and env.now < t < env.peek():  # strictly: an event due at t goes first
                 env._now = t  # (SimPy's clock: what a timeout's step would have set)
                 self.inline_steps += 1
             else:
