@@ -363,11 +363,9 @@ def refresh(cur, at, P, ends, t, rows):
 
 
 @njit(cache=True)
-def positions(cur, at, P, ends, t, rows):
-    """``Swarm.positions(t, rows)``: each robot's segment refreshed, then
+def _positions_into(cur, at, P, ends, t, rows, x, y):
+    """``x[m], y[m]``: robot ``rows[m]``'s position at ``t``, its segment refreshed, then
     ``x0 + vx (t - t0)``, ``y0 + vy (t - t0)``."""
-    x = np.empty(len(rows))
-    y = np.empty(len(rows))
     for m in range(len(rows)):
         r = rows[m]
         if cur[1, r] < t:
@@ -375,6 +373,14 @@ def positions(cur, at, P, ends, t, rows):
         dt = t - cur[0, r]
         x[m] = cur[2, r] + cur[5, r] * dt
         y[m] = cur[3, r] + cur[6, r] * dt
+
+
+@njit(cache=True)
+def positions(cur, at, P, ends, t, rows):
+    """``Swarm.positions(t, rows)``, into new arrays."""
+    x = np.empty(len(rows))
+    y = np.empty(len(rows))
+    _positions_into(cur, at, P, ends, t, rows, x, y)
     return x, y
 
 
@@ -393,13 +399,7 @@ def hearers(cur, at, P, ends, t, rows, loc, d2, listen, speakers_hear, xy, out):
     step): ``xy`` of shape ``(4, >= n)``, ``out`` ``(2 + k, >= n)``."""
     n, k = len(rows), len(loc)
     x, y = xy[0], xy[1]
-    for m in range(n):
-        r = rows[m]
-        if cur[1, r] < t:
-            _search_slot(cur, at, P, ends, r, t)
-        dt = t - cur[0, r]
-        x[m] = cur[2, r] + cur[5, r] * dt
-        y[m] = cur[3, r] + cur[6, r] * dt
+    _positions_into(cur, at, P, ends, t, rows, x, y)
     options = out[2:].reshape(-1)  # (a view: the rows are contiguous)
     n_heard = 0
     n_opt = 0
