@@ -198,41 +198,50 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
             q = cx[r] * wy + cy[r]
             order[fill[q]] = r
             fill[q] += 1
-        for i in range(n):
-            xi, yi = x[i, c], y[i, c]
-            for gx in range(max(cx[i] - 1, 0), min(cx[i] + 2, wx)):
-                for gy in range(max(cy[i] - 1, 0), min(cy[i] + 2, wy)):
-                    q = gx * wy + gy
-                    for m in range(head[q], head[q + 1]):
-                        j = order[m]
-                        if j <= i:
+        # each pair once: within a cell (members in robot order, so i < j), and with the
+        # members of the four cells after it (right column, and the one above): the
+        # tests are symmetric in the two robots, so the pair is tested as (i, j), i < j
+        for gx in range(wx):
+            for gy in range(wy):
+                q = gx * wy + gy
+                for a in range(head[q], head[q + 1]):
+                    first = order[a]
+                    for ox, oy in ((0, 0), (0, 1), (1, -1), (1, 0), (1, 1)):
+                        hx, hy = gx + ox, gy + oy
+                        if hx >= wx or hy < 0 or hy >= wy:
                             continue
-                        dx = x[j, c] - xi
-                        dy = y[j, c] - yi
-                        sq = dx * dx + dy * dy
-                        if not sq <= near:
-                            continue
-                        for step in (1, -1):
-                            dx = x[j, c + step] - x[i, c + step]
-                            dy = y[j, c + step] - y[i, c + step]
-                            other = dx * dx + dy * dy
-                            if step == 1:
-                                sq0, sq1 = sq, other
-                                nearer = sq <= other
-                            else:
-                                sq0, sq1 = other, sq
-                                nearer = sq < other
-                            if not (sq0 <= limit and sq1 <= limit and nearer
-                                    and np.sqrt(sq0) + np.sqrt(sq1) <= reach2):
+                        p = hx * wy + hy
+                        b0 = a + 1 if p == q else head[p]
+                        for b in range(b0, head[p + 1]):
+                            second = order[b]
+                            i = min(first, second)
+                            j = max(first, second)
+                            dx = x[j, c] - x[i, c]
+                            dy = y[j, c] - y[i, c]
+                            sq = dx * dx + dy * dy
+                            if not sq <= near:
                                 continue
-                            if k == cap:
-                                cap *= 2
-                                grown = np.empty(cap, np.int64)
-                                grown[:k] = out[:k]
-                                out = grown
-                            start = k0 + f if step == 1 else k0 + f - 1
-                            out[k] = (i * n + j) * n_windows + start
-                            k += 1
+                            for step in (1, -1):
+                                dx = x[j, c + step] - x[i, c + step]
+                                dy = y[j, c + step] - y[i, c + step]
+                                other = dx * dx + dy * dy
+                                if step == 1:
+                                    sq0, sq1 = sq, other
+                                    nearer = sq <= other
+                                else:
+                                    sq0, sq1 = other, sq
+                                    nearer = sq < other
+                                if not (sq0 <= limit and sq1 <= limit and nearer
+                                        and np.sqrt(sq0) + np.sqrt(sq1) <= reach2):
+                                    continue
+                                if k == cap:
+                                    cap *= 2
+                                    grown = np.empty(cap, np.int64)
+                                    grown[:k] = out[:k]
+                                    out = grown
+                                start = k0 + f if step == 1 else k0 + f - 1
+                                out[k] = (i * n + j) * n_windows + start
+                                k += 1
     return out[:k]
 
 
