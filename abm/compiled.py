@@ -485,6 +485,34 @@ def area_of(x, y, centres, radii, present, none):
 
 
 @njit(cache=True)
+def census(x, y, state, working, centres, radii, present, nest):
+    """A snapshot's counts in one pass: robots in states 0, 1 and 2, failed robots, and
+    robots in the nest area and in a source area (``area_of``'s test: the first present
+    area holding the point; areas after ``nest`` are sources)."""
+    n0 = n1 = n2 = failed = in_nest = in_sources = 0
+    for m in range(len(x)):
+        s = state[m]
+        if s == 0:
+            n0 += 1
+        elif s == 1:
+            n1 += 1
+        elif s == 2:
+            n2 += 1
+        if not working[m]:
+            failed += 1
+        for a in range(len(radii)):
+            dx = x[m] - centres[a, 0]
+            dy = y[m] - centres[a, 1]
+            if present[a] and dx * dx + dy * dy < radii[a] * radii[a]:
+                if a == nest:
+                    in_nest += 1
+                elif a > nest:
+                    in_sources += 1
+                break
+    return n0, n1, n2, failed, in_nest, in_sources
+
+
+@njit(cache=True)
 def _cell(v, cell, offset):
     """``min(max(floor(v / cell), -offset), offset - 1)`` (abm/spatial.py)."""
     return int(min(max(np.floor(v / cell), -offset), offset - 1))

@@ -10,11 +10,10 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 import pyarrow as pa
 import simpy
 
-from abm import CODE_VERSION
+from abm import CODE_VERSION, compiled
 from abm.avoidance import SCAN_S, Avoidance
 from abm.commitments import Commitments
 from abm.config import Config
@@ -167,11 +166,15 @@ class Simulation:
             extra["stock_by_source"] = self.sources.levels(t)
         if self.failures.active:
             extra["n_failed"] = int((~self.swarm.working).sum())
-        # where the robots are (docs/model.md §1.1: the scaled arena's crowding)
-        area = self.arena.area_of(*self.swarm.positions(t))
-        extra["n_in_nest"] = int(np.count_nonzero(area == NEST))
-        extra["n_in_sources"] = int(np.count_nonzero(area > NEST))
-        self.records.snapshot(t, self.swarm.counts(), extra)
+        # the populations (``Swarm.counts``), and where the robots are (docs/model.md
+        # §1.1: the scaled arena's crowding; ``Arena.area_of``), in one compiled pass
+        swarm, arena = self.swarm, self.arena
+        x, y = swarm.positions(t)
+        n0, n1, n2, failed, in_nest, in_sources = compiled.census(
+            x, y, swarm.state, swarm.working, arena.centres, arena.radii, arena.present, NEST)
+        extra["n_in_nest"] = in_nest
+        extra["n_in_sources"] = in_sources
+        self.records.snapshot(t, (n0 - failed, n1, n2), extra)
 
     def start(self) -> None:
         """Place the robots and start every process (once)."""

@@ -307,12 +307,12 @@ class CategoryGame(LanguageGame):
         return self.sum_error / self.n_categories, self.sum_radius / self.n_categories
 
     def snapshot(self, t: float) -> dict[str, Any]:
-        counts = [len(c) for c in self.cats]
         error, radius = self._errors_and_radii()
         return {
             "n_words": len(self.holders),
-            "n_categories_mean": sum(counts) / len(counts),  # (np.mean's value, exactly)
-            "n_categories_max": int(max(counts)),
+            # the running count is the sum of the robots' categories (np.mean's value)
+            "n_categories_mean": self.n_categories / len(self.cats),
+            "n_categories_max": max(map(len, self.cats)),
             "position_error": error,
             "radius_mean": radius,
         }
