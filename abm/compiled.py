@@ -6,12 +6,24 @@ stays as the reference the tests compare with.
 
 Compiled on first use and cached beside this file (``cache=True``), so a process pays
 the compilation once per machine and a later one only loads it.
+
+The engine's sines, cosines, tangents, arctangents and powers of arrays come from here
+(``cos_sin``, ``wrapped_cauchy``, ``stable_variates``), one C-library call per element:
+numpy's own loops for these use a vector library (SVML) on processors with AVX-512 and
+the C library elsewhere, which differ in the last bit, so a seed would give other runs on
+another machine. Numba's use of SVML (when Intel's runtime is installed) is turned off
+for the same reason, before Numba is first imported.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+import math
+import os
+
+os.environ.setdefault("NUMBA_DISABLE_INTEL_SVML", "1")  # (read when Numba is imported)
+
+import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
 
 MERGE_EPS = 1e-9  # touching in-range parts closer than this are one contact
 
@@ -598,3 +610,60 @@ def pose(P, ends, r, t, n):
         i = np.searchsorted(ends[r, :n], t, side="left")
         dt = t - P[r, i, 0]
     return P[r, i, 2] + P[r, i, 5] * dt, P[r, i, 3] + P[r, i, 6] * dt, P[r, i, 4] + P[r, i, 7] * dt
+
+
+# ------------------------------------------------- transcendental functions (abm/motion.py)
+@njit(cache=True)
+def cos_sin(a):
+    """``(cos(a), sin(a))`` elementwise, each the C library's value (``math.cos``)."""
+    c = np.empty(len(a))
+    s = np.empty(len(a))
+    for i in range(len(a)):
+        c[i] = math.cos(a[i])
+        s[i] = math.sin(a[i])
+    return c, s
+
+
+@njit(cache=True)
+def wrapped_cauchy(u, rho):
+    """``abm.motion.wrapped_cauchy``: ``2 atan(k tan(pi (u - 1/2)))``, ``k = (1 - rho) /
+    (1 + rho)``, in the order numpy evaluates that expression, with the C library's
+    ``tan`` and ``atan``."""
+    k = (1.0 - rho) / (1.0 + rho)
+    out = np.empty(len(u))
+    for i in range(len(u)):
+        out[i] = 2.0 * math.atan(k * math.tan(np.pi * (u[i] - 0.5)))
+    return out
+
+
+@njit(cache=True, inline="always")
+def _power(x, e):
+    """``x ** e`` as numpy's ``array ** scalar`` gives it: its exact special cases (a
+    square, a square root, a reciprocal, the value itself, one), else the C library's
+    ``pow``."""
+    if e == 2.0:
+        return x * x
+    if e == 0.5:
+        return math.sqrt(x)
+    if e == -1.0:
+        return 1.0 / x
+    if e == 1.0:
+        return x
+    if e == 0.0:
+        return 1.0
+    return math.pow(x, e)
+
+
+@njit(cache=True)
+def stable_variates(vv, ww, alpha):
+    """The Chambers-Mallows-Stuck variates of ``abm.motion.run_durations`` (alpha < 2):
+    ``sin(alpha v) / cos(v) ** (1 / alpha) * (cos((1 - alpha) v) / w) ** ((1 - alpha) /
+    alpha)``, operation for operation."""
+    e1 = 1.0 / alpha
+    e2 = (1.0 - alpha) / alpha
+    out = np.empty(len(vv))
+    for i in range(len(vv)):
+        v = vv[i]
+        out[i] = (math.sin(alpha * v) / _power(math.cos(v), e1)
+                  * _power(math.cos((1.0 - alpha) * v) / ww[i], e2))
+    return out

@@ -202,8 +202,10 @@ def cut(seg: np.ndarray, t: float) -> np.ndarray:
 # random-walk draws (docs/model.md §4)
 # ---------------------------------------------------------------------------------------
 def wrapped_cauchy(u, rho: float):
-    """Turn angles of the wrapped Cauchy law with concentration ``rho`` from uniforms ``u``."""
-    return 2.0 * np.arctan((1.0 - rho) / (1.0 + rho) * np.tan(np.pi * (np.asarray(u) - 0.5)))
+    """Turn angles of the wrapped Cauchy law with concentration ``rho`` from uniforms ``u``
+    (the C library's tangents and arctangents, on every machine: abm/compiled.py)."""
+    u = np.asarray(u, dtype=float)
+    return compiled.wrapped_cauchy(u.ravel(), float(rho)).reshape(u.shape)
 
 
 def run_durations(rng: np.random.Generator, n: int, sigma: float, alpha: float) -> np.ndarray:
@@ -217,11 +219,8 @@ def run_durations(rng: np.random.Generator, n: int, sigma: float, alpha: float) 
     c = sigma / math.sqrt(2.0)
     vv = rng.uniform(-math.pi / 2, math.pi / 2, n)
     ww = rng.exponential(1.0, n)
-    x = (
-        np.sin(alpha * vv)
-        / np.cos(vv) ** (1.0 / alpha)
-        * (np.cos((1.0 - alpha) * vv) / ww) ** ((1.0 - alpha) / alpha)
-    )
+    # sin(alpha v) / cos(v) ** (1 / alpha) * (cos((1 - alpha) v) / w) ** ((1 - alpha) / alpha)
+    x = compiled.stable_variates(vv, ww, float(alpha))
     return np.abs(c * x)
 
 
@@ -234,8 +233,8 @@ def walk(t: float, x: float, y: float, h: float, turns: np.ndarray, runs: np.nda
     The rows come from a compiled loop (abm/compiled.py), the same to the bit as
     ``walk_reference``'s numpy passes."""
     heading = h + np.cumsum(turns)
-    return compiled.walk_rows(t, x, y, turns, runs, heading, np.cos(heading),
-                              np.sin(heading), v, omega)
+    cos_h, sin_h = compiled.cos_sin(heading)
+    return compiled.walk_rows(t, x, y, turns, runs, heading, cos_h, sin_h, v, omega)
 
 
 def walk_reference(t: float, x: float, y: float, h: float, turns: np.ndarray,
@@ -243,7 +242,7 @@ def walk_reference(t: float, x: float, y: float, h: float, turns: np.ndarray,
     """``walk`` in numpy passes: the reference the tests compare the compiled loop with."""
     n = len(turns)
     heading = h + np.cumsum(turns)
-    cos_h, sin_h = np.cos(heading), np.sin(heading)
+    cos_h, sin_h = compiled.cos_sin(heading)  # (the C library's: the engine's values)
     out = np.empty((n, 2, N_COLUMNS))  # step i: its rotation, then its straight run
     rot, run = out[:, 0], out[:, 1]
     dur = np.empty((n, 2))

@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from abm import compiled
+
 # The position in this tuple is the stream's spawn key: never reorder, only append.
 # Per robot: walk (turns and run lengths), target (a new trip's heading, depth draws),
 # homing (the p_return clock; key 3 served every decision before the streams were split),
@@ -126,7 +128,8 @@ class DiscPoints(Uniforms):
         u = self.rng.random((2, _BLOCK))
         radius = np.sqrt(u[0])
         angle = np.pi * (2.0 * u[1] - 1.0)
-        return (radius * np.cos(angle)).tolist(), (radius * np.sin(angle)).tolist()
+        cos_a, sin_a = compiled.cos_sin(angle)  # (the C library's, on every machine)
+        return (radius * cos_a).tolist(), (radius * sin_a).tolist()
 
     def _extend(self, cut: int) -> None:
         xs, ys = self._block()

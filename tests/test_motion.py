@@ -320,3 +320,80 @@ def test_the_compiled_first_entry_finds_what_the_reference_finds_on_many_walks()
         assert motion.first_entry(seg, ARENA, (0, 1, 2), after=0.0) == want
         found += want is not None
     assert found > 100  # most of these walks enter an area: the exact path is exercised
+
+
+# --------------------------------------------------------------------------------------
+# the same runs on every machine: the C library's transcendental functions
+# --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("rho", [0.0, 0.5, 0.9])
+def test_turn_angles_and_headings_are_the_c_librarys_values(rho):
+    """numpy's own sin, cos, tan and arctan loops use a vector library on processors with
+    AVX-512 and differ there in the last bit from the C library; the engine's come from
+    the C library (``math``) on every machine, or a seed's run would depend on it."""
+    from abm import compiled, streams
+
+    u = np.random.default_rng(3).random(2000)
+    k = (1.0 - rho) / (1.0 + rho)
+    want = [2.0 * math.atan(k * math.tan(math.pi * (v - 0.5))) for v in u.tolist()]
+    assert motion.wrapped_cauchy(u, rho).tolist() == want
+    assert motion.wrapped_cauchy(u.reshape(40, 50), rho).ravel().tolist() == want
+    a = np.random.default_rng(4).uniform(-40.0, 40.0, 2000)
+    c, s = compiled.cos_sin(a)
+    assert c.tolist() == [math.cos(v) for v in a.tolist()]
+    assert s.tolist() == [math.sin(v) for v in a.tolist()]
+    # the walk's rows, and the uniform points of an area
+    turns = motion.wrapped_cauchy(u[:30], rho)
+    seg = motion.walk(1.0, 0.2, -0.1, 0.3, turns, u[30:60] * 4.0, V, OMEGA)
+    heading = 0.3 + np.cumsum(turns)
+    assert seg[1::2, VX].tolist() == [V * math.cos(h) for h in heading.tolist()]
+    assert seg[1::2, VY].tolist() == [V * math.sin(h) for h in heading.tolist()]
+    points = streams.DiscPoints(np.random.default_rng(5))
+    draws = np.random.default_rng(5).random((2, streams._BLOCK))
+    for i in range(streams._BLOCK):
+        r, angle = math.sqrt(draws[0, i]), math.pi * (2.0 * draws[1, i] - 1.0)
+        assert points.next() == (r * math.cos(angle), r * math.sin(angle))
+
+
+@pytest.mark.parametrize("alpha", [1.1, 1.5, 1.9])
+def test_levy_run_durations_are_the_c_librarys_values(alpha):
+    """The Chambers-Mallows-Stuck variates of a Levy walk with the C library's sin, cos
+    and pow (numpy's power loop uses the vector library on AVX-512 processors)."""
+    c = CFG.crw_sigma / math.sqrt(2.0)
+    rng = np.random.default_rng(6)
+    vv = rng.uniform(-math.pi / 2, math.pi / 2, 500)
+    ww = rng.exponential(1.0, 500)
+    want = [abs(c * (math.sin(alpha * v) / math.pow(math.cos(v), 1.0 / alpha)
+                     * math.pow(math.cos((1.0 - alpha) * v) / w, (1.0 - alpha) / alpha)))
+            for v, w in zip(vv.tolist(), ww.tolist(), strict=True)]
+    got = motion.run_durations(np.random.default_rng(6), 500, CFG.crw_sigma, alpha)
+    assert got.tolist() == want
+
+
+def test_a_run_calls_none_of_numpys_transcendental_functions(monkeypatch):
+    """Seeded runs of every kind (walks, Levy walks, homing, loops, games, avoidance)
+    never call numpy's sin, cos, tan, arctan, arctan2, exp, log or power, whose values
+    depend on the processor (the guard behind the golden baseline holding on every
+    machine)."""
+    from abm.simulation import Simulation
+
+    called = []
+
+    def forbidden(name):
+        def call(*args, **kwargs):
+            called.append(name)
+            raise AssertionError(f"the engine called numpy.{name}")
+        return call
+
+    configs = [CFG.replace(t_max=900.0, game="spatial", p_s=0.01, t_warmup=100.0),
+               CFG.replace(t_max=900.0, crw_alpha=1.5, t_warmup=100.0),
+               CFG.replace(t_max=900.0, game="category", r0=0.3, p_s=0.01, t_warmup=100.0),
+               CFG.replace(t_max=200.0, avoidance=True, t_warmup=50.0)]
+    for config in configs:  # compiled before numpy's functions are taken away
+        Simulation(config, 2).run()
+    for name in ("sin", "cos", "tan", "arctan", "arctan2", "exp", "log", "power"):
+        monkeypatch.setattr(np, name, forbidden(name))
+    for config in configs:
+        sim = Simulation(config, 1)
+        sim.run()
+        assert sim.finished
+    assert called == []
