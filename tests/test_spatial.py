@@ -215,6 +215,33 @@ def test_the_compiled_areas_equal_the_numpy_areas(running):
     assert set(one.tolist()) == {-1, 0, 1, 2}
 
 
+@pytest.mark.parametrize("absent", [(), (2,), (1, 3)])
+def test_a_snapshots_census_is_the_numpy_count(absent):
+    # compiled.census against Swarm.counts' bincount and Arena.area_of's areas: states,
+    # failed robots, absent sources, points on the rims and outside every area
+    from abm import compiled
+    from abm.motion import NEST, Arena
+
+    centres = [(0.0, 0.0), (-2.5, 0.0), (2.5, 0.0), (0.0, 2.5)]
+    radii = [1.0, 0.3, 0.3, 0.4]
+    present = np.ones(4, bool)
+    present[list(absent)] = False
+    arena = Arena(centres, radii, present)
+    rng = np.random.default_rng(7)
+    x, y = rng.uniform(-3.5, 3.5, 3000), rng.uniform(-1.5, 3.5, 3000)
+    x[:4], y[:4] = (1.0, -2.2, 2.5, 0.0), (0.0, 0.0, 0.3, 2.9)  # on a rim: outside
+    state = rng.integers(0, 4, 3000).astype(np.int8)
+    working = rng.random(3000) > 0.2
+    state[~working] = 0  # a failed robot is uncommitted
+    area = arena.area_of(x, y)
+    counts = np.bincount(state, minlength=3)
+    got = compiled.census(x, y, state, working, arena.centres, arena.radii, arena.present,
+                          NEST)
+    assert got == (counts[0], counts[1], counts[2], int((~working).sum()),
+                   int(np.count_nonzero(area == NEST)), int(np.count_nonzero(area > NEST)))
+    assert 0 < got[4] < 3000 and 0 < got[5] < 3000
+
+
 def test_an_installed_plan_and_its_poses_follow_the_plan(running):
     # compiled.install and compiled.pose against the plan itself: its rows and ends, the
     # final pose after them, inf past it, and the pose of the numpy search at any instant
