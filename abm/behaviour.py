@@ -27,7 +27,7 @@ from enum import IntEnum
 import numpy as np
 import simpy
 
-from abm import motion
+from abm import compiled, motion
 from abm.commitments import Commitments
 from abm.context import (
     Avoid,
@@ -63,6 +63,7 @@ class Decision(IntEnum):
 # what a robot is doing, so that it can resume after a collision-avoidance manoeuvre
 WALKING, HOMING_TRIP, LOOP, TO_NEST = range(4)
 WALK_BATCH = 48  # random-walk steps drawn at once (96 segments; a plan holds 127)
+_NO_PAUSES = np.empty(0)  # compiled.go_via without pauses
 MAX_PLAN_ROWS = 124  # a chained loop plan stays below PLAN_SLOTS (4 or 5 rows per round)
 
 DecisionPoint = tuple[float, Decision, object]
@@ -356,11 +357,15 @@ class Foraging:
             discs = self.arena.discs()
             (scx, scy, s_r), (ncx, ncy, n_r) = discs[source], discs[NEST]
             uniform = visit_point.next
-        px, py = x, y
+        qx, qy = x, y  # the waypoint before
+        pxs: list[float] = []
+        pys: list[float] = []
+        dists: list[float] = []  # each leg's length (math.hypot's, as go_via_rows has it)
+        hypot = math.hypot
         reads = False
         while not reads and per_round * (len(points) // 2 + 1) < MAX_PLAN_ROWS:
             if self.depth_visits:
-                sx, sy = target_point(r, source, px, py)
+                sx, sy = target_point(r, source, qx, qy)
                 nx, ny = target_point(r, NEST, sx, sy)
             else:
                 dx, dy = uniform()
@@ -368,25 +373,32 @@ class Foraging:
                 dx, dy = uniform()
                 nx, ny = ncx + n_r * dx, ncy + n_r * dy
             points += [(sx, sy), (nx, ny)]
+            pxs += [sx, nx]
+            pys += [sy, ny]
+            dists += [hypot(sx - qx, sy - qy), hypot(nx - sx, ny - sy)]
             if pauses is not None:
                 pauses += [0.0, self.dwell_time(r)]
             drawn.append((visit_point.tell(), target_u.tell(),
                           dwell_u.tell() if dwell_u is not None else 0))
-            px, py = nx, ny
+            qx, qy = nx, ny
             reads = will_read(r, t)  # loops only run after warm-up
-        rows = motion.go_via_rows(t, x, y, h, points, self.v, self.omega, pauses)
-        seg = np.array(rows)
+        # motion.go_via's segments, in one compiled loop
+        seg = compiled.go_via(t, x, y, h, np.array(pxs), np.array(pys), np.array(dists),
+                              _NO_PAUSES if pauses is None else np.array(pauses),
+                              self.v, self.omega)
         self.loop_rounds[r] = (seg[0::per_round, T0].copy(), drawn)
         decisions = []
-        outward = rows[1::per_round]  # the outward straight run of every round
-        if self.source_entry_hook is not None:
-            for run in outward:
-                entry = self._watched_entry(r, run, source, before=run[T1])
-                if entry is not None:
-                    decisions.append(entry)
+        if self.source_entry_hook is not None:  # _watched_entry of every outward run
+            cx, cy, radius = self.arena.discs()[source]
+            te, ex, ey = compiled.segment_entries(seg, 1, per_round, cx, cy, radius,
+                                                  -math.inf, motion.EDGE_EPS_S)
+            watches = self.game.watches_entry
+            for te_k, x_k, y_k in zip(te.tolist(), ex.tolist(), ey.tolist(), strict=True):
+                if te_k < math.inf and watches(r, source, x_k, y_k) and self.sees(r):
+                    decisions.append((te_k, Decision.SOURCE_ENTRY, (source, x_k, y_k)))
         if self.sources.checked:  # each source visit finds the source there, or not
-            for k, run in enumerate(outward):
-                decisions.append((run[T1], Decision.SOURCE_VISIT, (source, *points[2 * k])))
+            for k, end in enumerate(seg[1::per_round, T1].tolist()):  # the outward runs
+                decisions.append((end, Decision.SOURCE_VISIT, (source, *points[2 * k])))
             decisions.sort(key=lambda d: d[0])
         arrival = self._cap_abandonment(r, (float(seg[-1, T1]), Decision.NEST_ARRIVAL, reads))
         decisions = [d for d in decisions if d[0] < arrival[0]]

@@ -259,6 +259,80 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
 
 
 # ---------------------------------------------------------------- motion (abm/motion.py)
+@njit(cache=True)
+def go_via(t, x, y, h, px, py, dist, pauses, v, omega):
+    """``abm.motion.go_via_rows`` as a segment array: for each waypoint ``(px[i],
+    py[i])``, at distance ``dist[i]`` from the one before (``math.hypot``'s, computed by
+    the caller: Python's own algorithm, which the C library's ``hypot`` need not equal),
+    rotate the shortest way to face it, go straight to it, then pause ``pauses[i]`` s
+    where that is positive (``pauses`` empty: no pauses). The same operations in the same
+    order, with Python's float modulo for the angle wrap."""
+    n = len(px)
+    rows = 2 * n
+    for i in range(len(pauses)):
+        if pauses[i] > 0.0:
+            rows += 1
+    seg = np.empty((rows, 9))
+    k = 0
+    two_pi = 2.0 * math.pi
+    for i in range(n):
+        tx, ty = px[i], py[i]
+        target_h = math.atan2(ty - y, tx - x) if dist[i] > 0 else h
+        turn = (target_h - h + math.pi) % two_pi - math.pi
+        t1 = t + abs(turn) / omega
+        nh = h + turn
+        t2 = t1 + dist[i] / v
+        seg[k, 0], seg[k, 1], seg[k, 2], seg[k, 3], seg[k, 4] = t, t1, x, y, h
+        seg[k, 5], seg[k, 6] = 0.0, 0.0
+        seg[k, 7] = math.copysign(omega, turn) if turn else 0.0
+        seg[k, 8] = 0.0  # ROTATE
+        k += 1
+        seg[k, 0], seg[k, 1], seg[k, 2], seg[k, 3], seg[k, 4] = t1, t2, x, y, nh
+        seg[k, 5], seg[k, 6], seg[k, 7], seg[k, 8] = v * math.cos(nh), v * math.sin(nh), 0.0, 1.0
+        k += 1
+        t = t2
+        x, y, h = tx, ty, h + turn
+        if len(pauses) and pauses[i] > 0.0:
+            seg[k, 0], seg[k, 1], seg[k, 2], seg[k, 3], seg[k, 4] = t, t + pauses[i], x, y, h
+            seg[k, 5], seg[k, 6], seg[k, 7], seg[k, 8] = 0.0, 0.0, 0.0, 0.0
+            k += 1
+            t += pauses[i]
+    return seg
+
+
+@njit(cache=True)
+def segment_entries(seg, first, step, cx, cy, radius, after, eps):
+    """``abm.motion.segment_entry`` of rows ``first, first + step, ..`` of ``seg`` into the
+    disc ``(cx, cy, radius)``, and where: ``(t, x, y)`` of each (``t`` inf: no entry, or
+    one not before the row's end). The point is ``behaviour.entry``'s arithmetic."""
+    m = (len(seg) - first + step - 1) // step if len(seg) > first else 0
+    te = np.full(m, np.inf)
+    ex = np.zeros(m)
+    ey = np.zeros(m)
+    rr = radius * radius
+    for q in range(m):
+        i = first + q * step
+        vx, vy = seg[i, 5], seg[i, 6]
+        a = vx * vx + vy * vy
+        if a == 0.0:
+            continue
+        dx, dy = seg[i, 2] - cx, seg[i, 3] - cy
+        b = dx * vx + dy * vy
+        c = dx * dx + dy * dy - rr
+        disc = b * b - a * c
+        if disc <= 0.0 or b >= 0.0:
+            continue
+        s = (-b - math.sqrt(disc)) / a
+        t = seg[i, 0] + s
+        if s <= eps or t > seg[i, 1] or t <= after or not t < seg[i, 1]:
+            continue
+        te[q] = t
+        s = t - seg[i, 0]
+        ex[q] = seg[i, 2] + vx * s
+        ey[q] = seg[i, 3] + vy * s
+    return te, ex, ey
+
+
 # Columns of a segment row: T0, T1, X0, Y0, H0, VX, VY, W, KIND; kinds ROTATE 0, STRAIGHT 1.
 @njit(cache=True)
 def walk_rows(t, x, y, turns, runs, heading, cos_h, sin_h, v, omega):

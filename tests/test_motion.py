@@ -397,3 +397,52 @@ def test_a_run_calls_none_of_numpys_transcendental_functions(monkeypatch):
         sim.run()
         assert sim.finished
     assert called == []
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 12), st.booleans())
+def test_the_compiled_go_via_is_go_via_rows_to_the_bit(seed, n, with_pauses):
+    """compiled.go_via (a loop plan's segments) against the row tuples of go_via_rows:
+    waypoints in any direction, repeated ones (no distance, no turn), pauses or none."""
+    from abm import compiled
+
+    rng = np.random.default_rng(seed)
+    points = [tuple(p) for p in rng.uniform(-3.0, 3.0, (n, 2)).tolist()]
+    if n > 2:
+        points[2] = points[1]  # a waypoint where the robot already stands
+    pauses = rng.choice([0.0, 0.5, 3.0], n).tolist() if with_pauses else None
+    t, x, y, h = rng.uniform(0.0, 1e4), *rng.uniform(-3.0, 3.0, 2), rng.uniform(-4.0, 4.0)
+    want = np.array(motion.go_via_rows(t, x, y, h, points, V, OMEGA, pauses))
+    dists, qx, qy = [], x, y
+    for px, py in points:
+        dists.append(math.hypot(px - qx, py - qy))
+        qx, qy = px, py
+    got = compiled.go_via(t, x, y, h, np.array([p[0] for p in points]),
+                          np.array([p[1] for p in points]), np.array(dists),
+                          np.array(pauses if pauses is not None else []), V, OMEGA)
+    assert got.shape == want.shape and got.tobytes() == want.tobytes()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(0.05, 1.5), st.sampled_from([-math.inf, 5.0]))
+def test_the_compiled_segment_entries_are_segment_entry_to_the_bit(seed, radius, after):
+    """compiled.segment_entries against segment_entry row by row (and the entry point as
+    the behaviour computes it), on walks past and through a disc."""
+    from abm import compiled
+
+    rng = np.random.default_rng(seed)
+    seg = random_walk(seed % 1000, 40, *rng.uniform(-1.0, 1.0, 2))
+    cx, cy = rng.uniform(-1.0, 1.0, 2).tolist()
+    for first, step in ((1, 2), (0, 1), (3, 4)):
+        te, ex, ey = compiled.segment_entries(seg, first, step, cx, cy, radius, after,
+                                              motion.EDGE_EPS_S)
+        rows = seg[first::step].tolist()
+        assert len(te) == len(rows)
+        for row, t_k, x_k, y_k in zip(rows, te.tolist(), ex.tolist(), ey.tolist(),
+                                      strict=True):
+            want = motion.segment_entry(row, cx, cy, radius, after=after)
+            if not want < row[T1]:
+                assert t_k == math.inf
+                continue
+            s = want - row[T0]
+            assert (t_k, x_k, y_k) == (want, row[X0] + row[VX] * s, row[Y0] + row[VY] * s)
