@@ -351,7 +351,8 @@ class Foraging:
         per_round = 5 if pauses is not None else 4
         visit_point, target_u = self.visit_point[r], self.target_u[r]
         dwell_u = self.dwell_u[r] if pauses is not None else None
-        will_read = self.nest.will_read
+        read_draw = self.nest.read_draws(r, t)  # (nest.will_read(r, t) for each round)
+        p_read = self.cfg.p_read
         target_point = self.target_point
         if not self.depth_visits:  # target_point's uniform points, without the calls
             discs = self.arena.discs()
@@ -381,7 +382,7 @@ class Foraging:
             drawn.append((visit_point.tell(), target_u.tell(),
                           dwell_u.tell() if dwell_u is not None else 0))
             qx, qy = nx, ny
-            reads = will_read(r, t)  # loops only run after warm-up
+            reads = read_draw is not None and read_draw() < p_read  # (after warm-up)
         # motion.go_via's segments, in one compiled loop
         seg = compiled.go_via(t, x, y, h, np.array(pxs), np.array(pys), np.array(dists),
                               _NO_PAUSES if pauses is None else np.array(pauses),

@@ -78,9 +78,16 @@ class NestCommunication:
         (scheme per_visit, probability p_read). Drawn when the visit is planned: a visit
         without a read changes nothing, so a committed robot's loops run on without a
         decision until the next visit with a read."""
+        draw = self.read_draws(r, t_visit)
+        return draw is not None and draw() < self.cfg.p_read
+
+    def read_draws(self, r: int, t_visit: float) -> Callable[[], float] | None:
+        """The uniform draws that decide whether robot ``r``'s nest visits at ``t_visit``
+        read (one per visit, read if below p_read), or None if such a visit cannot read:
+        ``will_read`` for a run of visits at one instant of planning."""
         if not self.active or self.cfg.interaction != "per_visit" or t_visit < self.cfg.t_warmup:
-            return False
-        return self.nest_u[r].next() < self.cfg.p_read
+            return None
+        return self.nest_u[r].next
 
     def visit_end(self, r: int, t: float, reads: bool) -> None:
         """End of robot ``r``'s nest visit: if it reads (``will_read``), it reads one
