@@ -20,6 +20,7 @@ registered in ``abm.registry.BEHAVIOURS`` (docs/extending.md).
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -118,7 +119,8 @@ class Foraging:
         self.loop_plans: list[np.ndarray | None] = [None] * n  # the current loop plan
         # per robot with a chained loop plan: each round's start time and the positions of
         # its target-point streams after the round's draws (see _release_unused)
-        self.loop_rounds: list[tuple[np.ndarray, list[tuple[int, int]]] | None] = [None] * n
+        self.loop_rounds: list[tuple[list[float], list[tuple[int, int, int]]] | None] = (
+            [None] * n)
         self.n_decisions = 0
         self.processes: list[simpy.Process] = []
         self.discovery_allowed = cfg.locked == "none"
@@ -387,7 +389,7 @@ class Foraging:
         seg = compiled.go_via(t, x, y, h, np.array(pxs), np.array(pys), np.array(dists),
                               _NO_PAUSES if pauses is None else np.array(pauses),
                               self.v, self.omega)
-        self.loop_rounds[r] = (seg[0::per_round, T0].copy(), drawn)
+        self.loop_rounds[r] = (seg[0::per_round, T0].tolist(), drawn)
         decisions = []
         if self.source_entry_hook is not None:  # _watched_entry of every outward run
             cx, cy, radius = self.arena.discs()[source]
@@ -536,7 +538,7 @@ class Foraging:
             return
         self.loop_rounds[r] = None
         starts, drawn = rounds
-        used = int(np.searchsorted(starts, t, side="right"))
+        used = bisect_right(starts, t)  # (rounds started by t)
         if 0 < used < len(drawn):
             visit, target, dwell = drawn[used - 1]
             self.visit_point[r].seek(visit)
