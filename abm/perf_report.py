@@ -336,13 +336,19 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "- The per-event loops over a few dozen numbers (refreshing and evaluating the "
         "queried robots' segments, a robot's pose, installing a plan, a speaking step's "
         "receptions, a nest reader's senders, the cell grid's few-point queries, the "
-        "areas of the robots at a snapshot, a random walk's rows and its first entry into "
-        "an area) are compiled with Numba (abm/compiled.py): a numpy call costs about a "
-        "microsecond whatever its size, and these loops made dozens of them per event. "
-        "Each computes the same IEEE operations in the same order as the numpy form it "
+        "census of a snapshot, a random walk's rows and its first entry into an area, a "
+        "committed robot's chained loop plan and its entries into its source) are "
+        "compiled with Numba (abm/compiled.py): a numpy call costs about a microsecond "
+        "whatever its size, and these loops made dozens of them per event. Each computes "
+        "the same IEEE operations in the same order as the Python or numpy form it "
         "replaced, which stays as the reference the tests compare it with (or, for the "
         "receptions, the all-pairs matrix the tests build), so every run is the same to "
-        "the bit (the golden baseline is unchanged).",
+        "the bit (the golden baseline is unchanged by them).",
+        "- Sines, cosines, tangents, arctangents and powers are the C library's, one call "
+        "per value, in compiled loops (`compiled.cos_sin`, `wrapped_cauchy`, "
+        "`stable_variates`): numpy's own loops for them use a vector library on AVX-512 "
+        "processors and differ there in the last bit, so a seed gave other runs on "
+        "another machine (docs/model.md §11).",
         "- A speaking step due before every scheduled event is taken at once, the clock "
         "moved to it, without a SimPy timeout (`Speaking.loop`): SimPy would have handled "
         "nothing in between, so the order of everything is the same; the run's "
@@ -352,9 +358,9 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "objects (plans, random-draw buffers, one process per robot) took about a quarter "
         "of a 10000-robot run and found nothing; reference counting frees everything as "
         "usual, and the few hundred objects in cycles a run makes are collected at its end.",
-        "- The scalar hot paths (a committed robot's chained loop plan, target points, "
-        "source entries) work in plain floats (`motion.go_via_rows`, `Arena.discs`), not "
-        "numpy scalars or rows.",
+        "- The scalar hot paths (target points, a trip's source entries, the chained loop "
+        "plan's waypoints and leg lengths) work in plain floats (`motion.go_via_rows`, "
+        "`Arena.discs`), not numpy scalars or rows.",
         "- Collision avoidance takes its candidate pairs from the grid and solves them "
         "together with numpy (`Avoidance.first_approaches`), piece by piece as the "
         "pairwise loop does (to the bit; the loop stays the reference and serves scans "
