@@ -310,15 +310,17 @@ def test_vectorised_approaches_equal_the_pairwise_loop(running):
     av = running.avoidance
     swarm = running.swarm
     t0 = running.env.now
-    t1 = t0 + 0.5
     a, b = np.triu_indices(swarm.n, 1)
-    when = av.first_approaches(a, b, t0, t1)
-    ref = [av.first_approach(_rows(swarm.plans[i], t0, t1), _rows(swarm.plans[j], t0, t1),
-                             t0, t1) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
-    ref = np.array([np.nan if w is None else w for w in ref])
-    assert np.array_equal(np.isnan(when), np.isnan(ref))
-    assert np.array_equal(when[~np.isnan(ref)], ref[~np.isnan(ref)])  # to the bit
-    assert (~np.isnan(ref)).sum() > 0  # the crowded scene has approaches to find
+    found = 0
+    for t1 in (t0 + 0.5, t0 + 5.0):  # the scans' horizon, and one that finds approaches
+        when = av.first_approaches(a, b, t0, t1)
+        ref = [av.first_approach(_rows(swarm.plans[i], t0, t1), _rows(swarm.plans[j], t0, t1),
+                                 t0, t1) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
+        ref = np.array([np.nan if w is None else w for w in ref])
+        assert np.array_equal(np.isnan(when), np.isnan(ref))
+        assert np.array_equal(when[~np.isnan(ref)], ref[~np.isnan(ref)])  # to the bit
+        found += int((~np.isnan(ref)).sum())
+    assert found > 5  # the crowded scene has approaches to find
 
 
 def test_cached_plan_rows_equal_the_rows_of_the_plan(running):
