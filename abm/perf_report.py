@@ -212,9 +212,10 @@ def _ratio_verdict(r: dict) -> str:
     verdict = ("met" if hi <= target else "not met" if lo > target
                else "undecided: the interval holds the target")
     work = ""
-    if r.get("events_ratio", 1.0) > 1.5:  # the option adds events, not only cost per event
-        work = (f"; its runs make x{r['events_ratio']:.1f} the SimPy events, so an event "
-                f"costs x{r['ratio'] / r['events_ratio']:.2f} the run without's")
+    if r.get("events_ratio", 1.0) > 1.1:  # the option adds events, not only cost per event
+        work = (f"; its runs make x{r['events_ratio']:.2f} the SimPy events, so an event "
+                f"costs x{r['ratio'] / r['events_ratio']:.2f} what it costs in the runs "
+                "compared")
     return (f"- {r['benchmark']}: x{_ratio_text(r)} (target at most x{target:g}: "
             f"{verdict}{work})")
 
