@@ -1,4 +1,4 @@
-"""The DuckDB store: tables from sql/schema.sql, one transaction per run, one writer.
+"""The DuckDB store: tables from sql/schema.sql, each run in one transaction, one writer.
 
 Only files that identify as this project's databases are ever changed: a file records its
 schema version in the ``abm_schema`` table; a file without it whose ``runs`` table has the
@@ -23,7 +23,7 @@ import re
 import signal
 import threading
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from datetime import UTC, datetime
 from importlib.resources.abc import Traversable
 from pathlib import Path
@@ -159,6 +159,9 @@ def host_connection() -> duckdb.DuckDBPyConnection:
     con = duckdb.connect()
     with contextlib.suppress(duckdb.Error):
         con.execute("SET enable_progress_bar = false")
+    # one thread: a sweep's workers have the cores, and inserts of a few runs gain nothing
+    # from DuckDB's parallelism (two threads cost a quarter more CPU for the same writes)
+    con.execute("SET threads = 1")
     return con
 
 
@@ -364,10 +367,22 @@ class Store:
     def write_run(self, tables: Mapping[str, pa.Table]) -> None:
         """Write one run's tables in one transaction (replacing a failed earlier attempt).
         SIGINT and SIGTERM wait until the transaction is committed or rolled back."""
-        run_ids = tables["runs"].column("run_id").to_pylist()
+        self.write_runs([tables])
+
+    def write_runs(self, runs: Sequence[Mapping[str, pa.Table]]) -> None:
+        """Write several runs' tables in one transaction: all of them or none. A commit
+        costs more than its inserts when they are small (DuckDB logs rows to its
+        write-ahead log one by one, and writes compressed row groups to the file directly
+        only for inserts of a whole row group, 122880 rows), so runs that finish close
+        together are cheaper written together."""
         con = self._writer()
+
+        def body():
+            for tables in runs:
+                self._insert(con, tables, tables["runs"].column("run_id").to_pylist())
+
         with deferred_signals():
-            self._transaction(con, lambda: self._insert(con, tables, run_ids))
+            self._transaction(con, body)
 
     @staticmethod
     def _transaction(con: duckdb.DuckDBPyConnection, body) -> None:

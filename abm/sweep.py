@@ -3,11 +3,11 @@
 A spec's run id is a hash of (experiment, resolved config, seed), so a rerun skips what
 the database already holds and resumes what is missing. Workers (a local process pool
 with the ``spawn`` start method, or Dask distributed) return columnar records; only this
-driver writes to DuckDB, one transaction per run. A run that raises is recorded as
+driver writes to DuckDB, each run inside one transaction. A run that raises is recorded as
 failed, with its error, and does not stop the sweep.
 
 The driver holds the database file only while it commits: it opens the file, writes the
-finished runs that are waiting (each in its own transaction) and the sweep's progress
+finished runs that are waiting (in one transaction) and the sweep's progress
 row, and closes it, so that ``abm query``, ``abm summary`` and notebooks can read the file
 between commits. Runs that finish while a reader holds the file wait in memory and are
 written at the next opening (retried with backoff). A lock file beside the database
@@ -45,7 +45,8 @@ from abm.simulation import run
 
 FINAL_WAIT_S = float(os.environ.get("ABM_FINAL_WAIT_S", "600"))
 # The writer opens the file at most this often (s): opening a DuckDB file costs tens of
-# milliseconds, so runs that finish close together are written in one opening.
+# milliseconds, so runs that finish close together are written in one opening, and in one
+# transaction (Store.write_runs: a commit costs more than the inserts of a run or two).
 FLUSH_EVERY_S = float(os.environ.get("ABM_FLUSH_EVERY_S", "1.0"))
 DASK_TIMEOUT_S = 10.0
 DASK_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)(:\d{1,5})?$")
@@ -437,16 +438,18 @@ class _Writer:
         self.next_try = time.monotonic() + FLUSH_EVERY_S
         try:
             with deferred_signals():  # KeyboardInterrupt only once everything is consistent
-                while self.pending:
-                    tables = self.pending[0]
-                    store.write_run(tables)
-                    self.pending.pop(0)
-                    if tables["runs"].column("status")[0].as_py() == "ok":
-                        self.report.done += 1
-                    else:
-                        self.report.failed += 1
+                if self.pending:
+                    written, self.pending = self.pending, []
+                    try:
+                        store.write_runs(written)  # one transaction: all of them or none
+                    except BaseException:
+                        self.pending = written + self.pending
+                        raise
+                    ok = sum(t["runs"].column("status")[0].as_py() == "ok" for t in written)
+                    self.report.done += ok
+                    self.report.failed += len(written) - ok
                     self.bar.set_postfix(failed=self.report.failed, refresh=False)
-                    self.bar.update(1)
+                    self.bar.update(len(written))
                 store.record_progress(self.progress_row())
         finally:
             store.close()

@@ -1,5 +1,5 @@
 -- The store's tables, defined once. abm.records writes exactly these columns (a test
--- checks), one transaction per run: a run is in the database whole or not at all.
+-- checks), each run inside one transaction: a run is in the database whole or not at all.
 -- Times in seconds, positions in metres, headings in radians.
 -- Commitment states: 'U' uncommitted, 'A' / 'B' committed to source A / B.
 -- Areas: 'nest', 'A', 'B', or NULL outside all three.

@@ -57,6 +57,26 @@ def test_a_run_is_written_whole_or_not_at_all(tmp_path):
         assert store.finished_run_ids() == {result.run_id}
 
 
+def test_runs_written_together_are_written_all_or_none(tmp_path):
+    """``write_runs`` (a sweep's flush): one transaction for every run in it, so a bad run
+    keeps the good ones out too."""
+    good = [run(default_config().replace(t_max=600.0), seed) for seed in (1, 2)]
+    bad = dict(good[1].tables)
+    bad["snapshots"] = bad["snapshots"].append_column("no_such_column", pa.array(
+        [1] * bad["snapshots"].num_rows))
+    with Store(tmp_path / "s.duckdb") as store:
+        with pytest.raises(duckdb.Error):
+            store.write_runs([good[0].tables, bad])
+        for table in ("runs", "commitment_events", "snapshots"):
+            assert store.query(f"SELECT count(*) AS n FROM {table}").n[0] == 0
+        store.write_runs([r.tables for r in good])
+        assert store.finished_run_ids() == {r.run_id for r in good}
+        assert store.query("SELECT count(*) AS n FROM snapshots").n[0] == sum(
+            r.tables["snapshots"].num_rows for r in good)
+        store.write_runs([good[0].tables])  # again: replaces it, as write_run does
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 2
+
+
 def test_a_second_writer_gets_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv("ABM_BUSY_WAIT_S", "1")  # how long a connection waits for the holder
     db = tmp_path / "busy.duckdb"
