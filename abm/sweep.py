@@ -6,11 +6,14 @@ with the ``spawn`` start method, or Dask distributed) return columnar records; o
 driver writes to DuckDB, each run inside one transaction. A run that raises is recorded as
 failed, with its error, and does not stop the sweep.
 
-The driver holds the database file only while it commits: it opens the file, writes the
-finished runs that are waiting (in one transaction) and the sweep's progress
-row, and closes it, so that ``abm query``, ``abm summary`` and notebooks can read the file
-between commits. Runs that finish while a reader holds the file wait in memory and are
-written at the next opening (retried with backoff). A lock file beside the database
+The driver commits the finished runs that are waiting (in one transaction) and the
+sweep's progress row at most once a second, and keeps the file open between commits while
+runs keep arriving: closing it checkpoints it, which cost about half of the driver's work.
+It lets the file go as soon as a reader asks for it (``abm query``, ``abm summary`` and
+notebooks, whose connections touch the sweep's lock file while they wait: see
+``abm.store.connect``), after a commit period without a finished run, and at least every
+``RELEASE_EVERY_S``; runs that finish while a reader holds the file wait in memory and are
+written at the next opening (retried with backoff). The lock file beside the database
 (``DB.lock``) keeps a second sweep off the same file.
 """
 
@@ -48,6 +51,10 @@ FINAL_WAIT_S = float(os.environ.get("ABM_FINAL_WAIT_S", "600"))
 # milliseconds, so runs that finish close together are written in one opening, and in one
 # transaction (Store.write_runs: a commit costs more than the inserts of a run or two).
 FLUSH_EVERY_S = float(os.environ.get("ABM_FLUSH_EVERY_S", "1.0"))
+# ... and keeps it open between commits for at most this long (s), unless asked for it
+RELEASE_EVERY_S = float(os.environ.get("ABM_RELEASE_EVERY_S", "10.0"))
+# while it keeps the file, it looks this often (s) whether a reader asks for it
+ASKED_EVERY_S = 0.1
 DASK_TIMEOUT_S = 10.0
 DASK_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)(:\d{1,5})?$")
 
@@ -397,7 +404,8 @@ def plan(specs: Iterable[RunSpec], db: str | Path, replace: bool = False,
 
 
 class _Writer:
-    """Writes finished runs: opens the file, commits what is pending, closes it."""
+    """Writes finished runs: opens the file, commits what is pending, and keeps the file
+    until a reader asks for it, no run came for a commit period, or ``RELEASE_EVERY_S``."""
 
     def __init__(self, db: Path, report: SweepReport, label: str, bar) -> None:
         self.db, self.report, self.label, self.bar = db, report, label, bar
@@ -406,9 +414,57 @@ class _Writer:
         self.delay = 0.02
         self.started = datetime_now()
         self.status = "running"
-        from abm.store import host_connection
+        from abm.store import host_connection, release_request
 
         self.host = host_connection()
+        self.store = None  # the open file, between commits
+        self.release_at = 0.0
+        self.request = release_request(db)  # (the lock file readers touch)
+        self.request_seen: int | None = None
+        self.next_look = 0.0
+
+    @property
+    def holding(self) -> bool:
+        return self.store is not None
+
+    def _asked(self) -> bool:
+        """Whether a reader touched the sweep's lock file since the file was opened."""
+        try:
+            return os.stat(self.request).st_mtime_ns != self.request_seen
+        except OSError:
+            return False
+
+    def release(self) -> None:
+        """Close the file (a checkpoint), so that readers can open it; Ctrl-C waits for
+        the file to be closed (never a file left attached under another name)."""
+        from abm.store import deferred_signals
+
+        if self.store is not None:
+            with deferred_signals():
+                store, self.store = self.store, None
+                store.close()
+
+    def tick(self) -> None:
+        """Between commits: let the file go if a reader asks for it, if no run came for a
+        commit period, or if it has been kept for ``RELEASE_EVERY_S``."""
+        if self.store is None or self.pending:
+            return
+        now = time.monotonic()
+        if now >= self.next_try or now >= self.release_at:
+            self.release()
+        elif now >= self.next_look:
+            self.next_look = now + ASKED_EVERY_S
+            if self._asked():
+                self.release()
+
+    def timeout(self) -> float | None:
+        """How long the driver may wait for the next finished run."""
+        now = time.monotonic()
+        if self.pending:
+            return max(0.0, self.next_try - now)
+        if self.store is not None:
+            return max(0.0, min(self.next_try, self.next_look) - now)
+        return None
 
     def progress_row(self) -> dict:
         r = self.report
@@ -425,17 +481,25 @@ class _Writer:
 
         if not self.pending and not force:
             return True
-        try:
-            # attached to a connection kept open: cheaper than opening the file each time
-            store = Store(self.db, wait_s=wait_s, checked=True, host=self.host)
-        except StoreBusyError:
-            if final:
-                raise
-            self.next_try = time.monotonic() + self.delay
-            self.delay = min(self.delay * 2, 1.0)
-            return False
+        if self.store is None:
+            try:
+                # attached to a connection kept open: cheaper than opening the file each time
+                self.store = Store(self.db, wait_s=wait_s, checked=True, host=self.host)
+            except StoreBusyError:
+                if final:
+                    raise
+                self.next_try = time.monotonic() + self.delay
+                self.delay = min(self.delay * 2, 1.0)
+                return False
+            self.release_at = time.monotonic() + RELEASE_EVERY_S
+            try:
+                self.request_seen = os.stat(self.request).st_mtime_ns
+            except OSError:
+                self.request_seen = None
+        store = self.store
         self.delay = 0.02
         self.next_try = time.monotonic() + FLUSH_EVERY_S
+        keep = False
         try:
             with deferred_signals():  # KeyboardInterrupt only once everything is consistent
                 if self.pending:
@@ -451,8 +515,10 @@ class _Writer:
                     self.bar.set_postfix(failed=self.report.failed, refresh=False)
                     self.bar.update(len(written))
                 store.record_progress(self.progress_row())
+            keep = not (final or time.monotonic() >= self.release_at or self._asked())
         finally:
-            store.close()
+            if not keep:  # (nor after an error: the file is never left open by one)
+                self.release()
         return True
 
 
@@ -511,14 +577,13 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
                 if todo:
                     executor.submit_all(simulate, todo)
                 while received < len(todo):
-                    timeout = (None if not writer.pending
-                               else max(0.0, writer.next_try - time.monotonic()))
-                    tables = executor.next_result(timeout)
+                    tables = executor.next_result(writer.timeout())
                     if tables is not None:
                         writer.pending.append(tables)
                         received += 1
                     if writer.pending and time.monotonic() >= writer.next_try:
                         writer.flush()
+                    writer.tick()
                 writer.status = "done"
             except KeyboardInterrupt:
                 report.interrupted = True
@@ -553,6 +618,8 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
         if bar is not None:
             bar.close()
         if writer is not None:
+            with contextlib.suppress(Exception):
+                writer.release()
             writer.host.close()
         executor.close(kill=report.interrupted)
     report.wall_s = time.perf_counter() - started

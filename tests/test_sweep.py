@@ -163,3 +163,63 @@ def test_the_engine_fingerprint_follows_the_engine_modules_only(tmp_path):
         (root / name).write_text(source + "\nX_CHANGED = 1\n")
         assert _fingerprint(root) != base
         (root / name).write_text(source)
+
+
+class _Bar:
+    def set_postfix(self, **_): pass
+
+    def update(self, n): pass
+
+
+def test_the_writer_keeps_the_file_between_commits_until_a_reader_asks(tmp_path, monkeypatch):
+    """The driver keeps the database open from one commit to the next (closing it
+    checkpoints it), and lets it go when a reader touches the sweep's lock file, as
+    ``abm.store.connect`` does while it waits, or after a commit period without runs."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    db = tmp_path / "w.duckdb"
+    lock = db.with_name(db.name + ".lock")
+    lock.write_text("")
+    Store(db).close()  # (the sweep prepares the file before its writer starts)
+    monkeypatch.setattr(sweep_mod, "FLUSH_EVERY_S", 60.0)
+    result = run(default_config().replace(t_max=300.0), 1)
+    report = sweep_mod.SweepReport(db, 2, 0, sweep_id="s")
+    writer = sweep_mod._Writer(db, report, "w", _Bar())
+
+    def reader_opens() -> bool:  # another process, as a notebook would be
+        code = ("import duckdb, sys\ntry:\n    duckdb.connect(sys.argv[1], read_only=True)\n"
+                "except duckdb.IOException:\n    sys.exit(1)\n")
+        return subprocess.run([sys.executable, "-c", code, str(db)]).returncode == 0
+
+    try:
+        writer.pending.append(result.tables)
+        assert writer.flush(wait_s=5.0)
+        assert writer.holding and report.done == 1
+        writer.tick()  # nobody asked, and the commit period has not passed
+        assert writer.holding and not reader_opens()
+        before = lock.stat().st_mtime_ns
+        time.sleep(0.01)
+        busy = subprocess.run(  # a reader that waits 0.3 s asks for the file meanwhile
+            [sys.executable, "-m", "abm.cli", "query", str(db), "-e", "SELECT 1"],
+            cwd=Path(__file__).parents[1], capture_output=True, text=True,
+            env={**os.environ, "ABM_BUSY_WAIT_S": "0.3"})
+        assert busy.returncode == 2 and "in use by another process" in busy.stderr
+        assert lock.stat().st_mtime_ns != before
+        writer.next_look = 0.0
+        writer.tick()
+        assert not writer.holding and reader_opens()
+        writer.pending.append(run(default_config().replace(t_max=300.0), 2).tables)
+        assert writer.flush(wait_s=5.0) and writer.holding
+        writer.next_try = 0.0  # a commit period without a finished run
+        writer.tick()
+        assert not writer.holding and reader_opens()
+        writer.pending.append(result.tables)
+        assert writer.flush(wait_s=5.0, final=True) and not writer.holding  # the last one
+    finally:
+        writer.release()
+        writer.host.close()
+    with Store(db, read_only=True) as store:
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] == 2
