@@ -171,7 +171,7 @@ def release_request(path: Path) -> Path:
     return path.with_name(path.name + ".lock")
 
 
-def _ask_for_release(path: Path) -> None:
+def ask_for_release(path: Path) -> None:
     """Touch the lock file of a sweep holding ``path``, if there is one (nothing else: a
     file held by another program, or a lock file this user may not touch, is waited for)."""
     with contextlib.suppress(OSError):
@@ -201,7 +201,7 @@ def connect(path: Path, read_only: bool, wait_s: float | None = None,
             if not _is_lock_error(exc):
                 first = text.splitlines()[0] if text else type(exc).__name__
                 raise StoreError(f"{path}: cannot open the database: {first}") from None
-            _ask_for_release(path)  # a sweep keeping the file between commits lets it go
+            ask_for_release(path)  # a sweep keeping the file between commits lets it go
             left = deadline - time.monotonic()
             if left <= 0:
                 waited = f" after waiting {wait_s:g} s" if wait_s > 0 else ""

@@ -10,10 +10,11 @@ The standard library's ThreadingHTTPServer serves:
 
 The database is never held between requests: each request opens it read-only, reads,
 and closes it, so that a sweep's writer can take the file between its commits. A locked
-file (a writer committing) is retried for up to ``LOCK_RETRY_S``; after that the request
-answers 503 and the page tries again at its next refresh. Sweep progress comes from the
-table ``sweep_progress`` (sweep_id, total, done, failed, started_at, updated_at) when the
-file has it, else from the counts of ``runs``.
+file (a writer committing, or a sweep keeping it between commits: the retry asks it to
+let the file go, ``abm.store.ask_for_release``) is retried for up to ``LOCK_RETRY_S``;
+after that the request answers 503 and the page tries again at its next refresh. Sweep
+progress comes from the table ``sweep_progress`` (sweep_id, total, done, failed,
+started_at, updated_at) when the file has it, else from the counts of ``runs``.
 
 ``abm run CONFIG --live`` (``serve_live``) serves one run while it is simulated
 (``analysis.view.live.LiveRun``), on 127.0.0.1 only:
@@ -44,6 +45,8 @@ from typing import Any
 from urllib.parse import parse_qs, unquote, urlsplit
 
 import duckdb
+
+from abm.store import ask_for_release
 
 LOCK_RETRY_S = 3.0
 LOCAL_HOSTS = {"127.0.0.1", "localhost", "::1"}
@@ -77,6 +80,7 @@ def read_only(path: str | Path, retry_s: float | None = None
             text = str(exc)
             if "lock" not in text.lower():
                 raise
+            ask_for_release(Path(path))  # a sweep keeping the file between commits lets it go
             if time.monotonic() >= deadline:
                 raise DatabaseBusyError(
                     f"{path}: locked by a writer ({text.splitlines()[0]})") from None

@@ -208,6 +208,15 @@ def test_the_writer_keeps_the_file_between_commits_until_a_reader_asks(tmp_path,
             env={**os.environ, "ABM_BUSY_WAIT_S": "0.3"})
         assert busy.returncode == 2 and "in use by another process" in busy.stderr
         assert lock.stat().st_mtime_ns != before
+        before = lock.stat().st_mtime_ns
+        time.sleep(0.01)
+        served = subprocess.run(  # abm serve's reads ask too
+            [sys.executable, "-c", "import sys\nfrom analysis.serve import read_only\n"
+             "try:\n    with read_only(sys.argv[1], retry_s=0.3):\n        pass\n"
+             "except Exception as exc:\n    sys.exit(type(exc).__name__)\n", str(db)],
+            cwd=Path(__file__).parents[1], capture_output=True, text=True)
+        assert served.stderr.strip() == "DatabaseBusyError"
+        assert lock.stat().st_mtime_ns != before
         writer.next_look = 0.0
         writer.tick()
         assert not writer.holding and reader_opens()
