@@ -253,7 +253,10 @@ def test_abm_run_live_serves_the_run_and_writes_it_with_db(tmp_path):
         [sys.executable, "-m", "abm.cli", "run", str(config), "--seeds", "2", "--live",
          "--port", "0", "--speed", "5000", "--db", str(db)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=Path.cwd(),
-        env={**os.environ, "PYTHONWARNINGS": "ignore::RuntimeWarning"})  # (engine's nan * 0)
+        env={**os.environ, "PYTHONWARNINGS": "ignore::RuntimeWarning"},  # (engine's nan * 0)
+        # Ctrl-C reaches it even when the suite runs as a shell's background job (which
+        # ignores SIGINT, and so would every child: Python keeps an ignored SIGINT ignored)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         line = proc.stdout.readline()
         url = re.search(r"http://127\.0\.0\.1:\d+/", line).group(0)
