@@ -262,7 +262,9 @@ class SweepLock:
     the process dies); removed when the sweep ends."""
 
     def __init__(self, db: Path) -> None:
-        self.path = db.with_name(db.name + ".lock")
+        from abm.store import release_request
+
+        self.path = release_request(db)  # (readers touch it to ask for the database)
         self.fd: int | None = None
 
     def __enter__(self) -> SweepLock:

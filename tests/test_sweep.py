@@ -181,7 +181,7 @@ def test_the_writer_keeps_the_file_between_commits_until_a_reader_asks(tmp_path,
     import time
 
     db = tmp_path / "w.duckdb"
-    lock = db.with_name(db.name + ".lock")
+    lock = sweep_mod.SweepLock(db).path  # (what a sweep holds while it runs)
     lock.write_text("")
     Store(db).close()  # (the sweep prepares the file before its writer starts)
     monkeypatch.setattr(sweep_mod, "FLUSH_EVERY_S", 60.0)
