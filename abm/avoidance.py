@@ -9,9 +9,11 @@ instant the distance reaches the avoidance distance is a root of a quadratic.
 Predictions cover a short horizon (``SCAN_S``): every ``SCAN_S`` seconds all pairs that
 could meet within it are checked, and a robot that gets a new plan is checked again
 against every other that could meet it. Candidate pairs come from a cell grid (the
-swarm's spatial index for one robot), and the approaches of all candidates are solved
-together with numpy. Each prediction carries the plan generations of its two robots; a
-prediction whose robots have re-planned since is stale and never acts.
+swarm's spatial index for one robot), and their approaches are solved in one compiled
+loop (``compiled.first_approaches``, ``compiled.approaches_of``); ``first_approaches``
+here, in numpy passes, and ``first_approach``, pair by pair, are its references. Each
+prediction carries the plan generations of its two robots; a prediction whose robots have
+re-planned since is stale and never acts.
 
 Reads: the swarm's plans (it listens to every new plan). Emits: ``Avoid`` re-plans.
 """
@@ -19,18 +21,17 @@ Reads: the swarm's plans (it listens to every new plan). Emits: ``Avoid`` re-pla
 from __future__ import annotations
 
 import math
-from bisect import bisect_left
 
 import numpy as np
 import simpy
 
+from abm import compiled
 from abm.context import Avoid, Replanner, RunContext
 from abm.motion import T0, T1, VX, VY, X0, Y0
 from abm.spatial import pairs_within
 from abm.swarm import BRUTE_FORCE_N, Swarm
 
 SCAN_S = 0.5  # prediction horizon (s): short, so that few pairs are candidates
-SCALAR_PAIRS = 12  # a scan with at most this many candidate pairs solves them one by one
 
 
 class Avoidance:
@@ -49,7 +50,6 @@ class Avoidance:
         self.v = cfg.world.speed
         self.horizon_end = -math.inf
         self.events = 0
-        self._rows_cache: dict[int, tuple[int, list[float], list[list[float]]]] = {}
 
     def start(self) -> None:
         if self.active:
@@ -73,40 +73,35 @@ class Avoidance:
     # ------------------------------------------------------------------ prediction
     def scan(self, t: float, robot: int | None) -> None:
         """Schedule the first approach, before the horizon, of every pair that could meet
-        (all pairs, or those of one robot). Candidate pairs come from a cell grid (all
-        pairs) or the swarm's spatial index (one robot), then the exact reach test; the
-        approaches of all candidates are solved at once (``first_approaches``)."""
+        (all pairs, or those of one robot). Candidate pairs come from a cell grid (all pairs
+        of a large swarm), every pair (a small one) or the swarm's spatial index (one
+        robot), then the exact reach test; their approaches are solved in one compiled
+        loop."""
         t_end = self.horizon_end
         swarm = self.swarm
         reach = self.distance + 2.0 * self.v * (t_end - t) + 1e-9
-        if robot is None:
-            x, y = swarm.positions(t)
-            a, b = pairs_within(x, y, reach)
-        else:
+        d2 = self.distance * self.distance
+        if robot is not None:
             if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
                 ids = swarm.all_robots
-                x, y = swarm.positions(t)
-                rx, ry = x[robot], y[robot]
             else:
                 rx, ry = swarm.position(robot, t)
                 ids = swarm.near(t, np.array([rx]), np.array([ry]), reach)
-                x, y = swarm.positions(t, ids)
-            close = (x - rx) ** 2 + (y - ry) ** 2 <= reach * reach
-            close &= ids != robot
-            b = ids[close]
-            a = np.full(len(b), robot, dtype=np.int64)
-        if len(a) == 0:
-            return
-        if len(a) <= SCALAR_PAIRS:
-            when = self._first_approaches_scalar(a, b, t, t_end)
+            b, when = swarm.approaches(t, ids, robot, reach, t_end, d2)
+            a = [robot] * len(b)
+        elif swarm.n <= BRUTE_FORCE_N:  # a small swarm: all pairs, in one loop
+            a, b, when = swarm.approaching_pairs(t, reach, t_end, d2)
+            a = a.tolist()
         else:
-            when = self.first_approaches(a, b, t, t_end)
-        hit = np.flatnonzero(~np.isnan(when))
-        if len(hit) == 0:
+            x, y = swarm.positions(t)
+            a, b = pairs_within(x, y, reach)
+            when = compiled.first_approaches(swarm.P, swarm.ends, a, b, t, t_end, d2)
+            hit = np.flatnonzero(~np.isnan(when))
+            a, b, when = a[hit].tolist(), b[hit], when[hit]
+        if len(when) == 0:
             return
         generation = swarm.generation
-        for w, ra, rb in zip(when[hit].tolist(), a[hit].tolist(), b[hit].tolist(),
-                             strict=True):
+        for w, ra, rb in zip(when.tolist(), a, b.tolist(), strict=True):
             self._schedule(w, ra, rb, int(generation[ra]), int(generation[rb]))
 
     def first_approaches(self, a: np.ndarray, b: np.ndarray, t0: float,
@@ -167,34 +162,6 @@ class Avoidance:
             s0[live] = s1
             live = live[go_on]
         return when
-
-    def _first_approaches_scalar(self, a: np.ndarray, b: np.ndarray, t0: float,
-                                 t1: float) -> np.ndarray:
-        """``first_approaches`` pair by pair in plain Python (cheaper for a few pairs)."""
-        rows: dict[int, list] = {}
-        out = []
-        for ra, rb in zip(a.tolist(), b.tolist(), strict=True):
-            for r in (ra, rb):
-                if r not in rows:
-                    rows[r] = self._plan_rows(r, t0, t1)
-            when = self.first_approach(rows[ra], rows[rb], t0, t1)
-            out.append(math.nan if when is None else when)
-        return np.array(out, dtype=float)
-
-    def _plan_rows(self, r: int, t0: float, t1: float) -> list[list[float]]:
-        """``_rows(plans[r], t0, t1)`` from robot ``r``'s plan as lists, converted once per
-        plan (a plan is scanned at every scan until it is replaced)."""
-        generation = int(self.swarm.generation[r])
-        cached = self._rows_cache.get(r)
-        if cached is None or cached[0] != generation:
-            rows = self.swarm.plans[r].tolist()
-            end = rows[-1]
-            dt = end[T1] - end[T0]
-            rows.append([end[T1], math.inf, end[X0] + end[VX] * dt, end[Y0] + end[VY] * dt,
-                         0.0, 0.0, 0.0, 0.0, 0.0])
-            cached = self._rows_cache[r] = (generation, [row[T1] for row in rows], rows)
-        _, ends, rows = cached
-        return rows[bisect_left(ends, t0):bisect_left(ends, t1) + 1]
 
     def first_approach(self, rows_a: list, rows_b: list, t0: float, t1: float) -> float | None:
         """The reference of ``first_approaches`` for one pair, on plan rows as lists (see

@@ -299,7 +299,7 @@ class Foraging:
         runs = motion.run_durations(rng, WALK_BATCH, cfg.crw_sigma, cfg.crw_alpha)
         if new_trip:
             heading = math.pi * (2.0 * self.target_u[r].next() - 1.0)
-            turns[0] = float(motion.wrap_angle(heading - h))
+            turns[0] = motion.wrap_float(heading - h)
         seg = motion.walk(t, x, y, h, turns, runs, self.v, self.omega)
         t_end = float(seg[-1, T1])
         decision: DecisionPoint = (t_end, Decision.CONTINUE, None)
@@ -440,7 +440,7 @@ class Foraging:
         bearing = math.atan2(oy - y, ox - x)
         side = 1.0 if u.next() < 0.5 else -1.0
         heading = bearing + side * (0.5 * math.pi + 0.5 * math.pi * u.next())
-        turn = float(motion.wrap_angle(heading - h))
+        turn = motion.wrap_float(heading - h)
         seg = motion.turn_run(t, x, y, h, turn, self.cfg.avoid_straight_s, self.v, self.omega)
         decision: DecisionPoint = (float(seg[-1, T1]), Decision.RESUME, None)
         run = seg[1]

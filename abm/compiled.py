@@ -555,6 +555,147 @@ def senders(cur, at, P, ends, t, rows, reader, d2, nest_x, nest_y, r_nest2, anyw
 
 
 @njit(cache=True)
+def _first_slot(ends, r, t):
+    """Robot ``r``'s first slot ending at or after ``t`` (the final-pose slot never ends)."""
+    row = ends[r]
+    k = 0
+    while k < len(row) - 1 and not row[k] >= t:
+        k += 1
+    return k
+
+
+@njit(cache=True)
+def _first_approach(P, ends, ra, rb, t0, t1, d2):
+    """``abm.avoidance.Avoidance.first_approach`` of robots ``ra`` and ``rb`` on their
+    slots in ``P`` (past a plan's end, its final-pose slot: a robot that holds still): the
+    first instant in ``[t0, t1]`` within ``sqrt(d2)`` and getting closer, NaN if none.
+    Piece by piece, each piece ending at the first breakpoint of either robot, with the
+    pairwise loop's arithmetic."""
+    if not t0 < t1:
+        return np.nan
+    sa = _first_slot(ends, ra, t0)
+    sb = _first_slot(ends, rb, t0)
+    s0 = t0
+    while True:
+        t1a = P[ra, sa, 1]
+        t1b = P[rb, sb, 1]
+        s1 = min(min(t1a, t1b), t1)
+        dta = s0 - P[ra, sa, 0]
+        dtb = s0 - P[rb, sb, 0]
+        vxa, vya = P[ra, sa, 5], P[ra, sa, 6]
+        vxb, vyb = P[rb, sb, 5], P[rb, sb, 6]
+        px = (P[ra, sa, 2] + vxa * dta) - (P[rb, sb, 2] + vxb * dtb)
+        py = (P[ra, sa, 3] + vya * dta) - (P[rb, sb, 3] + vyb * dtb)
+        vx = vxa - vxb
+        vy = vya - vyb
+        b_lin = px * vx + py * vy  # half the rate of change of the squared distance
+        c = px * px + py * py - d2
+        if c <= 0.0:
+            if b_lin < 0.0:
+                return s0  # already too close and getting closer
+        else:
+            a_q = vx * vx + vy * vy
+            disc = b_lin * b_lin - a_q * c
+            if a_q > 0.0 and disc > 0.0 and b_lin < 0.0:
+                s = (-b_lin - math.sqrt(disc)) / a_q
+                if s <= s1 - s0:
+                    return s0 + max(s, 0.0)
+        if s1 >= t1:
+            return np.nan
+        if t1a <= s1:
+            sa += 1
+        if t1b <= s1:
+            sb += 1
+        s0 = s1
+
+
+@njit(cache=True)
+def first_approaches(P, ends, a, b, t0, t1, d2):
+    """``Avoidance.first_approaches``: the first approach of each pair ``(a[k], b[k])``
+    in ``[t0, t1]`` (NaN: none)."""
+    when = np.empty(len(a))
+    for k in range(len(a)):
+        when[k] = _first_approach(P, ends, a[k], b[k], t0, t1, d2)
+    return when
+
+
+@njit(cache=True)
+def approaches_all(cur, at, P, ends, t, rows, reach2, t1, d2):
+    """``Avoidance.scan`` of all pairs of the robots ``rows`` (sorted; a small swarm's
+    scan, without a grid): every pair ``i < j`` within ``sqrt(reach2)`` at ``t``
+    (``(x_i - x_j) ** 2 + (y_i - y_j) ** 2 <= reach2``, the order of
+    ``abm.spatial.pairs_within``) that approaches in ``[t, t1]``, and when: ``(a, b,
+    when)``."""
+    n = len(rows)
+    x = np.empty(n)
+    y = np.empty(n)
+    _positions_into(cur, at, P, ends, t, rows, x, y)
+    size = 16
+    a = np.empty(size, np.int64)
+    b = np.empty(size, np.int64)
+    when = np.empty(size)
+    k = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx = x[i] - x[j]
+            dy = y[i] - y[j]
+            if not dx * dx + dy * dy <= reach2:
+                continue
+            w = _first_approach(P, ends, rows[i], rows[j], t, t1, d2)
+            if np.isnan(w):
+                continue
+            if k == size:
+                size *= 2
+                a2 = np.empty(size, np.int64)
+                b2 = np.empty(size, np.int64)
+                w2 = np.empty(size)
+                a2[:k] = a[:k]
+                b2[:k] = b[:k]
+                w2[:k] = when[:k]
+                a, b, when = a2, b2, w2
+            a[k] = rows[i]
+            b[k] = rows[j]
+            when[k] = w
+            k += 1
+    return a[:k], b[:k], when[:k]
+
+
+@njit(cache=True)
+def approaches_of(cur, at, P, ends, t, rows, robot, reach2, t1, d2):
+    """``Avoidance.scan`` of one robot: the robots of ``rows`` (``robot`` among them or
+    not) within ``sqrt(reach2)`` of ``robot`` at ``t`` (``(x - rx) ** 2 + (y - ry) ** 2
+    <= reach2``, positions as ``positions``), and the first approach of ``robot`` with
+    each of them in ``[t, t1]``; returns those that approach and when, in ``rows``
+    order."""
+    if cur[1, robot] < t:
+        _search_slot(cur, at, P, ends, robot, t)
+    dt = t - cur[0, robot]
+    rx = cur[2, robot] + cur[5, robot] * dt
+    ry = cur[3, robot] + cur[6, robot] * dt
+    n = len(rows)
+    x = np.empty(n)
+    y = np.empty(n)
+    _positions_into(cur, at, P, ends, t, rows, x, y)
+    who = np.empty(n, np.int64)
+    when = np.empty(n)
+    k = 0
+    for m in range(n):
+        rb = rows[m]
+        if rb == robot:
+            continue
+        dx = x[m] - rx
+        dy = y[m] - ry
+        if not dx * dx + dy * dy <= reach2:
+            continue
+        w = _first_approach(P, ends, robot, rb, t, t1, d2)
+        if not np.isnan(w):
+            who[k] = rb
+            when[k] = w
+            k += 1
+    return who[:k], when[:k]
+
+
+@njit(cache=True)
 def area_of(x, y, centres, radii, present, none):
     """``Arena.area_of`` of the points ``(x, y)`` (1-D): the first present area holding
     each point, ``dx * dx + dy * dy < radius * radius``, else ``none``."""
@@ -670,6 +811,25 @@ def install(P, ends, r, seg, old_len, rotate):
     for i in range(n + 1, old_len):  # (searches read ends only, and never pass the end)
         ends[r, i] = np.inf
     return speed2
+
+
+@njit(cache=True)
+def cut(seg, t):
+    """``abm.motion.cut``: the rows of ``seg`` starting before ``t`` (at least one; the
+    first row whose start is at or after ``t`` is where ``searchsorted(seg[:, T0], t,
+    side="left")`` puts it), a copy, the last one ending at ``t`` if it ended later."""
+    lo, hi = 0, seg.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if seg[mid, 0] < t:
+            lo = mid + 1
+        else:
+            hi = mid
+    n = max(lo, 1)
+    out = seg[:n].copy()
+    if out[n - 1, 1] > t:
+        out[n - 1, 1] = t
+    return out
 
 
 @njit(cache=True)

@@ -45,7 +45,9 @@ def wrap_angle(a):
     return (np.asarray(a) + math.pi) % TWO_PI - math.pi
 
 
-def _wrap(a: float) -> float:
+def wrap_float(a: float) -> float:
+    """``wrap_angle`` of one float, in float arithmetic (the same value: Python's and
+    numpy's float remainders are the same operation)."""
     return (a + math.pi) % TWO_PI - math.pi
 
 
@@ -190,7 +192,13 @@ def headings(seg: np.ndarray, t) -> np.ndarray:
 
 
 def cut(seg: np.ndarray, t: float) -> np.ndarray:
-    """The part before ``t``: later segments dropped, the last one shortened to end at t."""
+    """The part before ``t``: later segments dropped, the last one shortened to end at t
+    (``compiled.cut``; ``cut_reference`` is its numpy form)."""
+    return compiled.cut(seg, t)
+
+
+def cut_reference(seg: np.ndarray, t: float) -> np.ndarray:
+    """``cut`` in numpy."""
     n = max(int(np.searchsorted(seg[:, T0], t, side="left")), 1)
     out = seg[:n].copy()
     if out[-1, T1] > t:
@@ -313,7 +321,7 @@ def go_via_rows(t: float, x: float, y: float, h: float, points: list[tuple[float
     for i, (tx, ty) in enumerate(points):
         dist = math.hypot(tx - x, ty - y)
         target_h = math.atan2(ty - y, tx - x) if dist > 0 else h
-        turn = _wrap(target_h - h)
+        turn = wrap_float(target_h - h)
         t = _append_turn_run(rows, t, x, y, h, turn, dist / v, v, omega)
         x, y, h = tx, ty, h + turn
         if pauses is not None and pauses[i] > 0.0:

@@ -362,10 +362,11 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "- The scalar hot paths (target points, a trip's source entries, the chained loop "
         "plan's waypoints and leg lengths) work in plain floats (`motion.go_via_rows`, "
         "`Arena.discs`), not numpy scalars or rows.",
-        "- Collision avoidance takes its candidate pairs from the grid and solves them "
-        "together with numpy (`Avoidance.first_approaches`), piece by piece as the "
-        "pairwise loop does (to the bit; the loop stays the reference and serves scans "
-        "with few pairs).",
+        "- Collision avoidance takes its candidate pairs from the grid and solves them in "
+        "one compiled loop (`compiled.first_approaches`; for a robot that re-plans, its "
+        "reach test and its approaches in one call, `compiled.approaches_of`), piece by "
+        "piece as the pairwise loop does (to the bit; the loop and the numpy passes of "
+        "`Avoidance.first_approaches` stay the references).",
         "- Contacts (abm/contacts.py): a pair can touch within a window only if it is "
         "within `d_comm + v * window` at one of the window's ends, so the coarse pass "
         "grids the robots at the window instants with cells of that side, a few thousand "

@@ -176,6 +176,26 @@ class Swarm:
                                 np.asarray(rows, dtype=np.int64), reader, d2, nest_x, nest_y,
                                 r_nest2, anywhere, self.working)
 
+    def approaches(self, t: float, rows: np.ndarray, robot: int, reach: float, t1: float,
+                   d2: float) -> tuple[np.ndarray, np.ndarray]:
+        """The robots of ``rows`` within ``reach`` of ``robot`` at ``t`` that come within
+        ``sqrt(d2)`` of it while approaching before ``t1`` on their plans, and the first
+        instants they do, in ``rows`` order (``compiled.approaches_of``)."""
+        self._since(t)
+        return compiled.approaches_of(self._cur, self._at, self.P, self.ends, t,
+                                      np.asarray(rows, dtype=np.int64), robot, reach * reach,
+                                      t1, d2)
+
+    def approaching_pairs(self, t: float, reach: float, t1: float, d2: float
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every pair ``a < b`` of robots within ``reach`` of each other at ``t`` that comes
+        within ``sqrt(d2)`` while approaching before ``t1`` on their plans, and the first
+        instants they do, in pair order (``compiled.approaches_all``: a scan of all pairs,
+        for a small swarm)."""
+        self._since(t)
+        return compiled.approaches_all(self._cur, self._at, self.P, self.ends, t, self._rows,
+                                       reach * reach, t1, d2)
+
     def position(self, r: int, t: float) -> tuple[float, float]:
         """Position of one robot at ``t``: ``positions(t, [r])`` with scalar arithmetic
         (the same operations, so the same floats)."""

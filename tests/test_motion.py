@@ -446,3 +446,31 @@ def test_the_compiled_segment_entries_are_segment_entry_to_the_bit(seed, radius,
                 continue
             s = want - row[T0]
             assert (t_k, x_k, y_k) == (want, row[X0] + row[VX] * s, row[Y0] + row[VY] * s)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-1e6, 1e6, allow_nan=False) | st.sampled_from(
+    [math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 0.0, -0.0, 2 * math.pi, 1e-300]))
+def test_the_float_wrap_is_wrap_angle_to_the_bit(a):
+    wrapped = motion.wrap_float(a)
+    assert isinstance(wrapped, float)
+    assert math.copysign(1.0, wrapped) == math.copysign(1.0, float(motion.wrap_angle(a)))
+    assert wrapped == float(motion.wrap_angle(a))
+    assert -math.pi <= wrapped <= math.pi
+
+
+@settings(max_examples=200, deadline=None)
+@given(starts=st.lists(st.floats(0.0, 100.0), min_size=1, max_size=12),
+       t=st.floats(-10.0, 120.0), at_a_start=st.booleans())
+def test_the_compiled_cut_is_the_numpy_cut(starts, t, at_a_start):
+    # plans with zero-length rows, cut before, inside, at the breakpoints and after
+    t0 = np.sort(np.array(starts))
+    seg = np.zeros((len(t0), 9))
+    seg[:, T0] = t0
+    seg[:, T1] = np.append(t0[1:], t0[-1] + 5.0)
+    seg[:, X0] = np.arange(len(t0))
+    if at_a_start:
+        t = float(t0[len(t0) // 2])
+    got, want = motion.cut(seg, t), motion.cut_reference(seg, t)
+    assert got.shape == want.shape and np.array_equal(got, want)
+    assert not np.shares_memory(got, seg)

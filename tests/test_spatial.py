@@ -304,34 +304,77 @@ def test_the_swarm_index_finds_every_robot_in_range(running):
         assert set(brute) <= set(found.tolist())
 
 
-def test_vectorised_approaches_equal_the_pairwise_loop(running):
+def test_vectorised_and_compiled_approaches_equal_the_pairwise_loop(running):
+    from abm import compiled
     from abm.avoidance import _rows
 
     av = running.avoidance
     swarm = running.swarm
     t0 = running.env.now
     a, b = np.triu_indices(swarm.n, 1)
+    d2 = av.distance * av.distance
     found = 0
     for t1 in (t0 + 0.5, t0 + 5.0):  # the scans' horizon, and one that finds approaches
-        when = av.first_approaches(a, b, t0, t1)
         ref = [av.first_approach(_rows(swarm.plans[i], t0, t1), _rows(swarm.plans[j], t0, t1),
                                  t0, t1) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
         ref = np.array([np.nan if w is None else w for w in ref])
-        assert np.array_equal(np.isnan(when), np.isnan(ref))
-        assert np.array_equal(when[~np.isnan(ref)], ref[~np.isnan(ref)])  # to the bit
+        for when in (av.first_approaches(a, b, t0, t1),
+                     compiled.first_approaches(swarm.P, swarm.ends, a, b, t0, t1, d2),
+                     compiled.first_approaches(swarm.P, swarm.ends, b, a, t0, t1, d2)):
+            assert np.array_equal(np.isnan(when), np.isnan(ref))
+            assert np.array_equal(when[~np.isnan(ref)], ref[~np.isnan(ref)])  # to the bit
         found += int((~np.isnan(ref)).sum())
     assert found > 5  # the crowded scene has approaches to find
 
 
-def test_cached_plan_rows_equal_the_rows_of_the_plan(running):
+@settings(max_examples=30, deadline=None)
+@given(dt=st.floats(0.0, 20.0), horizon=st.floats(0.0, 6.0))
+def test_all_pairs_approaches_equal_the_grid_scan(running, dt, horizon):
+    # Swarm.approaching_pairs (a small swarm's scan: all pairs in one compiled loop)
+    # against the grid's pairs (abm.spatial.pairs_within) and the compiled pair solve, in
+    # the same order, to the bit
+    from abm import compiled
+    from abm.spatial import pairs_within
+
+    av, swarm = running.avoidance, running.swarm
+    t = running.env.now + dt
+    reach = av.distance + 2.0 * av.v * horizon + 1e-9
+    d2 = av.distance**2
+    a, b, when = swarm.approaching_pairs(t, reach, t + horizon, d2)
+    x, y = swarm.positions(t)
+    ga, gb = pairs_within(x, y, reach)
+    gw = compiled.first_approaches(swarm.P, swarm.ends, ga, gb, t, t + horizon, d2)
+    hit = ~np.isnan(gw)
+    assert a.tolist() == ga[hit].tolist() and b.tolist() == gb[hit].tolist()
+    assert when.tolist() == gw[hit].tolist()
+
+
+@settings(max_examples=40, deadline=None)
+@given(robot=st.integers(0, 49), dt=st.floats(0.0, 20.0), horizon=st.floats(0.0, 6.0),
+       some=st.integers(0, 2**50))
+def test_one_robots_approaches_equal_the_reach_test_and_the_pairwise_loop(running, robot, dt,
+                                                                          horizon, some):
+    # Swarm.approaches (one compiled loop) against the numpy reach test and the pairwise
+    # reference, over all robots or a subset (the spatial index's candidates), at instants
+    # past the scene's (plans' ends included), to the bit
     from abm.avoidance import _rows
 
     av, swarm = running.avoidance, running.swarm
-    t0 = running.env.now
-    for r in range(swarm.n):
-        for t in (t0, t0 + 0.3, t0 + 5.0):
-            for t1 in (t + 0.5, t + 50.0):
-                assert av._plan_rows(r, t, t1) == _rows(swarm.plans[r], t, t1)
+    t = running.env.now + dt
+    t1 = t + horizon
+    reach = av.distance + 2.0 * av.v * horizon + 1e-9
+    mask = np.array([(some >> k) & 1 for k in range(swarm.n)], dtype=bool) | (some % 3 == 0)
+    rows = np.flatnonzero(mask)
+    who, when = swarm.approaches(t, rows, robot, reach, t1, av.distance**2)
+    x, y = swarm.positions(t)
+    close = (x[rows] - x[robot]) ** 2 + (y[rows] - y[robot]) ** 2 <= reach * reach
+    expected = []
+    for rb in rows[close & (rows != robot)].tolist():
+        w = av.first_approach(_rows(swarm.plans[robot], t, t1), _rows(swarm.plans[rb], t, t1),
+                              t, t1)
+        if w is not None:
+            expected.append((rb, w))
+    assert list(zip(who.tolist(), when.tolist(), strict=True)) == expected
 
 
 def _all_pairs_candidates(data, grid, rows, reach):
