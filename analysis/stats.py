@@ -224,6 +224,7 @@ class Survival:
     median: Interval   # inf when half the runs or more never had the event
     events: int
     censored: int
+    last: float = math.nan  # the last time followed (the largest duration)
 
     @property
     def n(self) -> int:
@@ -242,7 +243,8 @@ def km_median(durations, observed, level: float = LEVEL) -> Survival:
     if len(d) == 0:
         return Survival(UNDEFINED, 0, 0)
     if n_events == 0:
-        return Survival(Interval(math.inf, float(d.min()), math.inf, len(d)), 0, n_cens)
+        return Survival(Interval(math.inf, float(d.min()), math.inf, len(d)), 0, n_cens,
+                        float(d.max()))
     from lifelines import KaplanMeierFitter
     from lifelines.utils import median_survival_times
 
@@ -253,7 +255,7 @@ def km_median(durations, observed, level: float = LEVEL) -> Survival:
         ci = median_survival_times(kmf.confidence_interval_)
     lo, hi = (float(v) for v in ci.iloc[0])
     return Survival(Interval(float(kmf.median_survival_time_), lo, hi, len(d)), n_events,
-                    n_cens)
+                    n_cens, float(d.max()))
 
 
 # ---------------------------------------------------------------------------------------
@@ -363,7 +365,8 @@ def fmt_time(s: Survival, t_max: float | None = None) -> str:
         return ""
     cens = f"{s.censored} of {s.n} censored"
     m = s.median
-    if math.isinf(m.estimate):
-        bound = f"{t_max:g}" if t_max is not None else _num(m.lo, 0)
+    if math.isinf(m.estimate):  # (the interval's lower end, or, when even that never
+        lo = m.lo if math.isfinite(m.lo) else s.last  # falls to S = 0.5, the last time)
+        bound = f"{t_max:g}" if t_max is not None else _num(lo, 0)
         return f"> {bound} s, {cens}"
     return f"{_num(m.estimate, 0)} s [{_num(m.lo, 0)}, {_num(m.hi, 0)}], {cens}"

@@ -60,6 +60,11 @@ def test_kaplan_meier_median_counts_the_censored_runs():
     km = stats.km_median(times, [True] * 4 + [False] * 6)
     assert math.isinf(km.median.estimate)
     assert stats.fmt_time(km, 12000) == "> 12000 s, 6 of 10 censored"
+    # one event in 12 runs: not even the interval falls to S = 0.5 by the last time
+    # followed, so the median is only known to lie beyond it
+    km = stats.km_median([5000] + [12000] * 11, [True] + [False] * 11)
+    assert math.isinf(km.median.estimate) and math.isinf(km.median.lo)
+    assert stats.fmt_time(km) == "> 12000 s, 11 of 12 censored"
 
 
 def test_ratio_estimator_covers_a_pooled_poisson_rate():
