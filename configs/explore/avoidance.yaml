@@ -7,7 +7,7 @@
 # manoeuvre that leaves a robot inside the area it was heading for ends its visit there):
 # both naming games under strong and weak cross-inhibition (P_s = 0.001, contacts recorded
 # for the topology analysis), 20 seeds each, and foraging only, 12 seeds each (a 12000 s
-# foraging run with avoidance costs about 75 s of CPU).
+# foraging run with avoidance costs about 25 s of CPU).
 # make avoidance, or abm explore configs/explore/avoidance.yaml
 study: avoidance
 description: collision avoidance on and off, with a manoeuvre inside the target area resuming the trip or ending the visit (avoid_visit), both naming games and foraging only
