@@ -333,6 +333,23 @@ def segment_entries(seg, first, step, cx, cy, radius, after, eps):
     return te, ex, ey
 
 
+@njit(cache=True)
+def walk(t, x, y, h, turns, runs, v, omega):
+    """``abm.motion.walk``: the headings ``h + cumsum(turns)`` (a running sum, as numpy's
+    cumulative sum adds), their C-library cosines and sines (``cos_sin``), then the rows
+    (``walk_rows``), in one call."""
+    n = len(turns)
+    heading = np.empty(n)
+    if n:
+        acc = turns[0]
+        heading[0] = h + acc
+        for i in range(1, n):
+            acc += turns[i]
+            heading[i] = h + acc
+    cos_h, sin_h = cos_sin(heading)
+    return walk_rows(t, x, y, turns, runs, heading, cos_h, sin_h, v, omega)
+
+
 # Columns of a segment row: T0, T1, X0, Y0, H0, VX, VY, W, KIND; kinds ROTATE 0, STRAIGHT 1.
 @njit(cache=True)
 def walk_rows(t, x, y, turns, runs, heading, cos_h, sin_h, v, omega):

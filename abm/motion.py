@@ -238,11 +238,9 @@ def run_durations(rng: np.random.Generator, n: int, sigma: float, alpha: float) 
 def walk(t: float, x: float, y: float, h: float, turns: np.ndarray, runs: np.ndarray,
          v: float, omega: float) -> np.ndarray:
     """Correlated-random-walk steps: rotate by ``turns[i]``, then go straight ``runs[i]`` s.
-    The rows come from a compiled loop (abm/compiled.py), the same to the bit as
+    The rows come from one compiled call (abm/compiled.py), the same to the bit as
     ``walk_reference``'s numpy passes."""
-    heading = h + np.cumsum(turns)
-    cos_h, sin_h = compiled.cos_sin(heading)
-    return compiled.walk_rows(t, x, y, turns, runs, heading, cos_h, sin_h, v, omega)
+    return compiled.walk(t, x, y, h, turns, runs, v, omega)
 
 
 def walk_reference(t: float, x: float, y: float, h: float, turns: np.ndarray,

@@ -198,6 +198,4 @@ class MovingIndex:
         """Sorted robots that may be within ``radius`` of one of the points at ``t``, when
         no robot moves faster than ``speed``."""
         grid, slack = self._grid_at(t, speed)
-        if len(px) <= 8:  # a few points (speakers of a step): one compiled loop
-            return grid.near_points(px, py, radius + slack)
-        return grid.near(px, py, radius + slack)
+        return grid.near_points(px, py, radius + slack)  # (one compiled loop)

@@ -40,7 +40,8 @@ def test_near_holds_every_point_within_the_radius(scene):
     x, y = _points(seed, n, spread)
     grid = spatial.CellGrid(x, y, cell)
     rng = np.random.default_rng(seed + 1)
-    qx, qy = rng.normal(0.0, spread, 3), rng.normal(0.0, spread, 3)
+    m = int(rng.integers(0, 30))  # the speakers of a step: none, one or many
+    qx, qy = rng.normal(0.0, spread, m), rng.normal(0.0, spread, m)
     found = grid.near(qx, qy, radius)
     assert np.all(np.diff(found) > 0)  # sorted, distinct
     d2 = (x[:, None] - qx) ** 2 + (y[:, None] - qy) ** 2
@@ -50,11 +51,11 @@ def test_near_holds_every_point_within_the_radius(scene):
     exact = found[((x[found, None] - qx) ** 2 + (y[found, None] - qy) ** 2
                    <= radius * radius).any(axis=1)]
     assert exact.tolist() == brute.tolist()
-    for k in range(3):  # the one-point query is the same query
+    for k in range(min(m, 3)):  # the one-point query is the same query
         one = grid.near_point(float(qx[k]), float(qy[k]), radius)
         assert one.tolist() == grid.near(qx[k:k + 1], qy[k:k + 1], radius).tolist()
         assert set(np.flatnonzero(d2[:, k] <= radius * radius)) <= set(one)
-    # the compiled few-point query is the vector query
+    # the compiled query (the swarm's, whatever the number of points) is the numpy query
     assert grid.near_points(qx, qy, radius).tolist() == found.tolist()
 
 
