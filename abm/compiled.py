@@ -763,6 +763,18 @@ def _cell(v, cell, offset):
 
 
 @njit(cache=True)
+def cell_keys(x, y, cell, offset, span):
+    """``CellGrid``'s cell keys (abm/spatial.py): ``(cx + offset) * span + (cy + offset)``
+    of each point, its coordinates as ``_cell`` has them."""
+    n = len(x)
+    keys = np.empty(n, np.int64)
+    for i in range(n):
+        keys[i] = (_cell(x[i], cell, offset) + offset) * span + (_cell(y[i], cell, offset)
+                                                                 + offset)
+    return keys
+
+
+@njit(cache=True)
 def cells_near(keys, ids, px, py, radius, cell, offset, span):
     """``CellGrid.near_point`` of each query point ``(px[p], py[p])`` (abm/spatial.py):
     the labels ``ids`` of the points whose sorted cell ``keys`` lie in a cell that the

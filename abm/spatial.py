@@ -50,7 +50,7 @@ class CellGrid:
         self.cell = float(cell)
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
-        keys = self._keys(self._coord(x), self._coord(y))
+        keys = compiled.cell_keys(x, y, self.cell, _OFFSET, _SPAN)  # (_keys of _coord's)
         order = np.argsort(keys, kind="stable")
         self.keys = keys[order]
         self.ids = (np.arange(len(x)) if ids is None else np.asarray(ids))[order]

@@ -428,3 +428,19 @@ def test_the_gridded_coarse_pass_finds_the_all_pairs_candidates(n):
             pair, w0, w1 = contacts._spans(data, grid, rows, reach, points, compiled)
         assert np.array_equal(pair * n_windows + w0, want[first])
         assert np.array_equal(pair * n_windows + w1 - 1, want[last])
+
+
+@settings(max_examples=200, deadline=None)
+@given(scenes)
+def test_the_compiled_buckets_are_the_numpy_buckets(scene):
+    # the cell keys (clipped far points included) and their stable order: the same
+    # grid as numpy's floor, clip and stable argsort build, ties in input order
+    seed, n, spread, _, cell = scene
+    x, y = _points(seed, n, spread)
+    x = np.concatenate([x, x[: n // 2]])  # points sharing a cell, in input order
+    y = np.concatenate([y, y[: n // 2]])
+    grid = spatial.CellGrid(x, y, cell)
+    keys = grid._keys(grid._coord(x), grid._coord(y))
+    order = np.argsort(keys, kind="stable")
+    assert grid.keys.tolist() == keys[order].tolist()
+    assert grid.ids.tolist() == order.tolist()
