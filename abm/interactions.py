@@ -64,7 +64,7 @@ class NestCommunication:
         else:
             rx, ry = swarm.position(r, t)
             ids = swarm.near_point(t, rx, ry, self.cfg.d_comm)
-            reader = int(np.searchsorted(ids, r))  # (the reader is its own neighbour)
+            reader = int(ids.searchsorted(r))  # (the reader is its own neighbour)
         near, x, y = swarm.senders(t, ids, reader, self.d2, self.nest_x, self.nest_y,
                                    self.r_nest2, self.cfg.sender_anywhere)
         return ids[near], x[near], y[near]

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from array import array
+from itertools import accumulate
 
 import numpy as np
 import pyarrow as pa
@@ -228,7 +229,7 @@ class Speaking:
                 who = np.array([s for s, _ in said], dtype=np.int64)
                 wx, wy = swarm.positions(t, who)
                 ids = swarm.near(t, wx, wy, self.d_comm)
-            loc = np.searchsorted(ids, [s for s, _ in said])  # each speaker's place in ids
+            loc = ids.searchsorted(np.array([s for s, _ in said]))  # each speaker's place
         n_heard, n_opt, xy, out = swarm.hearers(t, ids, loc, self.d2, self._listening(),
                                                 self.hear_while_speaking)
         if n_heard == 0:
@@ -259,7 +260,7 @@ class Speaking:
         speaker_x, speaker_y = xy[0, loc].tolist(), xy[1, loc].tolist()
         speaker_states = swarm.state[ids[loc]].tolist()
         u = self.u
-        ends = np.cumsum(n_options).tolist()
+        ends = list(accumulate(n_options.tolist()))  # (np.cumsum's, in Python ints)
         opts = options[:ends[-1]].tolist()
         first = 0
         for hr, h_state, hxi, hyi, end in zip(robot, states, hx, hy, ends, strict=True):
