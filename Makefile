@@ -69,7 +69,7 @@ explore: $(STAMP)  ## the fidelity study (configs/explore/, ~1 h on 2 cores): ru
 	    --figures docs/figures/fidelity
 
 AVOIDANCE_DB := results/avoidance/avoidance.duckdb
-avoidance: $(STAMP)  ## collision avoidance on and off, avoid_visit resume or end: the claims, the time scales, the topology (configs/explore/avoidance.yaml, ~15 min on 2 cores): docs/results_avoidance.md
+avoidance: $(STAMP)  ## collision avoidance on and off, avoid_visit resume or end: the claims, the time scales, the topology (configs/explore/avoidance.yaml, ~35 min on 2 cores): docs/results_avoidance.md
 	$(BIN)/abm explore configs/explore/avoidance.yaml --workers $(WORKERS) --db $(AVOIDANCE_DB) --out results/avoidance
 	$(BIN)/python -m analysis.fidelity $(AVOIDANCE_DB) configs/explore/avoidance.yaml \
 	    --doc docs/results_avoidance.md --figures docs/figures/avoidance --made-by "make avoidance" \
