@@ -9,11 +9,11 @@ instant the distance reaches the avoidance distance is a root of a quadratic.
 Predictions cover a short horizon (``SCAN_S``): every ``SCAN_S`` seconds all pairs that
 could meet within it are checked, and a robot that gets a new plan is checked again
 against every other that could meet it. Candidate pairs come from a cell grid (the
-swarm's spatial index for one robot), and their approaches are solved in one compiled
-loop (``compiled.first_approaches``, ``compiled.approaches_of``); ``first_approaches``
-here, in numpy passes, and ``first_approach``, pair by pair, are its references. Each
-prediction carries the plan generations of its two robots; a prediction whose robots have
-re-planned since is stale and never acts.
+swarm's spatial index for one robot), and their approaches are solved in compiled loops
+(``compiled.first_approaches``, ``approaches_of``, ``approaches_all``); ``first_approach``,
+pair by pair in Python, is their reference. Each prediction carries the plan generations
+of its two robots; a prediction whose robots have re-planned since is stale and never
+acts.
 
 Reads: the swarm's plans (it listens to every new plan). Emits: ``Avoid`` re-plans.
 """
@@ -104,67 +104,8 @@ class Avoidance:
         for w, ra, rb in zip(when.tolist(), a, b.tolist(), strict=True):
             self._schedule(w, ra, rb, int(generation[ra]), int(generation[rb]))
 
-    def first_approaches(self, a: np.ndarray, b: np.ndarray, t0: float,
-                         t1: float) -> np.ndarray:
-        """For each pair ``(a[k], b[k])``: the first instant in [t0, t1] at which the two
-        robots, following their current plans, are within the avoidance distance and
-        getting closer (NaN: never).
-
-        The pairs advance together through their pieces: on each piece both robots move
-        linearly (a robot past its plan's end holds its final pose), the piece ends at
-        the first breakpoint of either, and a pair stops at its first hit or at t1. Every
-        piece is evaluated as ``first_approach`` evaluates it, zero-length ones included,
-        so the instants are the same to the last bit."""
-        swarm = self.swarm
-        P = swarm.P
-        d2 = self.distance * self.distance
-        n = len(a)
-        when = np.full(n, np.nan)
-        if not t0 < t1:
-            return when
-        ia = swarm._slots(t0, np.unique(a))
-        ib = swarm._slots(t0, np.unique(b))
-        # slots of each pair's robots at t0 (the first slot ending at or after t0)
-        slot_a = ia[np.searchsorted(np.unique(a), a)]
-        slot_b = ib[np.searchsorted(np.unique(b), b)]
-        live = np.arange(n)
-        s0 = np.full(n, t0)
-        while len(live):
-            ra, rb = a[live], b[live]
-            sa, sb = slot_a[live], slot_b[live]
-            A, B = P[ra, sa].T, P[rb, sb].T  # the pieces' segments, as columns
-            t1a, t1b = A[T1], B[T1]
-            s_0 = s0[live]
-            s1 = np.minimum(np.minimum(t1a, t1b), t1)
-            vxa, vya = A[VX], A[VY]
-            vxb, vyb = B[VX], B[VY]
-            dta = s_0 - A[T0]
-            dtb = s_0 - B[T0]
-            px = (A[X0] + vxa * dta) - (B[X0] + vxb * dtb)
-            py = (A[Y0] + vya * dta) - (B[Y0] + vyb * dtb)
-            vx, vy = vxa - vxb, vya - vyb
-            b_lin = px * vx + py * vy  # half the rate of change of the squared distance
-            c = px * px + py * py - d2
-            a_q = vx * vx + vy * vy
-            disc = b_lin * b_lin - a_q * c
-            inside = c <= 0.0
-            with np.errstate(invalid="ignore", divide="ignore"):
-                s = (-b_lin - np.sqrt(np.where(disc > 0.0, disc, 0.0))) / a_q
-            later = ~inside & (a_q > 0.0) & (disc > 0.0) & (b_lin < 0.0) & (s <= s1 - s_0)
-            now = inside & (b_lin < 0.0)
-            found = np.where(now, s_0, s_0 + np.maximum(s, 0.0))
-            hit = now | later
-            when[live[hit]] = found[hit]
-            go_on = ~hit & (s1 < t1)
-            # each robot whose segment ends at s1 moves to its next slot
-            slot_a[live] = sa + (t1a <= s1)
-            slot_b[live] = sb + (t1b <= s1)
-            s0[live] = s1
-            live = live[go_on]
-        return when
-
     def first_approach(self, rows_a: list, rows_b: list, t0: float, t1: float) -> float | None:
-        """The reference of ``first_approaches`` for one pair, on plan rows as lists (see
+        """The reference of the compiled approaches for one pair, on plan rows as lists (see
         ``_rows``): first instant in [t0, t1] within the avoidance distance and getting
         closer (None: never)."""
         d2 = self.distance * self.distance

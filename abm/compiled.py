@@ -628,8 +628,8 @@ def _first_approach(P, ends, ra, rb, t0, t1, d2):
 
 @njit(cache=True)
 def first_approaches(P, ends, a, b, t0, t1, d2):
-    """``Avoidance.first_approaches``: the first approach of each pair ``(a[k], b[k])``
-    in ``[t0, t1]`` (NaN: none)."""
+    """The first approach of each pair ``(a[k], b[k])`` in ``[t0, t1]`` (NaN: none), as
+    ``Avoidance.first_approach`` finds it."""
     when = np.empty(len(a))
     for k in range(len(a)):
         when[k] = _first_approach(P, ends, a[k], b[k], t0, t1, d2)
@@ -647,10 +647,10 @@ def approaches_all(cur, at, P, ends, t, rows, reach2, t1, d2):
     x = np.empty(n)
     y = np.empty(n)
     _positions_into(cur, at, P, ends, t, rows, x, y)
-    size = 16
-    a = np.empty(size, np.int64)
-    b = np.empty(size, np.int64)
-    when = np.empty(size)
+    pairs = n * (n - 1) // 2  # (room for every pair: uninitialised, so cheap)
+    a = np.empty(pairs, np.int64)
+    b = np.empty(pairs, np.int64)
+    when = np.empty(pairs)
     k = 0
     for i in range(n):
         for j in range(i + 1, n):
@@ -661,15 +661,6 @@ def approaches_all(cur, at, P, ends, t, rows, reach2, t1, d2):
             w = _first_approach(P, ends, rows[i], rows[j], t, t1, d2)
             if np.isnan(w):
                 continue
-            if k == size:
-                size *= 2
-                a2 = np.empty(size, np.int64)
-                b2 = np.empty(size, np.int64)
-                w2 = np.empty(size)
-                a2[:k] = a[:k]
-                b2[:k] = b[:k]
-                w2[:k] = when[:k]
-                a, b, when = a2, b2, w2
             a[k] = rows[i]
             b[k] = rows[j]
             when[k] = w

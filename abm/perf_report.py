@@ -365,8 +365,8 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "- Collision avoidance takes its candidate pairs from the grid and solves them in "
         "one compiled loop (`compiled.first_approaches`; for a robot that re-plans, its "
         "reach test and its approaches in one call, `compiled.approaches_of`), piece by "
-        "piece as the pairwise loop does (to the bit; the loop and the numpy passes of "
-        "`Avoidance.first_approaches` stay the references).",
+        "piece as the pairwise loop does (to the bit; the loop, `Avoidance.first_approach`, "
+        "stays the reference).",
         "- Contacts (abm/contacts.py): a pair can touch within a window only if it is "
         "within `d_comm + v * window` at one of the window's ends, so the coarse pass "
         "grids the robots at the window instants with cells of that side, a few thousand "

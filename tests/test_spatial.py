@@ -305,7 +305,7 @@ def test_the_swarm_index_finds_every_robot_in_range(running):
         assert set(brute) <= set(found.tolist())
 
 
-def test_vectorised_and_compiled_approaches_equal_the_pairwise_loop(running):
+def test_compiled_approaches_equal_the_pairwise_loop(running):
     from abm import compiled
     from abm.avoidance import _rows
 
@@ -319,8 +319,7 @@ def test_vectorised_and_compiled_approaches_equal_the_pairwise_loop(running):
         ref = [av.first_approach(_rows(swarm.plans[i], t0, t1), _rows(swarm.plans[j], t0, t1),
                                  t0, t1) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
         ref = np.array([np.nan if w is None else w for w in ref])
-        for when in (av.first_approaches(a, b, t0, t1),
-                     compiled.first_approaches(swarm.P, swarm.ends, a, b, t0, t1, d2),
+        for when in (compiled.first_approaches(swarm.P, swarm.ends, a, b, t0, t1, d2),
                      compiled.first_approaches(swarm.P, swarm.ends, b, a, t0, t1, d2)):
             assert np.array_equal(np.isnan(when), np.isnan(ref))
             assert np.array_equal(when[~np.isnan(ref)], ref[~np.isnan(ref)])  # to the bit
