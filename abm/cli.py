@@ -143,9 +143,14 @@ def cmd_run(args) -> int:
     if message:
         print(message, file=sys.stderr)
     state = "interrupted" if report.interrupted else "done"
+    if report.recovered:
+        print(f"{label}: {report.recovered} runs staged by an earlier sweep that was killed "
+              "committed first")
+    staged = (f" ({report.staged} of them staged beside the database, committed by the "
+              "next sweep on it)" if report.staged else "")
     print(
-        f"{label}: {state}; {report.done} runs written, {report.skipped} already in the "
-        f"database, {report.failed} failed, in {report.wall_s:.1f} s -> {db}"
+        f"{label}: {state}; {report.done} runs written{staged}, {report.skipped} already in "
+        f"the database, {report.failed} failed, in {report.wall_s:.1f} s -> {db}"
     )
     if report.interrupted:
         print("rerun the same command to resume: finished runs are kept", file=sys.stderr)

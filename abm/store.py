@@ -60,6 +60,28 @@ CREATE TABLE IF NOT EXISTS sweep_progress (
 """
 
 
+def _batches(runs: Sequence[Mapping[str, pa.Table]]
+             ) -> Iterator[tuple[Mapping[str, pa.Table], list[str]]]:
+    """Runs' tables joined table by table (one insert each), with their run ids; the runs
+    one by one where their columns cannot be joined (``INSERT .. BY NAME`` takes each)."""
+    run_ids = [rid for tables in runs for rid in tables["runs"].column("run_id").to_pylist()]
+    if len(runs) > 1:
+        names: dict[str, list[pa.Table]] = {}
+        for tables in runs:
+            for name, table in tables.items():
+                names.setdefault(name, []).append(table)
+        try:
+            joined = {name: pa.concat_tables(tables, promote_options="permissive")
+                      for name, tables in names.items()}
+        except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError):
+            joined = None
+        if joined is not None:
+            yield joined, run_ids
+            return
+    for tables in runs:
+        yield tables, tables["runs"].column("run_id").to_pylist()
+
+
 def busy_wait_s() -> float:
     """How long a connection waits for a file another process holds (ABM_BUSY_WAIT_S)."""
     try:
@@ -384,16 +406,16 @@ class Store:
         self.write_runs([tables])
 
     def write_runs(self, runs: Sequence[Mapping[str, pa.Table]]) -> None:
-        """Write several runs' tables in one transaction: all of them or none. A commit
-        costs more than its inserts when they are small (DuckDB logs rows to its
-        write-ahead log one by one, and writes compressed row groups to the file directly
-        only for inserts of a whole row group, 122880 rows), so runs that finish close
-        together are cheaper written together."""
+        """Write several runs' tables in one transaction: all of them or none, each table
+        of all the runs in one insert. A commit costs more than its inserts when they are
+        small (DuckDB logs rows to its write-ahead log one by one, and writes compressed
+        row groups to the file directly only for inserts of a whole row group, 122880
+        rows), so runs are cheaper written together (a sweep stages them: abm.staging)."""
         con = self._writer()
 
         def body():
-            for tables in runs:
-                self._insert(con, tables, tables["runs"].column("run_id").to_pylist())
+            for tables, run_ids in _batches(runs):
+                self._insert(con, tables, run_ids)
 
         with deferred_signals():
             self._transaction(con, body)

@@ -6,15 +6,22 @@ with the ``spawn`` start method, or Dask distributed) return columnar records; o
 driver writes to DuckDB, each run inside one transaction. A run that raises is recorded as
 failed, with its error, and does not stop the sweep.
 
-The driver commits the finished runs that are waiting (in one transaction) and the
-sweep's progress row at most once a second, and keeps the file open between commits while
-runs keep arriving: closing it checkpoints it, which cost about half of the driver's work.
-It lets the file go as soon as a reader asks for it (``abm query``, ``abm summary`` and
-notebooks, whose connections touch the sweep's lock file while they wait: see
-``abm.store.connect``), after a commit period without a finished run, and at least every
-``RELEASE_EVERY_S``; runs that finish while a reader holds the file wait in memory and are
-written at the next opening (retried with backoff). The lock file beside the database
-(``DB.lock``) keeps a second sweep off the same file.
+The driver first puts each finished run it receives on disk beside the database
+(``DB.staged/``, abm.staging: about 2 ms a run), so that a run is kept from the moment it
+arrives, whatever happens to the driver; the progress bar counts these runs. It commits
+the staged runs to DuckDB together, in one transaction with the sweep's progress row, once
+``FLUSH_ROWS`` rows wait or ``FLUSH_EVERY_S`` after the first of them arrived (a commit of
+a run or two costs about three times what its rows cost in a large one), and removes them
+from the staging folder; the next sweep on a database commits the runs a killed sweep left
+there before it plans. The driver keeps the file open between commits while runs keep
+arriving: closing it checkpoints it. It lets the file go as soon as a reader asks for it
+(``abm query``, ``abm summary``, ``abm serve`` and notebooks, whose connections touch the
+sweep's lock file while they wait: see ``abm.store.connect``), committing first what is
+staged, so the reader sees every run finished before it asked; also after a commit period
+without a finished run, and at least every ``RELEASE_EVERY_S``. Runs that finish while a
+reader holds the file stay staged and are committed at the next opening (retried with
+backoff). The lock file beside the database (``DB.lock``) keeps a second sweep off the
+same file.
 """
 
 from __future__ import annotations
@@ -47,10 +54,12 @@ from abm.records import runs_table
 from abm.simulation import run
 
 FINAL_WAIT_S = float(os.environ.get("ABM_FINAL_WAIT_S", "600"))
-# The writer opens the file at most this often (s): opening a DuckDB file costs tens of
-# milliseconds, so runs that finish close together are written in one opening, and in one
-# transaction (Store.write_runs: a commit costs more than the inserts of a run or two).
-FLUSH_EVERY_S = float(os.environ.get("ABM_FLUSH_EVERY_S", "1.0"))
+# The writer commits the staged runs at most this long (s) after the first of them
+# arrived, or as soon as about FLUSH_ROWS rows wait (a run counted by its largest table):
+# a commit of a run or two costs about three times what its rows cost in a large one
+# (Store.write_runs), and opening the file tens of milliseconds.
+FLUSH_EVERY_S = float(os.environ.get("ABM_FLUSH_EVERY_S", "5.0"))
+FLUSH_ROWS = int(os.environ.get("ABM_FLUSH_ROWS", "1000000"))
 # ... and keeps it open between commits for at most this long (s), unless asked for it
 RELEASE_EVERY_S = float(os.environ.get("ABM_RELEASE_EVERY_S", "10.0"))
 # while it keeps the file, it looks this often (s) whether a reader asks for it
@@ -328,6 +337,8 @@ class SweepReport:
     replaced: bool = False
     duplicates: int = 0
     sweep_id: str = ""
+    recovered: int = 0  # runs a killed sweep had staged, committed by this one
+    staged: int = 0  # finished runs left staged (a reader kept the file): the next sweep's
 
     @property
     def stale(self) -> int:
@@ -373,11 +384,15 @@ def plan(specs: Iterable[RunSpec], db: str | Path, replace: bool = False,
     stale: a stored run is stale when its configuration (the seed aside) is none of the
     current conditions of its experiment, or another version of the engine made it. A run
     of a current condition with a seed outside this invocation's seeds is not stale."""
+    import pandas as pd
+
+    from abm.staging import Staging
     from abm.store import Store
 
     unique, duplicates = unique_specs(specs)
     db = Path(db)
-    if store is None and not db.exists():
+    staged = Staging(db).runs() if store is None else []  # (a sweep commits them first)
+    if store is None and not db.exists() and not staged:
         return Plan(unique, unique, set(), [], [], duplicates)
     conditions: dict[str, set[str]] = {}
     for spec in unique:
@@ -385,8 +400,17 @@ def plan(specs: Iterable[RunSpec], db: str | Path, replace: bool = False,
     if store is not None:
         stored = store.stored_runs(set(conditions))
     else:
-        with Store(db, read_only=True) as reader:
-            stored = reader.stored_runs(set(conditions))
+        stored = None
+        if db.exists():
+            with Store(db, read_only=True) as reader:
+                stored = reader.stored_runs(set(conditions))
+        columns = ["run_id", "experiment", "seed", "status", "code_version", "config_json"]
+        frames = [] if stored is None else [stored]
+        for table in staged:
+            frame = table.select(columns).to_pandas().astype(
+                {"run_id": object, "experiment": object, "status": object})
+            frames.append(frame[frame.experiment.isin(conditions)])
+        stored = pd.concat(frames, ignore_index=True).drop_duplicates("run_id", keep="last")
     stale_config, stale_engine = [], []
     for row in stored.itertuples(index=False):
         if row.code_version != CODE_VERSION:
@@ -406,12 +430,17 @@ def plan(specs: Iterable[RunSpec], db: str | Path, replace: bool = False,
 
 
 class _Writer:
-    """Writes finished runs: opens the file, commits what is pending, and keeps the file
-    until a reader asks for it, no run came for a commit period, or ``RELEASE_EVERY_S``."""
+    """Writes finished runs: stages each as it arrives, opens the file, commits what is
+    staged, and keeps the file until a reader asks for it, no run came for a commit
+    period, or ``RELEASE_EVERY_S``."""
 
     def __init__(self, db: Path, report: SweepReport, label: str, bar) -> None:
+        from abm.staging import Staging
+
         self.db, self.report, self.label, self.bar = db, report, label, bar
-        self.pending: list[dict[str, pa.Table]] = []
+        self.staging = Staging(db)
+        self.pending: list[Path] = []  # staged runs, not yet committed
+        self.pending_rows = 0
         self.next_try = 0.0
         self.delay = 0.02
         self.started = datetime_now()
@@ -428,6 +457,31 @@ class _Writer:
     @property
     def holding(self) -> bool:
         return self.store is not None
+
+    def add(self, tables: dict[str, pa.Table]) -> None:
+        """A finished run: kept on disk now (counted done or failed), committed later."""
+        from abm.staging import Staging
+        from abm.store import deferred_signals
+
+        with deferred_signals():  # (a run is staged whole, then counted)
+            path = self.staging.put(tables)
+            now = time.monotonic()
+            if not self.pending:
+                self.next_try = now + FLUSH_EVERY_S
+            self.pending.append(path)
+            self.pending_rows += Staging.rows(tables)
+            if self.pending_rows >= FLUSH_ROWS:
+                self.next_try = min(self.next_try, now)
+            ok = tables["runs"].column("status")[0].as_py() == "ok"
+            self.report.done += ok
+            self.report.failed += not ok
+            self.bar.set_postfix(failed=self.report.failed, refresh=False)
+            self.bar.update(1)
+
+    @property
+    def due(self) -> bool:
+        """Whether the staged runs are to be committed now."""
+        return bool(self.pending) and time.monotonic() >= self.next_try
 
     def _asked(self) -> bool:
         """Whether a reader touched the sweep's lock file since the file was opened."""
@@ -447,11 +501,18 @@ class _Writer:
                 store.close()
 
     def tick(self) -> None:
-        """Between commits: let the file go if a reader asks for it, if no run came for a
-        commit period, or if it has been kept for ``RELEASE_EVERY_S``."""
-        if self.store is None or self.pending:
+        """Between commits: let the file go if a reader asks for it (committing first what
+        is staged), if no run came for a commit period, or if it has been kept for
+        ``RELEASE_EVERY_S``."""
+        if self.store is None:
             return
         now = time.monotonic()
+        if self.pending:
+            if now >= self.next_look:
+                self.next_look = now + ASKED_EVERY_S
+                if self._asked():
+                    self.flush()  # (lets the file go after the commit: a reader asked)
+            return
         if now >= self.next_try or now >= self.release_at:
             self.release()
         elif now >= self.next_look:
@@ -462,10 +523,10 @@ class _Writer:
     def timeout(self) -> float | None:
         """How long the driver may wait for the next finished run."""
         now = time.monotonic()
-        if self.pending:
-            return max(0.0, self.next_try - now)
         if self.store is not None:
             return max(0.0, min(self.next_try, self.next_look) - now)
+        if self.pending:
+            return max(0.0, self.next_try - now)
         return None
 
     def progress_row(self) -> dict:
@@ -476,8 +537,8 @@ class _Writer:
                 "started_at": self.started}
 
     def flush(self, wait_s: float = 0.25, force: bool = False, final: bool = False) -> bool:
-        """Write the pending runs if the file can be had within ``wait_s``; False if a
-        reader holds it (they stay pending, retried after a backoff). ``final``: raise
+        """Commit the staged runs if the file can be had within ``wait_s``; False if a
+        reader holds it (they stay staged, retried after a backoff). ``final``: raise
         StoreBusyError instead."""
         from abm.store import Store, StoreBusyError, deferred_signals
 
@@ -500,28 +561,45 @@ class _Writer:
                 self.request_seen = None
         store = self.store
         self.delay = 0.02
-        self.next_try = time.monotonic() + FLUSH_EVERY_S
         keep = False
         try:
             with deferred_signals():  # KeyboardInterrupt only once everything is consistent
                 if self.pending:
-                    written, self.pending = self.pending, []
-                    try:
-                        store.write_runs(written)  # one transaction: all of them or none
-                    except BaseException:
-                        self.pending = written + self.pending
-                        raise
-                    ok = sum(t["runs"].column("status")[0].as_py() == "ok" for t in written)
-                    self.report.done += ok
-                    self.report.failed += len(written) - ok
-                    self.bar.set_postfix(failed=self.report.failed, refresh=False)
-                    self.bar.update(len(written))
+                    written = self.pending
+                    runs = [t for t in map(self.staging.load, written) if t is not None]
+                    if runs:
+                        store.write_runs(runs)  # one transaction: all of them or none
+                    self.pending, self.pending_rows = [], 0
+                    self.staging.drop(written)
                 store.record_progress(self.progress_row())
             keep = not (final or time.monotonic() >= self.release_at or self._asked())
         finally:
+            self.next_try = time.monotonic() + FLUSH_EVERY_S
             if not keep:  # (nor after an error: the file is never left open by one)
                 self.release()
         return True
+
+
+def commit_staged(store: Any, staging: Any) -> int:
+    """Commit the runs a killed sweep left staged (abm.staging), ``FLUSH_ROWS`` rows at a
+    time; how many."""
+    from abm.staging import Staging
+
+    left = staging.left(clean=True)  # (the caller holds the sweep's lock)
+    done = 0
+    while left:
+        batch, rows = [], 0
+        while left and (not batch or rows < FLUSH_ROWS):
+            path = left.pop(0)
+            tables = staging.load(path)
+            batch.append((path, tables))
+            rows += Staging.rows(tables) if tables is not None else 0
+        runs = [tables for _, tables in batch if tables is not None]
+        if runs:
+            store.write_runs(runs)
+        staging.drop([path for path, _ in batch])
+        done += len(runs)
+    return done
 
 
 def datetime_now() -> datetime:
@@ -541,6 +619,7 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
     """
     from tqdm import tqdm  # the driver's imports: workers never load DuckDB or pandas
 
+    from abm.staging import Staging
     from abm.store import Store, StoreBusyError
 
     db = Path(db)
@@ -551,8 +630,8 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
                          stale_engine=len(first.stale_engine),
                          replaced=replace and bool(first.stale), duplicates=first.duplicates,
                          sweep_id=uuid.uuid4().hex[:12])
-    if not first.todo and not report.replaced:
-        return report
+    if not first.todo and not report.replaced and not Staging(db).left():
+        return report  # (runs a killed sweep staged are committed below, even so)
     executor = make_executor(workers, dask, dask_timeout)
     if dask and dask.startswith("tcp://"):
         print(f"abm: warning: {dask}: the traffic to the Dask scheduler and its workers is "
@@ -562,6 +641,7 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
     try:
         with SweepLock(db):
             with Store(db) as store:  # the plan again, under the lock, then the deletions
+                report.recovered = commit_staged(store, Staging(db))  # a killed sweep's
                 now = plan(first.specs, db, replace, store=store)
                 if replace and now.stale:
                     store.delete_runs(now.stale)
@@ -581,9 +661,9 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
                 while received < len(todo):
                     tables = executor.next_result(writer.timeout())
                     if tables is not None:
-                        writer.pending.append(tables)
+                        writer.add(tables)
                         received += 1
-                    if writer.pending and time.monotonic() >= writer.next_try:
+                    if writer.due:
                         writer.flush()
                     writer.tick()
                 writer.status = "done"
@@ -613,7 +693,8 @@ def sweep(specs: Iterable[RunSpec], db: str | Path, workers: int = 1, dask: str 
                 report.interrupted = True
             except StoreBusyError:
                 if not report.interrupted:
-                    raise  # after Ctrl-C, runs a reader kept out are simulated on resume
+                    raise  # after Ctrl-C, runs a reader kept out stay staged, for the resume
+            report.staged = len(writer.pending)
             if broken is not None:
                 raise broken
     finally:

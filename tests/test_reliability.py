@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from abm.config import build_experiment
+from abm.staging import Staging
 from abm.store import Store
 from abm.sweep import sweep
 
@@ -74,14 +75,21 @@ def test_a_killed_sweep_resumes_to_the_same_database(tmp_path):
     os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, mid-run
     proc.wait()
     assert done < 24
-    with Store(killed, read_only=True) as store:  # every finished run is there, whole
-        partial = store.query("SELECT count(*) AS n FROM runs").n[0]
-    assert partial >= 4
+    # every run the bar showed finished is kept, whole: committed, or staged beside
+    committed = 0
+    if killed.exists():
+        with Store(killed, read_only=True) as store:
+            committed = int(store.query("SELECT count(*) AS n FROM runs").n[0])
+    staged = len(Staging(killed).left())
+    partial = committed + staged
+    assert partial >= done >= 4
     rerun = subprocess.run([sys.executable, "-m", "abm.cli", "run", str(config), "--db",
                             str(killed), "--workers", "2", "--quiet"], cwd=REPO,
                            capture_output=True, text=True)
     assert rerun.returncode == 0, rerun.stderr
     assert f"{partial} already in the database" in rerun.stdout
+    if staged:
+        assert f"{staged} runs staged by an earlier sweep that was killed" in rerun.stdout
     whole = tmp_path / "whole.duckdb"
     sweep(build_experiment({"experiment": "stress", "game": "spatial", "p_s": 0.002,
                             "t_max": 1500.0, "grid": {"p_sigma": [0.7, 0.1]}},
@@ -106,8 +114,9 @@ def test_a_second_sweep_on_the_same_database_gets_a_clear_error(tmp_path):
     finally:
         os.killpg(first.pid, signal.SIGKILL)
         first.wait()
-    with Store(db, read_only=True) as store:  # not corrupted
-        assert store.query("SELECT count(*) AS n FROM runs").n[0] >= 1
+    with Store(db, read_only=True) as store:  # not corrupted; the finished run kept
+        assert store.query("SELECT count(*) AS n FROM runs").n[0] + len(
+            Staging(db).left()) >= 1
 
 
 def test_a_run_that_raises_in_a_worker_is_recorded_as_failed(tmp_path):
@@ -146,11 +155,13 @@ def test_a_sweep_can_be_queried_while_it_writes(tmp_path, capsys):
     from abm import cli
 
     # runs of 12000 s without a stop at convergence (most of a second each): the sweep
-    # lasts several commits (one a second) and a reader's rounds
+    # lasts several commits (one a second here; at most 5 s apart by default) and a
+    # reader's rounds
     config = write_config(tmp_path / "stress.yaml", seeds=10, t_max=12000.0,
                           extra="stop_at_convergence: false\n")
     db = tmp_path / "live.duckdb"
-    proc = abm("run", str(config), "--db", str(db), "--workers", "2", "--quiet")
+    proc = abm("run", str(config), "--db", str(db), "--workers", "2", "--quiet",
+               env={**os.environ, "ABM_FLUSH_EVERY_S": "1"})
     counts, statuses, reads = [], [], 0
     deadline = time.monotonic() + 300
     try:

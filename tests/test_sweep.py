@@ -195,7 +195,7 @@ def test_the_writer_keeps_the_file_between_commits_until_a_reader_asks(tmp_path,
         return subprocess.run([sys.executable, "-c", code, str(db)]).returncode == 0
 
     try:
-        writer.pending.append(result.tables)
+        writer.add(result.tables)
         assert writer.flush(wait_s=5.0)
         assert writer.holding and report.done == 1
         writer.tick()  # nobody asked, and the commit period has not passed
@@ -220,12 +220,12 @@ def test_the_writer_keeps_the_file_between_commits_until_a_reader_asks(tmp_path,
         writer.next_look = 0.0
         writer.tick()
         assert not writer.holding and reader_opens()
-        writer.pending.append(run(default_config().replace(t_max=300.0), 2).tables)
+        writer.add(run(default_config().replace(t_max=300.0), 2).tables)
         assert writer.flush(wait_s=5.0) and writer.holding
         writer.next_try = 0.0  # a commit period without a finished run
         writer.tick()
         assert not writer.holding and reader_opens()
-        writer.pending.append(result.tables)
+        writer.add(result.tables)
         assert writer.flush(wait_s=5.0, final=True) and not writer.holding  # the last one
     finally:
         writer.release()
