@@ -89,8 +89,9 @@ class CellGrid:
         return self.near_points(np.array([px]), np.array([py]), radius)
 
     def near_points(self, px: np.ndarray, py: np.ndarray, radius: float) -> np.ndarray:
-        """``near`` for a few query points: the cells of each, gathered in one compiled
-        loop, with the scalar arithmetic of ``math.floor``."""
+        """``near`` in one compiled loop (every query of the engine: cheaper than the
+        numpy passes at any number of points), with the scalar arithmetic of
+        ``math.floor``."""
         return compiled.cells_near(self.keys, self.ids, np.asarray(px, dtype=float),
                                    np.asarray(py, dtype=float), radius + _MARGIN,
                                    self.cell, _OFFSET, _SPAN)

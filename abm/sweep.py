@@ -460,7 +460,6 @@ class _Writer:
 
     def add(self, tables: dict[str, pa.Table]) -> None:
         """A finished run: kept on disk now (counted done or failed), committed later."""
-        from abm.staging import Staging
         from abm.store import deferred_signals
 
         with deferred_signals():  # (a run is staged whole, then counted)
@@ -469,7 +468,7 @@ class _Writer:
             if not self.pending:
                 self.next_try = now + FLUSH_EVERY_S
             self.pending.append(path)
-            self.pending_rows += Staging.rows(tables)
+            self.pending_rows += self.staging.rows(tables)
             if self.pending_rows >= FLUSH_ROWS:
                 self.next_try = min(self.next_try, now)
             ok = tables["runs"].column("status")[0].as_py() == "ok"

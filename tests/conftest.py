@@ -1,9 +1,14 @@
-"""Shared fixtures: the default configuration and a few small recorded runs."""
+"""Shared fixtures: the default configuration and a few small recorded runs; helpers for
+the sweep and store tests."""
 
 from __future__ import annotations
 
+import contextlib
 import functools
+from collections.abc import Iterator
+from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from abm.config import default_config
@@ -13,6 +18,45 @@ from abm.simulation import run
 @pytest.fixture(scope="session")
 def cfg():
     return default_config()
+
+
+VOLATILE = ("wall_s", "started_at")  # when and how fast a run was made, not what it is
+
+
+def dump(db: Path, tables: tuple[str, ...]) -> dict[str, pd.DataFrame]:
+    """The tables of a database as frames in a canonical row order, without the volatile
+    columns (two databases of the same runs dump equal)."""
+    from abm.store import Store
+
+    with Store(db, read_only=True) as store:
+        out = {}
+        for table in tables:
+            df = store.query(f"SELECT * FROM {table}")
+            df = df.drop(columns=[c for c in VOLATILE if c in df.columns])
+            out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
+        return out
+
+
+class Bar:
+    """A progress bar that shows nothing (for a sweep's writer built by hand)."""
+
+    def set_postfix(self, **_): pass
+
+    def update(self, n): pass
+
+
+@contextlib.contextmanager
+def sweep_writer(db: Path, total: int) -> Iterator:
+    """A sweep's writer on ``db`` (abm.sweep._Writer), its file let go at the end."""
+    from abm import sweep as sweep_mod
+
+    writer = sweep_mod._Writer(db, sweep_mod.SweepReport(db, total, 0, sweep_id="s"), "w",
+                               Bar())
+    try:
+        yield writer
+    finally:
+        writer.release()
+        writer.host.close()
 
 
 @functools.cache

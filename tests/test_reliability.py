@@ -18,6 +18,7 @@ from abm.config import build_experiment
 from abm.staging import Staging
 from abm.store import Store
 from abm.sweep import sweep
+from tests.conftest import dump
 
 REPO = Path(__file__).resolve().parent.parent
 TABLES = ("runs", "commitment_events", "snapshots", "games", "words", "word_events")
@@ -33,16 +34,6 @@ def write_config(path: Path, seeds: int = 12, t_max: float = 1500.0, extra: str 
         "grid:\n  p_sigma: [0.7, 0.1]\n" + extra
     )
     return path
-
-
-def dump(db: Path) -> dict[str, pd.DataFrame]:
-    with Store(db, read_only=True) as store:
-        out = {}
-        for table in TABLES:
-            df = store.query(f"SELECT * FROM {table}")
-            df = df.drop(columns=[c for c in ("wall_s", "started_at") if c in df.columns])
-            out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
-        return out
 
 
 def abm(*args: str, **kwargs) -> subprocess.Popen:
@@ -94,7 +85,7 @@ def test_a_killed_sweep_resumes_to_the_same_database(tmp_path):
     sweep(build_experiment({"experiment": "stress", "game": "spatial", "p_s": 0.002,
                             "t_max": 1500.0, "grid": {"p_sigma": [0.7, 0.1]}},
                            "stress", seeds=12).run_specs(), whole, workers=1, progress=False)
-    a, b = dump(killed), dump(whole)
+    a, b = dump(killed, TABLES), dump(whole, TABLES)
     assert len(a["runs"]) == 24 and a["runs"].run_id.is_unique
     for table in TABLES:
         pd.testing.assert_frame_equal(a[table], b[table], check_exact=True)
@@ -143,7 +134,7 @@ def test_results_are_identical_with_1_2_and_dask_workers(tmp_path, workers, dask
     db = tmp_path / "other.duckdb"
     report = sweep(list(reversed(specs)), db, workers=workers, dask=dask, progress=False)
     assert report.done == len(specs)
-    a, b = dump(reference), dump(db)
+    a, b = dump(reference, TABLES), dump(db, TABLES)
     for table in TABLES:
         pd.testing.assert_frame_equal(a[table], b[table], check_exact=True)
 

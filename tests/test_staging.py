@@ -12,25 +12,10 @@ from abm.config import build_experiment, default_config
 from abm.simulation import run
 from abm.staging import Staging, staging_folder
 from abm.store import Store
+from tests.conftest import dump, sweep_writer
 
 TABLES = ("runs", "commitment_events", "snapshots", "games", "words", "word_events",
           "messages", "categories")
-
-
-class _Bar:
-    def set_postfix(self, **_): pass
-
-    def update(self, n): pass
-
-
-def dump(db) -> dict[str, pd.DataFrame]:
-    with Store(db, read_only=True) as store:
-        out = {}
-        for table in TABLES:
-            df = store.query(f"SELECT * FROM {table}")
-            df = df.drop(columns=[c for c in ("wall_s", "started_at") if c in df.columns])
-            out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
-        return out
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +62,7 @@ def test_runs_written_together_are_the_runs_written_one_by_one(tmp_path, three_r
     with Store(tmp_path / "all.duckdb") as store:
         store.write_runs(three_runs)  # one insert a table, across games with other columns
         store.write_runs(three_runs[1:])  # written again: replaced, not doubled
-    a, b = dump(tmp_path / "one.duckdb"), dump(tmp_path / "all.duckdb")
+    a, b = dump(tmp_path / "one.duckdb", TABLES), dump(tmp_path / "all.duckdb", TABLES)
     assert len(a["runs"]) == 3
     for table in TABLES:
         pd.testing.assert_frame_equal(a[table], b[table], check_exact=True)
@@ -88,11 +73,9 @@ def test_the_writer_stages_at_once_and_commits_by_rows_or_age(tmp_path, monkeypa
     db = tmp_path / "w.duckdb"
     Store(db).close()
     monkeypatch.setattr(sweep_mod, "FLUSH_EVERY_S", 60.0)
-    report = sweep_mod.SweepReport(db, 3, 0, sweep_id="s")
-    writer = sweep_mod._Writer(db, report, "w", _Bar())
-    try:
+    with sweep_writer(db, 3) as writer:
         writer.add(three_runs[0])
-        assert report.done == 1 and len(Staging(db).left()) == 1  # kept, and counted
+        assert writer.report.done == 1 and len(Staging(db).left()) == 1  # kept, and counted
         assert not writer.due  # young, and few rows
         monkeypatch.setattr(sweep_mod, "FLUSH_ROWS", Staging.rows(three_runs[1]))
         writer.add(three_runs[1])
@@ -106,9 +89,6 @@ def test_the_writer_stages_at_once_and_commits_by_rows_or_age(tmp_path, monkeypa
         time.sleep(0.25)
         assert writer.due  # the first staged run waited a commit period
         assert writer.flush(wait_s=5.0, final=True)
-    finally:
-        writer.release()
-        writer.host.close()
     with Store(db, read_only=True) as store:
         assert store.query("SELECT count(*) AS n FROM runs").n[0] == 3
 
@@ -119,9 +99,7 @@ def test_a_reader_that_asks_gets_the_staged_runs(tmp_path, monkeypatch, three_ru
     lock.write_text("")
     Store(db).close()
     monkeypatch.setattr(sweep_mod, "FLUSH_EVERY_S", 60.0)
-    report = sweep_mod.SweepReport(db, 2, 0, sweep_id="s")
-    writer = sweep_mod._Writer(db, report, "w", _Bar())
-    try:
+    with sweep_writer(db, 2) as writer:
         writer.add(three_runs[0])
         assert writer.flush(wait_s=5.0) and writer.holding
         writer.add(three_runs[1])  # staged; its commit is a minute away
@@ -132,9 +110,6 @@ def test_a_reader_that_asks_gets_the_staged_runs(tmp_path, monkeypatch, three_ru
         writer.next_look = 0.0
         writer.tick()
         assert not writer.holding and not writer.pending  # committed, then let go
-    finally:
-        writer.release()
-        writer.host.close()
     with Store(db, read_only=True) as store:
         assert store.query("SELECT count(*) AS n FROM runs").n[0] == 2
 
@@ -154,7 +129,7 @@ def test_the_next_sweep_commits_what_a_killed_driver_had_staged(tmp_path):
     report = sweep(specs, db, progress=False)
     assert (report.recovered, report.skipped, report.done) == (2, 2, 1)
     assert not staging.root.exists()
-    a, b = dump(db), dump(whole)
+    a, b = dump(db, TABLES), dump(whole, TABLES)
     for table in TABLES:
         pd.testing.assert_frame_equal(a[table], b[table], check_exact=True)
 

@@ -11,25 +11,15 @@ from abm import sweep as sweep_mod
 from abm.config import build_experiment, default_config
 from abm.simulation import run
 from abm.store import Store
+from tests.conftest import VOLATILE, dump, sweep_writer
 
 TABLES = ("runs", "commitment_events", "snapshots", "segments")
-VOLATILE = {"wall_s", "started_at"}  # when and how fast, not what
 
 
 def experiment(seeds=4, **extra):
     data = {"experiment": "t", "t_max": 1500.0, "record_trajectories": True,
             "grid": {"p_sigma": [0.7, 0.1]}, **extra}
     return build_experiment(data, "t", seeds=seeds)
-
-
-def dump(db) -> dict[str, pd.DataFrame]:
-    with Store(db, read_only=True) as store:
-        out = {}
-        for table in TABLES:
-            df = store.query(f"SELECT * FROM {table}")
-            df = df.drop(columns=[c for c in VOLATILE if c in df.columns])
-            out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
-        return out
 
 
 def test_the_same_config_and_seed_give_identical_tables():
@@ -47,7 +37,7 @@ def test_one_or_two_workers_and_any_run_order_give_identical_databases(tmp_path)
     specs = experiment().run_specs()
     sweep_mod.sweep(specs, tmp_path / "one.duckdb", workers=1, progress=False)
     sweep_mod.sweep(list(reversed(specs)), tmp_path / "two.duckdb", workers=2, progress=False)
-    one, two = dump(tmp_path / "one.duckdb"), dump(tmp_path / "two.duckdb")
+    one, two = dump(tmp_path / "one.duckdb", TABLES), dump(tmp_path / "two.duckdb", TABLES)
     for table in TABLES:
         pd.testing.assert_frame_equal(one[table], two[table], check_exact=True)
     assert len(one["runs"]) == 8
@@ -61,7 +51,7 @@ def test_a_rerun_skips_finished_runs_and_resumes_the_rest(tmp_path):
     second = sweep_mod.sweep(specs, db, progress=False)
     assert (second.done, second.skipped) == (5, 3)
     sweep_mod.sweep(specs, tmp_path / "whole.duckdb", progress=False)
-    resumed, whole = dump(db), dump(tmp_path / "whole.duckdb")
+    resumed, whole = dump(db, TABLES), dump(tmp_path / "whole.duckdb", TABLES)
     for table in TABLES:
         pd.testing.assert_frame_equal(resumed[table], whole[table], check_exact=True)
 
@@ -165,12 +155,6 @@ def test_the_engine_fingerprint_follows_the_engine_modules_only(tmp_path):
         (root / name).write_text(source)
 
 
-class _Bar:
-    def set_postfix(self, **_): pass
-
-    def update(self, n): pass
-
-
 def test_the_writer_keeps_the_file_between_commits_until_a_reader_asks(tmp_path, monkeypatch):
     """The driver keeps the database open from one commit to the next (closing it
     checkpoints it), and lets it go when a reader touches the sweep's lock file, as
@@ -186,18 +170,16 @@ def test_the_writer_keeps_the_file_between_commits_until_a_reader_asks(tmp_path,
     Store(db).close()  # (the sweep prepares the file before its writer starts)
     monkeypatch.setattr(sweep_mod, "FLUSH_EVERY_S", 60.0)
     result = run(default_config().replace(t_max=300.0), 1)
-    report = sweep_mod.SweepReport(db, 2, 0, sweep_id="s")
-    writer = sweep_mod._Writer(db, report, "w", _Bar())
 
     def reader_opens() -> bool:  # another process, as a notebook would be
         code = ("import duckdb, sys\ntry:\n    duckdb.connect(sys.argv[1], read_only=True)\n"
                 "except duckdb.IOException:\n    sys.exit(1)\n")
         return subprocess.run([sys.executable, "-c", code, str(db)]).returncode == 0
 
-    try:
+    with sweep_writer(db, 2) as writer:
         writer.add(result.tables)
         assert writer.flush(wait_s=5.0)
-        assert writer.holding and report.done == 1
+        assert writer.holding and writer.report.done == 1
         writer.tick()  # nobody asked, and the commit period has not passed
         assert writer.holding and not reader_opens()
         before = lock.stat().st_mtime_ns
@@ -227,8 +209,5 @@ def test_the_writer_keeps_the_file_between_commits_until_a_reader_asks(tmp_path,
         assert not writer.holding and reader_opens()
         writer.add(result.tables)
         assert writer.flush(wait_s=5.0, final=True) and not writer.holding  # the last one
-    finally:
-        writer.release()
-        writer.host.close()
     with Store(db, read_only=True) as store:
         assert store.query("SELECT count(*) AS n FROM runs").n[0] == 2
