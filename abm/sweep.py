@@ -65,6 +65,8 @@ RELEASE_EVERY_S = float(os.environ.get("ABM_RELEASE_EVERY_S", "10.0"))
 # while it keeps the file, it looks this often (s) whether a reader asks for it
 ASKED_EVERY_S = 0.1
 DASK_TIMEOUT_S = 10.0
+# a killed sweep waits at most this long (s) for each terminated worker to be gone
+KILL_JOIN_S = 5.0
 DASK_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+)(:\d{1,5})?$")
 
 
@@ -173,9 +175,21 @@ class PoolExecutor(_QueueExecutor):
 
     def close(self, kill: bool = False) -> None:
         if kill:  # do not wait for runs in progress
-            for process in list((getattr(self.pool, "_processes", None) or {}).values()):
+            processes = list((getattr(self.pool, "_processes", None) or {}).values())
+            for process in processes:
                 with contextlib.suppress(Exception):
                     process.terminate()
+            for process in processes:
+                with contextlib.suppress(Exception):
+                    process.join(KILL_JOIN_S)
+            # A worker killed while it sent a result leaves the pool's reader thread
+            # blocked on the rest of that message, and the interpreter's exit joins that
+            # thread: it would hang forever. The workers are gone, so closing this
+            # process's own copy of the pipe's write end gives the reader end-of-file.
+            if not any(p.is_alive() for p in processes):
+                writer = getattr(getattr(self.pool, "_result_queue", None), "_writer", None)
+                with contextlib.suppress(Exception):
+                    writer.close()
         self.pool.shutdown(wait=not kill, cancel_futures=True)
 
 

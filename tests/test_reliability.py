@@ -231,6 +231,32 @@ def test_ctrl_c_while_runs_are_written_exits_130_with_the_resume_hint(tmp_path):
         assert f"{written[-1]} runs written" in out.decode()
 
 
+KILLED_MID_SEND = """
+import sys, time
+from abm.sweep import PoolExecutor
+
+if __name__ == "__main__":
+    for _ in range(3):
+        executor = PoolExecutor(2)
+        executor.submit_all(bytes, [192 << 20] * 6)  # results far larger than a pipe holds
+        executor.next_result(timeout=60)  # the workers are now sending one after the other
+        time.sleep(0.05)
+        executor.close(kill=True)
+    print("closed", flush=True)
+"""
+
+
+def test_a_pool_killed_while_a_worker_sends_its_result_lets_the_driver_exit(tmp_path):
+    # A worker terminated mid-send used to leave the pool's reader thread waiting for the
+    # rest of the message, and the driver hung at exit (after Ctrl-C, its last line printed)
+    script = tmp_path / "killed_mid_send.py"
+    script.write_text(KILLED_MID_SEND)
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          cwd=REPO, timeout=60)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "closed"
+
+
 def _descendants(pid: int) -> set[int]:
     children: dict[int, list[int]] = {}
     for entry in Path("/proc").iterdir():
