@@ -153,6 +153,8 @@ class Speaking:
         extra = int(self.rng.binomial(later, p)) if later else 0
         if extra == 0:
             return [first]
+        if extra == 1:  # choice(later, 1, replace=False) makes this one draw, at a fifth
+            return [first, int(self.rng.integers(later)) + first + 1]  # of its cost
         rest = self.rng.choice(later, extra, replace=False) + first + 1
         return [first, *sorted(rest.tolist())]
 

@@ -3,6 +3,8 @@ and statistically."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -179,6 +181,30 @@ def test_speaking_steps_give_every_robot_p_s_per_control_step():
     expected /= expected.sum()
     assert hist[1] / n_steps == pytest.approx(expected[1], abs=0.01)
     assert hist[2] / n_steps == pytest.approx(expected[2], abs=0.01)
+
+
+@pytest.mark.parametrize("n, p", [(1000, 0.001), (60, 0.03), (3, 0.4)])
+def test_speakers_take_the_draws_of_a_choice_without_replacement(n, p):
+    """A step's later speakers were ``choice(later, extra, replace=False)``; one extra
+    speaker is now one bounded integer draw: the same speakers and the same stream."""
+    sim = scene([(0, 0)] * n, game="classic", p_s=p)
+    sp = sim.speaking
+    twin = np.random.default_rng()
+    extras = set()
+    for _ in range(3000):
+        at = sp.u.tell()
+        u = sp.u.next()  # (the buffer refills from the same generator)
+        sp.u.seek(at)  # the first speaker's uniform, read again by speakers()
+        twin.bit_generator.state = sp.rng.bit_generator.state
+        first = min(max(math.ceil(math.log1p(-u * sp.q) / sp.log1m_p) - 1, 0), n - 1)
+        later = n - first - 1
+        extra = int(twin.binomial(later, p)) if later else 0
+        rest = sorted((twin.choice(later, extra, replace=False) + first + 1).tolist()) \
+            if extra else []
+        assert sp.speakers() == [first, *rest]
+        assert sp.rng.bit_generator.state == twin.bit_generator.state
+        extras.add(min(extra, 2))
+    assert extras == {0, 1, 2}
 
 
 def test_speaking_starts_after_warmup_and_runs_stop_at_convergence():
