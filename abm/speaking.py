@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from array import array
 from itertools import accumulate
+from operator import itemgetter
 
 import numpy as np
 import pyarrow as pa
@@ -38,6 +39,7 @@ class GamesLog:
 
     TYPES = "diiqbbbbbdddd"
     BLOCK = 4096
+    _getters = [itemgetter(k) for k in range(len(TYPES))]
 
     def __init__(self) -> None:
         self.columns = [array(code) for code in self.TYPES]
@@ -50,18 +52,29 @@ class GamesLog:
         if len(self._pending) >= self.BLOCK:
             self._flush()
 
+    def rows(self) -> list[tuple]:
+        """The list of rows not yet in the columns, to append rows to in a loop (a list's
+        ``append`` costs a third of this log's); then ``settle``."""
+        return self._pending
+
+    def settle(self) -> None:
+        """Move the appended rows into the columns once they fill a block."""
+        if len(self._pending) >= self.BLOCK:
+            self._flush()
+
     def _flush(self) -> None:
         rows, self._pending = self._pending, []
         if not rows:
             return
         codes = self._outcome_code
-        cols = list(zip(*rows, strict=True))
+        # a column at a time (half the cost of zip(*rows), then array.extend)
+        cols = [list(map(get, rows)) for get in self._getters]
         for outcome in set(cols[4]) - codes.keys():
             codes[outcome] = len(self.outcomes)
             self.outcomes.append(outcome)
         cols[4] = list(map(codes.__getitem__, cols[4]))
         for column, values in zip(self.columns, cols, strict=True):
-            column.extend(values)
+            column.fromlist(values)
 
     def __len__(self) -> int:
         return len(self.columns[0]) + len(self._pending)
@@ -249,6 +262,7 @@ class Speaking:
         r2 = self.r2
         game = self.game
         log = self.log
+        append = log.rows().append  # (rows added in place; ``settle`` moves them on)
         if len(said) == 1:  # the common case: every hearer hears the one speaker
             s, message = said[0]
             i = int(loc[0])
@@ -256,8 +270,9 @@ class Speaking:
             speaker_in_nest = sx * sx + sy * sy < r2
             for hr, h_state, hxi, hyi in zip(robot, states, hx, hy, strict=True):
                 word, outcome = game.hear(hr, message, s, t)
-                log.append((t, s, hr, word, outcome, speaker_state, h_state, speaker_in_nest,
-                            hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
+                append((t, s, hr, word, outcome, speaker_state, h_state, speaker_in_nest,
+                        hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
+            log.settle()
             return
         speaker_x, speaker_y = xy[0, loc].tolist(), xy[1, loc].tolist()
         speaker_states = swarm.state[ids[loc]].tolist()
@@ -271,8 +286,9 @@ class Speaking:
             s, message = said[k]
             word, outcome = game.hear(hr, message, s, t)
             sx, sy = speaker_x[k], speaker_y[k]
-            log.append((t, s, hr, word, outcome, speaker_states[k], h_state,
-                        sx * sx + sy * sy < r2, hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
+            append((t, s, hr, word, outcome, speaker_states[k], h_state,
+                    sx * sx + sy * sy < r2, hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
+        log.settle()
 
     def _listening(self) -> np.ndarray:
         """Which robots may hear now (options uncommitted_play and failures)."""

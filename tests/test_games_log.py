@@ -27,3 +27,22 @@ def test_rows_read_back_and_become_the_same_columns_across_blocks():
     assert [names[c] for c in log.array(4)] == list(cols[4])
     log.append(rows[0])  # the log grows on after its columns were read
     assert len(log) == len(rows) + 1 and log[-1] == rows[0]
+
+
+def test_rows_appended_in_place_then_settled_equal_rows_appended_one_by_one():
+    rng = np.random.default_rng(1)
+    one, bulk = GamesLog(), GamesLog()
+    for step in range(700):  # steps of 0 to 24 games: blocks fill in the middle of a step
+        append = bulk.rows().append
+        for _ in range(int(rng.integers(25))):
+            row = (step * 0.1, int(rng.integers(50)), int(rng.integers(50)),
+                   int(rng.integers(2**62)), ["success", "failure"][int(rng.integers(2))],
+                   0, 1, True, False, *rng.random(4).tolist())
+            one.append(row)
+            append(row)
+        bulk.settle()
+        assert len(bulk.rows()) < GamesLog.BLOCK
+    assert len(one) == len(bulk) > 2 * GamesLog.BLOCK and list(bulk) == list(one)
+    for k in range(len(GamesLog.TYPES)):
+        assert np.array_equal(bulk.array(k), one.array(k))
+    assert bulk.outcome_names() == one.outcome_names()
