@@ -754,15 +754,38 @@ def _cell(v, cell, offset):
 
 
 @njit(cache=True)
-def cell_keys(x, y, cell, offset, span):
-    """``CellGrid``'s cell keys (abm/spatial.py): ``(cx + offset) * span + (cy + offset)``
-    of each point, its coordinates as ``_cell`` has them."""
+def cell_sort(x, y, cell, offset, span):
+    """``CellGrid``'s cell keys (abm/spatial.py), ``(cx + offset) * span + (cy + offset)``
+    of each point's coordinates as ``_cell`` has them, sorted, and the order of the points
+    that sorts them, ties in input order (``np.argsort(keys, kind="stable")``). Points whose
+    cells span a range of at most ``4 n + 4096`` cells (a swarm in its arena) are sorted
+    by counting, in two passes; others by merge sort."""
     n = len(x)
-    keys = np.empty(n, np.int64)
+    cx = np.empty(n, np.int64)
+    cy = np.empty(n, np.int64)
     for i in range(n):
-        keys[i] = (_cell(x[i], cell, offset) + offset) * span + (_cell(y[i], cell, offset)
-                                                                 + offset)
-    return keys
+        cx[i] = _cell(x[i], cell, offset)
+        cy[i] = _cell(y[i], cell, offset)
+    keys = (cx + offset) * span + (cy + offset)
+    if n == 0:
+        return keys, np.empty(0, np.int64)
+    x0, x1, y0, y1 = cx.min(), cx.max(), cy.min(), cy.max()
+    width = y1 - y0 + 1
+    cells = (x1 - x0 + 1) * width
+    if cells > 4 * n + 4096:
+        order = np.argsort(keys, kind="mergesort")
+        return keys[order], order
+    start = np.zeros(cells + 1, np.int64)
+    for i in range(n):
+        start[(cx[i] - x0) * width + (cy[i] - y0) + 1] += 1
+    for c in range(cells):
+        start[c + 1] += start[c]
+    order = np.empty(n, np.int64)
+    for i in range(n):  # (in input order: stable)
+        c = (cx[i] - x0) * width + (cy[i] - y0)
+        order[start[c]] = i
+        start[c] += 1
+    return keys[order], order
 
 
 @njit(cache=True)

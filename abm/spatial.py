@@ -50,9 +50,8 @@ class CellGrid:
         self.cell = float(cell)
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
-        keys = compiled.cell_keys(x, y, self.cell, _OFFSET, _SPAN)  # (_keys of _coord's)
-        order = np.argsort(keys, kind="stable")
-        self.keys = keys[order]
+        # the _keys of the _coord's, sorted (stable: ties in point order), in one loop
+        self.keys, order = compiled.cell_sort(x, y, self.cell, _OFFSET, _SPAN)
         self.ids = (np.arange(len(x)) if ids is None else np.asarray(ids))[order]
 
     def __len__(self) -> int:

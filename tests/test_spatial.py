@@ -434,12 +434,15 @@ def test_the_gridded_coarse_pass_finds_the_all_pairs_candidates(n):
 def test_the_compiled_buckets_are_the_numpy_buckets(scene):
     # the cell keys (clipped far points included) and their stable order: the same
     # grid as numpy's floor, clip and stable argsort build, ties in input order
+    # (sorted by counting in the swarm's arena, by merge sort past the far-off point)
     seed, n, spread, _, cell = scene
     x, y = _points(seed, n, spread)
     x = np.concatenate([x, x[: n // 2]])  # points sharing a cell, in input order
     y = np.concatenate([y, y[: n // 2]])
-    grid = spatial.CellGrid(x, y, cell)
-    keys = grid._keys(grid._coord(x), grid._coord(y))
-    order = np.argsort(keys, kind="stable")
-    assert grid.keys.tolist() == keys[order].tolist()
-    assert grid.ids.tolist() == order.tolist()
+    near = np.abs(x) < 1e3  # without the far-off point: the counting sort
+    for px, py in ((x, y), (x[near], y[near])):
+        grid = spatial.CellGrid(px, py, cell)
+        keys = grid._keys(grid._coord(px), grid._coord(py))
+        order = np.argsort(keys, kind="stable")
+        assert grid.keys.tolist() == keys[order].tolist()
+        assert grid.ids.tolist() == order.tolist()
