@@ -794,6 +794,8 @@ def cells_near(keys, ids, px, py, radius, cell, offset, span):
     the labels ``ids`` of the points whose sorted cell ``keys`` lie in a cell that the
     disc of ``radius`` around it touches, sorted, and distinct over the query points."""
     n_points = len(px)
+    if n_points == 1:
+        return _near_one(keys, ids, px[0], py[0], radius, cell, offset, span)
     n_cols = np.empty(n_points, np.int64)
     for p in range(n_points):
         n_cols[p] = _cell(px[p] + radius, cell, offset) - _cell(px[p] - radius, cell, offset) + 1
@@ -818,10 +820,51 @@ def cells_near(keys, ids, px, py, radius, cell, offset, span):
         for i in range(lo[k], hi[k]):
             found[m] = ids[i]
             m += 1
-    if n_points == 1:  # (the cells of one point are distinct)
-        found.sort()
-        return found
     return np.unique(found)
+
+
+@njit(cache=True)
+def _near_one(keys, ids, px, py, radius, cell, offset, span):
+    """``cells_near`` of the one point ``(px, py)``: its cells are distinct, so the labels
+    found are too; sorted."""
+    cx0 = _cell(px - radius, cell, offset) + offset
+    cx1 = _cell(px + radius, cell, offset) + offset
+    cy0 = _cell(py - radius, cell, offset) + offset
+    cy1 = _cell(py + radius, cell, offset) + offset
+    lo = np.empty(cx1 - cx0 + 1, np.int64)
+    hi = np.empty(len(lo), np.int64)
+    total = 0
+    for c in range(len(lo)):
+        base = (cx0 + c) * span
+        lo[c] = np.searchsorted(keys, base + cy0, side="left")
+        hi[c] = np.searchsorted(keys, base + cy1, side="right")
+        if hi[c] > lo[c]:
+            total += hi[c] - lo[c]
+    found = np.empty(total, ids.dtype)
+    m = 0
+    for c in range(len(lo)):
+        for i in range(lo[c], hi[c]):
+            found[m] = ids[i]
+            m += 1
+    found.sort()
+    return found
+
+
+@njit(cache=True)
+def nest_senders(keys, ids, radius, cell, offset, span, cur, at, P, ends, t, r, d2, nest_x,
+                 nest_y, r_nest2, anywhere, working):
+    """The senders reader ``r`` can read at ``t`` through the cell grid ``keys, ids``
+    (abm/interactions.py), in one call: ``Swarm.position(r, t)``, the grid's candidates
+    within ``radius`` of it (``_near_one``), then ``senders`` over them; the senders in
+    robot order and their positions."""
+    if cur[1, r] < t:
+        _search_slot(cur, at, P, ends, r, t)
+    dt = t - cur[0, r]
+    rows = _near_one(keys, ids, cur[2, r] + cur[5, r] * dt, cur[3, r] + cur[6, r] * dt,
+                     radius, cell, offset, span)
+    near, x, y = senders(cur, at, P, ends, t, rows, np.searchsorted(rows, r), d2, nest_x,
+                         nest_y, r_nest2, anywhere, working)
+    return rows[near], x[near], y[near]
 
 
 @njit(cache=True)

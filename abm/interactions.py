@@ -58,16 +58,13 @@ class NestCommunication:
         wherever they are), itself excluded. Only the reader's neighbourhood is evaluated
         (the swarm's spatial index gives the candidates; the exact tests decide)."""
         swarm = self.swarm
-        if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
-            ids = swarm.all_robots
-            reader = r
-        else:
-            rx, ry = swarm.position(r, t)
-            ids = swarm.near_point(t, rx, ry, self.cfg.d_comm)
-            reader = int(ids.searchsorted(r))  # (the reader is its own neighbour)
-        near, x, y = swarm.senders(t, ids, reader, self.d2, self.nest_x, self.nest_y,
+        if swarm.n > BRUTE_FORCE_N:  # (the reader is its own neighbour)
+            return swarm.nest_senders(t, r, self.cfg.d_comm, self.d2, self.nest_x, self.nest_y,
+                                      self.r_nest2, self.cfg.sender_anywhere)
+        # a small swarm: every robot is a candidate
+        near, x, y = swarm.senders(t, swarm.all_robots, r, self.d2, self.nest_x, self.nest_y,
                                    self.r_nest2, self.cfg.sender_anywhere)
-        return ids[near], x[near], y[near]
+        return near, x[near], y[near]
 
     def _in_nest(self, x: float, y: float) -> bool:
         return (x - self.nest_x) ** 2 + (y - self.nest_y) ** 2 < self.r_nest2

@@ -95,6 +95,11 @@ class CellGrid:
                                    np.asarray(py, dtype=float), radius + _MARGIN,
                                    self.cell, _OFFSET, _SPAN)
 
+    def query(self, radius: float) -> tuple:
+        """``(keys, ids, radius, cell, offset, span)``: a query of ``radius`` as the
+        compiled kernels take it (``compiled.cells_near``'s arguments but the points)."""
+        return self.keys, self.ids, radius + _MARGIN, self.cell, _OFFSET, _SPAN
+
     def pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """Every pair of labels ``(i, j)``, ``i < j``, whose points lie in the same or in
         adjacent cells (a superset of the pairs within ``cell`` of each other), sorted by
@@ -177,7 +182,7 @@ class MovingIndex:
         self.t_built = -np.inf
         self.rebuilds = 0
 
-    def _grid_at(self, t: float, speed: float) -> tuple[CellGrid, float]:
+    def grid_at(self, t: float, speed: float) -> tuple[CellGrid, float]:
         """The grid for a query at ``t``, and how far a robot may have moved since it was
         built."""
         if self.grid is None or not 0.0 <= t - self.t_built <= self.period:
@@ -190,12 +195,12 @@ class MovingIndex:
     def near_point(self, t: float, px: float, py: float, radius: float,
                    speed: float) -> np.ndarray:
         """``near`` for one point given as two floats (the common query)."""
-        grid, slack = self._grid_at(t, speed)
+        grid, slack = self.grid_at(t, speed)
         return grid.near_point(px, py, radius + slack)
 
     def near(self, t: float, px: np.ndarray, py: np.ndarray, radius: float,
              speed: float) -> np.ndarray:
         """Sorted robots that may be within ``radius`` of one of the points at ``t``, when
         no robot moves faster than ``speed``."""
-        grid, slack = self._grid_at(t, speed)
+        grid, slack = self.grid_at(t, speed)
         return grid.near_points(px, py, radius + slack)  # (one compiled loop)

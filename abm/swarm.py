@@ -236,6 +236,18 @@ class Swarm:
             return self._rows
         return self._index().near_point(t, x, y, radius, self.max_speed)
 
+    def nest_senders(self, t: float, r: int, radius: float, d2: float, nest_x: float,
+                     nest_y: float, r_nest2: float, anywhere: bool
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What ``senders`` gives reader ``r`` over the candidates ``near_point`` finds
+        within ``radius`` of it (a swarm with an index): the senders in robot order and
+        their positions, from one compiled call."""
+        self._since(t)
+        grid, slack = self._index().grid_at(t, self.max_speed)
+        return compiled.nest_senders(*grid.query(radius + slack), self._cur, self._at, self.P,
+                                     self.ends, t, r, d2, nest_x, nest_y, r_nest2, anywhere,
+                                     self.working)
+
     def pose(self, r: int, t: float) -> tuple[float, float, float]:
         """Position and heading of one robot at time ``t`` (on its plan; at its end past
         it), in one compiled loop over the plan's rows in ``P``."""

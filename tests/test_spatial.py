@@ -292,6 +292,34 @@ def test_speaking_steps_without_events_change_nothing():
     assert len(fast.tables["games"]) > 100
 
 
+def test_a_run_through_the_index_equals_a_run_scanning_every_robot():
+    # 300 robots query the moving cell grid (speakers' hearers, readers' senders, in the
+    # compiled kernels); with BRUTE_FORCE_N above N every query scans the whole swarm
+    import abm.interactions
+    import abm.speaking
+    import abm.swarm
+    from abm.simulation import result_of
+
+    cfg = default_config().replace(n_robots=300, arena_scale="density", game="spatial",
+                                   p_s=0.004, t_max=700.0)
+    results = []
+    for brute_force_n in (abm.swarm.BRUTE_FORCE_N, 10**9):
+        with pytest.MonkeyPatch.context() as patch:
+            for module in (abm.swarm, abm.speaking, abm.interactions):
+                patch.setattr(module, "BRUTE_FORCE_N", brute_force_n)
+            sim = Simulation(cfg, 6)
+            sim.run()
+        results.append(result_of(sim))
+        index = sim.swarm.index
+        assert (index.rebuilds > 100) if brute_force_n < 300 else index is None
+    fast, slow = results
+    assert fast.summary["n_events"] == slow.summary["n_events"]
+    for name, table in fast.tables.items():
+        if name != "runs":
+            assert table.equals(slow.tables[name]), name
+    assert len(fast.tables["games"]) > 10000 and len(fast.tables["messages"]) > 500
+
+
 def test_the_swarm_index_finds_every_robot_in_range(running):
     swarm = running.swarm
     rng = np.random.default_rng(1)
