@@ -868,6 +868,28 @@ def nest_senders(keys, ids, radius, cell, offset, span, cur, at, P, ends, t, r, 
 
 
 @njit(cache=True)
+def step_hearers(keys, ids, radius, cell, offset, span, cur, at, P, ends, t, who, d2, listen,
+                 speakers_hear, xy, out):
+    """One control step's receptions through the cell grid ``keys, ids`` (abm/speaking.py),
+    in one call: the speakers' positions, the grid's candidates within ``radius`` of one of
+    them (``cells_near``), the speakers' places among them, then ``hearers`` over them,
+    into ``xy`` and ``out`` or, when those are too small, into larger buffers. Returns the
+    candidates, the speakers' places, ``hearers``' ``(h, o)`` and the buffers written."""
+    k = len(who)
+    px = np.empty(k)
+    py = np.empty(k)
+    _positions_into(cur, at, P, ends, t, who, px, py)
+    rows = cells_near(keys, ids, px, py, radius, cell, offset, span)
+    loc = np.searchsorted(rows, who)
+    n = len(rows)
+    if xy.shape[1] < n or out.shape[0] < k + 2:  # (Swarm.hearers' growth)
+        xy = np.empty((4, max(n, xy.shape[1])))
+        out = np.empty((k + 2, xy.shape[1]), np.int64)
+    h, o = hearers(cur, at, P, ends, t, rows, loc, d2, listen, speakers_hear, xy, out)
+    return rows, loc, h, o, xy, out
+
+
+@njit(cache=True)
 def install(P, ends, r, seg, old_len, rotate):
     """``Swarm.set_plan``'s copy of plan ``seg`` into robot ``r``'s slots (abm/swarm.py):
     its rows, their ends, the final-pose slot after them (``x0 + vx dt`` at the plan's

@@ -192,12 +192,6 @@ class MovingIndex:
             self.rebuilds += 1
         return self.grid, speed * (t - self.t_built) * (1.0 + 1e-9)
 
-    def near_point(self, t: float, px: float, py: float, radius: float,
-                   speed: float) -> np.ndarray:
-        """``near`` for one point given as two floats (the common query)."""
-        grid, slack = self.grid_at(t, speed)
-        return grid.near_point(px, py, radius + slack)
-
     def near(self, t: float, px: np.ndarray, py: np.ndarray, radius: float,
              speed: float) -> np.ndarray:
         """Sorted robots that may be within ``radius`` of one of the points at ``t``, when

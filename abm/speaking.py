@@ -233,20 +233,14 @@ class Speaking:
         of one compiled loop decides), so a step costs what those neighbourhoods hold,
         whatever N."""
         swarm = self.swarm
+        who = np.array([s for s, _ in said], dtype=np.int64)
         if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
-            ids = swarm.all_robots
-            loc = np.array([s for s, _ in said], dtype=np.int64)
-        else:
-            if len(said) == 1:  # sorted candidates, the speakers among them
-                sx, sy = swarm.position(said[0][0], t)
-                ids = swarm.near_point(t, sx, sy, self.d_comm)
-            else:
-                who = np.array([s for s, _ in said], dtype=np.int64)
-                wx, wy = swarm.positions(t, who)
-                ids = swarm.near(t, wx, wy, self.d_comm)
-            loc = ids.searchsorted(np.array([s for s, _ in said]))  # each speaker's place
-        n_heard, n_opt, xy, out = swarm.hearers(t, ids, loc, self.d2, self._listening(),
-                                                self.hear_while_speaking)
+            ids, loc = swarm.all_robots, who
+            n_heard, n_opt, xy, out = swarm.hearers(t, ids, loc, self.d2, self._listening(),
+                                                    self.hear_while_speaking)
+        else:  # sorted candidates, each speaker's place among them
+            ids, loc, n_heard, n_opt, xy, out = swarm.step_hearers(
+                t, who, self.d_comm, self.d2, self._listening(), self.hear_while_speaking)
         if n_heard == 0:
             return
         heard, n_options, options = out[0, :n_heard], out[1, :n_heard], out[2:].ravel()

@@ -166,6 +166,20 @@ class Swarm:
                                           self._out)
         return n_heard, n_opt, self._xy, self._out
 
+    def step_hearers(self, t: float, who: np.ndarray, radius: float, d2: float,
+                     listen: np.ndarray, speakers_hear: bool
+                     ) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray, np.ndarray]:
+        """``hearers`` over the candidates ``near`` finds within ``radius`` of the speakers
+        ``who`` (distinct, sorted; a swarm with an index), from one compiled call: ``(rows,
+        loc, h, o, xy, out)``, the candidates and the speakers' places among them, then
+        what ``hearers`` returns."""
+        self._since(t)
+        grid, slack = self._index().grid_at(t, self.max_speed)
+        rows, loc, n_heard, n_opt, self._xy, self._out = compiled.step_hearers(
+            *grid.query(radius + slack), self._cur, self._at, self.P, self.ends, t, who, d2,
+            listen, speakers_hear, self._xy, self._out)
+        return rows, loc, n_heard, n_opt, self._xy, self._out
+
     def senders(self, t: float, rows: np.ndarray, reader: int, d2: float, nest_x: float,
                 nest_y: float, r_nest2: float, anywhere: bool) -> tuple[np.ndarray, ...]:
         """The robots of ``rows`` the reader ``rows[reader]`` can read (the working ones
@@ -230,18 +244,12 @@ class Swarm:
             self.index = MovingIndex(self.positions, self.index_cell, self.index_period)
         return self.index
 
-    def near_point(self, t: float, x: float, y: float, radius: float) -> np.ndarray:
-        """``near`` for the one point ``(x, y)`` given as floats."""
-        if self.n <= BRUTE_FORCE_N:
-            return self._rows
-        return self._index().near_point(t, x, y, radius, self.max_speed)
-
     def nest_senders(self, t: float, r: int, radius: float, d2: float, nest_x: float,
                      nest_y: float, r_nest2: float, anywhere: bool
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """What ``senders`` gives reader ``r`` over the candidates ``near_point`` finds
-        within ``radius`` of it (a swarm with an index): the senders in robot order and
-        their positions, from one compiled call."""
+        """What ``senders`` gives reader ``r`` over the candidates ``near`` finds within
+        ``radius`` of it (a swarm with an index): the senders in robot order and their
+        positions, from one compiled call."""
         self._since(t)
         grid, slack = self._index().grid_at(t, self.max_speed)
         return compiled.nest_senders(*grid.query(radius + slack), self._cur, self._at, self.P,
