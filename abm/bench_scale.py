@@ -44,7 +44,9 @@ def measure(kind: str, n: int, t_max: float, seed: int = 0, extra: str = "{}") -
         from abm.simulation import run
         from abm.store import Store
 
-        run(scale_config(10, 250.0), 999)  # imports and caches, not timed
+        # imports and compiled kernels' caches, not timed: 200 robots (above BRUTE_FORCE_N)
+        # past warm-up load the neighbour index's kernels too
+        run(scale_config(200, 300.0), 999)
     wall, cpu = time.perf_counter(), time.process_time()
     if kind == "engine":
         result = run(cfg, seed, experiment="bench_scale")
