@@ -426,8 +426,9 @@ def contacts_table(log: list, commitments: list[CommitmentEvent], n_robots: int,
     i, j = i.astype(np.int64), j.astype(np.int64)
     xi, yi = data.positions(i, start, data.index(i, start, seg_i))
     xj, yj = data.positions(j, start, data.index(j, start, seg_j))
-    state_i = np.where(initial_state[i] > 0, initial_state[i], states_at(commitments, i, start))
-    state_j = np.where(initial_state[j] > 0, initial_state[j], states_at(commitments, j, start))
+    both = states_at(commitments, np.concatenate((i, j)), np.concatenate((start, start)))
+    state_i = np.where(initial_state[i] > 0, initial_state[i], both[:len(i)])
+    state_j = np.where(initial_state[j] > 0, initial_state[j], both[len(i):])
     names = pa.array(list(STATE_NAMES))
     r2 = nest_radius * nest_radius
     return {
