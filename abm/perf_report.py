@@ -330,6 +330,11 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "robot in range; the caller's exact test on the candidates decides, so a query "
         "gives exactly what a scan of all robots gives. Below 150 robots a scan of all is "
         "cheaper and is used.",
+        "- Through the index, a speaking step and a nest read are one compiled call each "
+        "(`compiled.step_hearers`, `compiled.nest_senders`): the speakers' or the reader's "
+        "positions, the grid's candidates around them and the exact tests, without the "
+        "Python between four calls; the grid is rebuilt by a counting sort over the cells "
+        "the robots span (`compiled.cell_sort`), the same order as a stable sort.",
         "- Positions are evaluated only for the robots a query needs "
         "(`Swarm.positions(t, robots)`, `Swarm.position(r, t)`), each robot keeping its "
         "active plan slot and its segment from its last query (`Swarm._cur`), so an event "
