@@ -804,49 +804,50 @@ def cells_near(keys, ids, px, py, radius, cell, offset, span):
     total = 0
     k = 0
     for p in range(n_points):
-        cx0 = _cell(px[p] - radius, cell, offset) + offset
-        cy0 = _cell(py[p] - radius, cell, offset) + offset
-        cy1 = _cell(py[p] + radius, cell, offset) + offset
-        for c in range(n_cols[p]):
-            base = (cx0 + c) * span
-            lo[k] = np.searchsorted(keys, base + cy0, side="left")
-            hi[k] = np.searchsorted(keys, base + cy1, side="right")
-            if hi[k] > lo[k]:
-                total += hi[k] - lo[k]
-            k += 1
-    found = np.empty(total, ids.dtype)
-    m = 0
-    for k in range(len(lo)):
-        for i in range(lo[k], hi[k]):
-            found[m] = ids[i]
-            m += 1
-    return np.unique(found)
+        total += _columns(keys, px[p], py[p], radius, cell, offset, span, lo, hi, k, n_cols[p])
+        k += n_cols[p]
+    return np.unique(_gather(ids, lo, hi, total))
 
 
 @njit(cache=True)
 def _near_one(keys, ids, px, py, radius, cell, offset, span):
     """``cells_near`` of the one point ``(px, py)``: its cells are distinct, so the labels
     found are too; sorted."""
+    n = _cell(px + radius, cell, offset) - _cell(px - radius, cell, offset) + 1
+    lo = np.empty(n, np.int64)
+    hi = np.empty(n, np.int64)
+    found = _gather(ids, lo, hi, _columns(keys, px, py, radius, cell, offset, span, lo, hi, 0,
+                                          n))
+    found.sort()
+    return found
+
+
+@njit(cache=True)
+def _columns(keys, px, py, radius, cell, offset, span, lo, hi, k, n):
+    """The key ranges ``lo[k + c]:hi[k + c]`` of the ``n`` cell columns that the disc of
+    ``radius`` around ``(px, py)`` touches; returns how many points they hold."""
     cx0 = _cell(px - radius, cell, offset) + offset
-    cx1 = _cell(px + radius, cell, offset) + offset
     cy0 = _cell(py - radius, cell, offset) + offset
     cy1 = _cell(py + radius, cell, offset) + offset
-    lo = np.empty(cx1 - cx0 + 1, np.int64)
-    hi = np.empty(len(lo), np.int64)
     total = 0
-    for c in range(len(lo)):
+    for c in range(n):
         base = (cx0 + c) * span
-        lo[c] = np.searchsorted(keys, base + cy0, side="left")
-        hi[c] = np.searchsorted(keys, base + cy1, side="right")
-        if hi[c] > lo[c]:
-            total += hi[c] - lo[c]
+        lo[k + c] = np.searchsorted(keys, base + cy0, side="left")
+        hi[k + c] = np.searchsorted(keys, base + cy1, side="right")
+        if hi[k + c] > lo[k + c]:
+            total += hi[k + c] - lo[k + c]
+    return total
+
+
+@njit(cache=True)
+def _gather(ids, lo, hi, total):
+    """The labels ``ids`` of every range ``lo[k]:hi[k]`` (``total`` of them), in order."""
     found = np.empty(total, ids.dtype)
     m = 0
-    for c in range(len(lo)):
-        for i in range(lo[c], hi[c]):
+    for k in range(len(lo)):
+        for i in range(lo[k], hi[k]):
             found[m] = ids[i]
             m += 1
-    found.sort()
     return found
 
 

@@ -23,7 +23,8 @@ def cfg():
 VOLATILE = ("wall_s", "started_at")  # when and how fast a run was made, not what it is
 
 
-def dump(db: Path, tables: tuple[str, ...]) -> dict[str, pd.DataFrame]:
+def dump(db: Path, tables: tuple[str, ...],
+         volatile: tuple[str, ...] = VOLATILE) -> dict[str, pd.DataFrame]:
     """The tables of a database as frames in a canonical row order, without the volatile
     columns (two databases of the same runs dump equal)."""
     from abm.store import Store
@@ -32,7 +33,7 @@ def dump(db: Path, tables: tuple[str, ...]) -> dict[str, pd.DataFrame]:
         out = {}
         for table in tables:
             df = store.query(f"SELECT * FROM {table}")
-            df = df.drop(columns=[c for c in VOLATILE if c in df.columns])
+            df = df.drop(columns=[c for c in volatile if c in df.columns])
             out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
         return out
 

@@ -13,10 +13,12 @@ from abm.config import build_experiment
 from abm.store import Store
 from abm.sweep import sweep
 from analysis import scale
+from tests import conftest
+from tests.conftest import dump
 
 TABLES = ("runs", "games", "words", "word_events", "snapshots", "commitment_events",
           "messages")
-VOLATILE = {"wall_s", "started_at", "host"}
+VOLATILE = (*conftest.VOLATILE, "host")  # (and where each run was made)
 
 
 def small_study():
@@ -24,16 +26,6 @@ def small_study():
     data = {"experiment": "scale_naming_n200", "n_robots": 200, "arena_scale": "density",
             "p_s": 0.01, "t_max": 700.0, "grid": {"game": ["classic", "spatial"]}}
     return build_experiment(data, "scale_naming_n200", seeds=1)
-
-
-def dump(db) -> dict[str, pd.DataFrame]:
-    with Store(db, read_only=True) as store:
-        out = {}
-        for table in TABLES:
-            df = store.query(f"SELECT * FROM {table}")
-            df = df.drop(columns=[c for c in VOLATILE if c in df.columns])
-            out[table] = df.sort_values(list(df.columns)).reset_index(drop=True)
-        return out
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +41,7 @@ def test_a_dask_sweep_writes_the_same_tables_as_the_pool(pool_db, tmp_path):
     db = tmp_path / "d.duckdb"
     report = sweep(small_study().run_specs(), db, workers=2, dask="local", progress=False)
     assert report.done == 2 and report.failed == 0
-    pool, dask = dump(pool_db), dump(db)
+    pool, dask = dump(pool_db, TABLES, VOLATILE), dump(db, TABLES, VOLATILE)
     assert len(pool["games"]) > 0
     for table in TABLES:
         pd.testing.assert_frame_equal(pool[table], dask[table], check_dtype=False)
