@@ -178,13 +178,21 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
     ones ``(n, frames)`` at ``k0 ..``, which place robots in cells of side ``cell``. Each
     pair of a frame within the cells' reach is tested in float32 as the numpy pass tests
     it (``near``, ``limit`` and ``reach2``, the bound on the sum of the two distances,
-    are float32), and a window is kept from its nearer end only (its start on a tie)."""
+    are float32), and a window is kept from its nearer end only (its start on a tie).
+
+    A frame's robots are copied in cell order (with their positions at the frame's
+    instant and the ones either side), so the pair loop reads memory in sequence: a
+    cell's members, then those of the cell above it, then the three cells of the column
+    to its right, which are one run of that order."""
     n, frames = x64.shape
     cap = 1024
     out = np.empty(cap, np.int64)
     k = 0
     cx = np.empty(n, np.int64)
     cy = np.empty(n, np.int64)
+    ids = np.empty(n, np.int64)
+    xs = np.empty((3, n), np.float32)  # (instant before, this instant, after) by cell order
+    ys = np.empty((3, n), np.float32)
     for f in range(frames):
         c = f + 1  # this frame's column of x, y
         lox, loy = np.inf, np.inf
@@ -198,44 +206,48 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
             cy[r] = int(np.floor((y64[r, f] - loy) / cell))
             wx = max(wx, cx[r] + 1)
             wy = max(wy, cy[r] + 1)
-        # robots by cell (a counting sort): members of cell q are order[head[q]:head[q + 1]]
+        # robots by cell (a counting sort, robot order within a cell): members of cell q
+        # are places head[q]:head[q + 1]
         head = np.zeros(wx * wy + 1, np.int64)
         for r in range(n):
             head[cx[r] * wy + cy[r] + 1] += 1
         for q in range(wx * wy):
             head[q + 1] += head[q]
         fill = head[:-1].copy()
-        order = np.empty(n, np.int64)
         for r in range(n):
             q = cx[r] * wy + cy[r]
-            order[fill[q]] = r
+            a = fill[q]
             fill[q] += 1
-        # each pair once: within a cell (members in robot order, so i < j), and with the
-        # members of the four cells after it (right column, and the one above): the
-        # tests are symmetric in the two robots, so the pair is tested as (i, j), i < j
+            ids[a] = r
+            for m in range(3):
+                xs[m, a] = x[r, c - 1 + m]
+                ys[m, a] = y[r, c - 1 + m]
+        # each pair once: within a cell (after the member), with the cell above, and with
+        # the cells (gx + 1, gy - 1 .. gy + 1); the tests are symmetric in the two robots
+        # (a difference negated squares to the same float), so the pair is (i, j), i < j
         for gx in range(wx):
             for gy in range(wy):
                 q = gx * wy + gy
+                up = head[q + 2] if gy + 1 < wy else head[q + 1]
+                if gx + 1 < wx:
+                    p = q + wy
+                    r0 = head[p - 1] if gy > 0 else head[p]
+                    r1 = head[p + 2] if gy + 1 < wy else head[p + 1]
+                else:
+                    r0 = r1 = 0
                 for a in range(head[q], head[q + 1]):
-                    first = order[a]
-                    for ox, oy in ((0, 0), (0, 1), (1, -1), (1, 0), (1, 1)):
-                        hx, hy = gx + ox, gy + oy
-                        if hx >= wx or hy < 0 or hy >= wy:
-                            continue
-                        p = hx * wy + hy
-                        b0 = a + 1 if p == q else head[p]
-                        for b in range(b0, head[p + 1]):
-                            second = order[b]
-                            i = min(first, second)
-                            j = max(first, second)
-                            dx = x[j, c] - x[i, c]
-                            dy = y[j, c] - y[i, c]
+                    ax, ay = xs[1, a], ys[1, a]
+                    for part in range(2):
+                        b0, b1 = (a + 1, up) if part == 0 else (r0, r1)
+                        for b in range(b0, b1):
+                            dx = xs[1, b] - ax
+                            dy = ys[1, b] - ay
                             sq = dx * dx + dy * dy
                             if not sq <= near:
                                 continue
                             for step in (1, -1):
-                                dx = x[j, c + step] - x[i, c + step]
-                                dy = y[j, c + step] - y[i, c + step]
+                                dx = xs[1 + step, b] - xs[1 + step, a]
+                                dy = ys[1 + step, b] - ys[1 + step, a]
                                 other = dx * dx + dy * dy
                                 if step == 1:
                                     sq0, sq1 = sq, other
@@ -251,11 +263,82 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
                                     grown = np.empty(cap, np.int64)
                                     grown[:k] = out[:k]
                                     out = grown
+                                i = min(ids[a], ids[b])
+                                j = max(ids[a], ids[b])
                                 start = k0 + f if step == 1 else k0 + f - 1
                                 out[k] = (i * n + j) * n_windows + start
                                 k += 1
     return out[:k]
 
+
+
+@njit(cache=True)
+def code_runs(code, length, n_windows):
+    """``abm.contacts._runs`` and what ``_spans`` takes from it, in one pass: the runs of
+    sorted codes of one pair where each starts where the one before ends (a code covers
+    ``length[k]`` windows from its own; ``length`` of size 1: every code covers that
+    many). Returns each run's first code, its number of windows, and its pair. A run
+    ends at a pair's last window: the division is made once a run, not once a code."""
+    m = len(code)
+    first = np.empty(m, np.int64)
+    windows = np.empty(m, np.int64)
+    pair = np.empty(m, np.int64)
+    unit = len(length) == 1
+    k = -1
+    end = 0  # the window code past the current run
+    bound = 0  # the first code of the next pair
+    for a in range(m):
+        c = code[a]
+        size = length[0] if unit else length[a]
+        if k < 0 or c != end or c >= bound:
+            k += 1
+            first[k] = c
+            pair[k] = c // n_windows
+            bound = (pair[k] + 1) * n_windows
+        end = c + size
+        windows[k] = end - first[k]
+    return first[:k + 1], windows[:k + 1], pair[:k + 1]
+
+
+@njit(cache=True)
+def track_points(key_t1, start, t0, t1, x0, y0, vx, vy, offset, robots, t, guess):
+    """``abm.contacts._Tracks.positions(robots, t, rows)`` with the rows of
+    ``_Tracks.index(robots, t, guess)``, in one pass: each guess checked as ``index``
+    checks it, the track searched where it is wrong."""
+    m = len(robots)
+    x = np.empty(m)
+    y = np.empty(m)
+    for q in range(m):
+        r = robots[q]
+        key = t[q] + r * offset
+        g = guess[q]
+        if key_t1[g] >= key and (g == 0 or key_t1[g - 1] < key):
+            i = g
+        else:
+            i = np.searchsorted(key_t1, key)
+        i = min(i, start[r + 1] - 1)
+        dt = min(t[q] - t0[i], t1[i] - t0[i])
+        x[q] = x0[i] + vx[i] * dt
+        y[q] = y0[i] + vy[i] * dt
+    return x, y
+
+
+@njit(cache=True)
+def last_states(keys, block, ev_new, offset, robots, t):
+    """``abm.contacts.states_at``'s search, robot by robot: ``keys`` are the events'
+    ``robot * offset + t``, sorted, robot ``r``'s at ``block[r]:block[r + 1]``. The
+    state after the last event of the robot whose key is at or before the query's (the
+    last key of all at or before it, when it is the robot's: the keys of other robots
+    are apart by about ``offset / 2``), 0 (uncommitted) when there is none."""
+    m = len(robots)
+    out = np.empty(m, np.int64)
+    for q in range(m):
+        r = robots[q]
+        key = r * offset + t[q]
+        lo, hi = block[r], block[r + 1]
+        k = lo + np.searchsorted(keys[lo:hi], key, side="right")
+        out[q] = ev_new[k - 1] if k > lo else 0
+    return out
 
 
 # ---------------------------------------------------------------- motion (abm/motion.py)

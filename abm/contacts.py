@@ -25,7 +25,7 @@ import numpy as np
 import pyarrow as pa
 
 from abm.compiled import MERGE_EPS as _MERGE_EPS
-from abm.compiled import candidate_codes, exact_spans
+from abm.compiled import candidate_codes, code_runs, exact_spans, last_states, track_points
 from abm.context import CommitmentEvent
 from abm.motion import T0, T1, VX, VY, X0, Y0
 from abm.spatial import pairs_in_frames
@@ -83,6 +83,13 @@ class _Tracks:
         """(robot, k) -> row of the segment the robot is on at ``grid[k]``."""
         robots = np.repeat(np.arange(self.n), len(grid))
         return self.index(robots, np.tile(grid, self.n)).reshape(self.n, len(grid))
+
+    def points(self, robots: np.ndarray, t: np.ndarray,
+               guess: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``positions(robots, t, index(robots, t, guess))`` from one compiled loop
+        (``abm.compiled.track_points``), the same to the bit."""
+        return track_points(self.key_t1, self.start, self.t0, self.t1, self.x0, self.y0,
+                            self.vx, self.vy, self.offset, robots, t, guess)
 
     def positions(self, robots: np.ndarray, t: np.ndarray,
                   rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -155,11 +162,18 @@ def _spans(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
 
     Found chunk by chunk of ``_candidate_chunks`` (each chunk's codes sorted while they
     are few), then the runs a chunk's edge cuts are joined: no run-long array of
-    candidates is made."""
+    candidates is made. ``compiled``: the codes and their runs from ``abm.compiled``
+    (``candidate_codes``, ``code_runs``); the numpy forms are their reference."""
     n_windows = len(grid) - 1
+    unit = np.ones(1, np.int64)
     firsts, lengths = [], []
     for code in _candidate_chunks(data, grid, rows, reach, points, compiled):
         code.sort()
+        if compiled:  # (the runs in one compiled pass)
+            first_code, windows, _ = code_runs(code, unit, n_windows)
+            firsts.append(first_code)
+            lengths.append(windows)
+            continue
         first, last = _runs(code, 1, n_windows)
         firsts.append(code[first])
         lengths.append(last - first + 1)
@@ -177,6 +191,10 @@ def _spans(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
     else:
         order = np.argsort(key)
         key, length = key[order], length[order]
+    if compiled:
+        w0, windows, pair = code_runs(key, length, n_windows)
+        w0 -= pair * n_windows
+        return pair, w0, w0 + windows
     first, last = _runs(key, length, n_windows)
     pair, w0 = np.divmod(key[first], n_windows)
     w1 = key[last] + length[last] - pair * n_windows
@@ -399,9 +417,11 @@ def _join(starts: np.ndarray, ends: np.ndarray, group: np.ndarray,
             *(c[first] for c in columns))
 
 
-def states_at(commitments: list[CommitmentEvent], robots: np.ndarray, t: np.ndarray) -> np.ndarray:
+def states_at(commitments: list[CommitmentEvent], robots: np.ndarray, t: np.ndarray,
+              compiled: bool = True) -> np.ndarray:
     """Commitment state code of each (robot, time) query, from the commitment events
-    (robots start uncommitted)."""
+    (robots start uncommitted). ``compiled``: searched robot by robot in one compiled
+    loop (``abm.compiled.last_states``), the same states as this numpy reference."""
     if not commitments:
         return np.zeros(len(robots), dtype=np.int64)
     ev_t = np.array([c.t for c in commitments])
@@ -411,6 +431,11 @@ def states_at(commitments: list[CommitmentEvent], robots: np.ndarray, t: np.ndar
     keys = ev_robot * offset + ev_t
     order = np.argsort(keys, kind="stable")
     keys, ev_robot, ev_new = keys[order], ev_robot[order], ev_new[order]
+    if compiled:
+        top = max(int(ev_robot.max()), int(robots.max()) if len(robots) else 0) + 2
+        block = np.searchsorted(ev_robot, np.arange(top))
+        return last_states(keys, block, ev_new.astype(np.int64),
+                           offset, np.asarray(robots, np.int64), np.asarray(t, float))
     # the last event of the same robot at or before t, if any
     k = np.searchsorted(keys, robots * offset + t, side="right") - 1
     valid = (k >= 0) & (ev_robot[np.maximum(k, 0)] == robots)
@@ -424,8 +449,8 @@ def contacts_table(log: list, commitments: list[CommitmentEvent], n_robots: int,
     data = _Tracks(robot_tracks(log, n_robots), t_end)
     i, j, start, end, seg_i, seg_j = _contacts(data, t_end, d, v)
     i, j = i.astype(np.int64), j.astype(np.int64)
-    xi, yi = data.positions(i, start, data.index(i, start, seg_i))
-    xj, yj = data.positions(j, start, data.index(j, start, seg_j))
+    xi, yi = data.points(i, start, seg_i)
+    xj, yj = data.points(j, start, seg_j)
     both = states_at(commitments, np.concatenate((i, j)), np.concatenate((start, start)))
     state_i = np.where(initial_state[i] > 0, initial_state[i], both[:len(i)])
     state_j = np.where(initial_state[j] > 0, initial_state[j], both[len(i):])

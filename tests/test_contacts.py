@@ -191,3 +191,38 @@ def test_the_compiled_exact_solve_breaks_ties_of_breakpoints_as_the_reference():
     assert len(want[0]) >= 2
     for a, b in zip(want, got, strict=True):
         assert np.array_equal(a, b)
+
+
+def test_the_compiled_track_lookups_are_their_numpy_references_to_the_bit():
+    # the contacts table's positions and states at the contacts' starts: queries at
+    # segment ends (where two rows hold the instant), with right and wrong row guesses;
+    # commitment events at the query instants, robots without events
+    from abm.config import default_config
+    from abm.context import CommitmentEvent
+    from abm.simulation import Simulation
+
+    cfg = default_config().replace(n_robots=60, t_max=400.0, record_contacts=True)
+    sim = Simulation(cfg, 2)
+    sim.run()
+    data = contacts._Tracks(contacts.robot_tracks(sim.records.trajectory_log, 60), sim.t_end)
+    rng = np.random.default_rng(0)
+    robots = rng.integers(0, 60, 20000)
+    t = rng.uniform(0.0, sim.t_end, len(robots))
+    right = data.index(robots, t)
+    ends = rng.random(len(robots)) < 0.3  # at a segment's end: its row, or the next one's
+    t[ends] = data.t1[right[ends]]
+    right = data.index(robots, t)
+    guess = right.copy()
+    off = rng.random(len(robots)) < 0.5
+    guess[off] = np.clip(right[off] + rng.integers(-2, 3, off.sum()), 0, len(data.t0) - 1)
+    want = data.positions(robots, t, data.index(robots, t, guess))
+    got = data.points(robots, t, guess)
+    assert (guess != right).sum() > 3000 and ends.sum() > 3000
+    assert all(np.array_equal(a, b) for a, b in zip(want, got, strict=True))
+    events = [CommitmentEvent(float(t[k]), int(robots[k]), 0, int(rng.integers(1, 3)), "x", -1)
+              for k in range(0, 4000, 7) if robots[k] % 5]  # robots 0, 5, ... never change
+    events.sort(key=lambda e: e.t)
+    want = contacts.states_at(events, robots, t, compiled=False)
+    got = contacts.states_at(events, robots, t)
+    assert got.dtype == want.dtype and np.array_equal(got, want)
+    assert (want[robots % 5 == 0] == 0).all() and len(set(want[robots % 5 > 0])) == 3
