@@ -193,6 +193,8 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
     ids = np.empty(n, np.int64)
     xs = np.empty((3, n), np.float32)  # (instant before, this instant, after) by cell order
     ys = np.empty((3, n), np.float32)
+    mate = np.empty(n, np.int64)  # a robot's pairs within ``near`` at the instant
+    mate_sq = np.empty(n, np.float32)
     for f in range(frames):
         c = f + 1  # this frame's column of x, y
         lox, loy = np.inf, np.inf
@@ -236,38 +238,43 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
                 else:
                     r0 = r1 = 0
                 for a in range(head[q], head[q + 1]):
+                    # the pairs within ``near`` at this instant, without a branch
                     ax, ay = xs[1, a], ys[1, a]
+                    m = 0
                     for part in range(2):
                         b0, b1 = (a + 1, up) if part == 0 else (r0, r1)
                         for b in range(b0, b1):
                             dx = xs[1, b] - ax
                             dy = ys[1, b] - ay
                             sq = dx * dx + dy * dy
-                            if not sq <= near:
-                                continue
-                            for step in (1, -1):
-                                dx = xs[1 + step, b] - xs[1 + step, a]
-                                dy = ys[1 + step, b] - ys[1 + step, a]
-                                other = dx * dx + dy * dy
-                                if step == 1:
-                                    sq0, sq1 = sq, other
-                                    nearer = sq <= other
-                                else:
-                                    sq0, sq1 = other, sq
-                                    nearer = sq < other
-                                if not (sq0 <= limit and sq1 <= limit and nearer
-                                        and np.sqrt(sq0) + np.sqrt(sq1) <= reach2):
-                                    continue
-                                if k == cap:
-                                    cap *= 2
-                                    grown = np.empty(cap, np.int64)
-                                    grown[:k] = out[:k]
-                                    out = grown
-                                i = min(ids[a], ids[b])
-                                j = max(ids[a], ids[b])
-                                start = k0 + f if step == 1 else k0 + f - 1
-                                out[k] = (i * n + j) * n_windows + start
-                                k += 1
+                            mate[m] = b
+                            mate_sq[m] = sq
+                            m += sq <= near
+                    if k + 2 * m > cap:
+                        cap = max(2 * cap, k + 2 * m)
+                        grown = np.empty(cap, np.int64)
+                        grown[:k] = out[:k]
+                        out = grown
+                    # then the window starting here and the one ending here, kept
+                    # (written, and counted) only where the bound allows a contact
+                    for e in range(m):
+                        b = mate[e]
+                        sq = mate_sq[e]
+                        root = np.sqrt(sq)
+                        dx = xs[2, b] - xs[2, a]
+                        dy = ys[2, b] - ys[2, a]
+                        after = dx * dx + dy * dy
+                        dx = xs[0, b] - xs[0, a]
+                        dy = ys[0, b] - ys[0, a]
+                        before = dx * dx + dy * dy
+                        fine = sq <= limit
+                        code = (min(ids[a], ids[b]) * n + max(ids[a], ids[b])) * n_windows
+                        out[k] = code + k0 + f
+                        k += fine & (after <= limit) & (sq <= after) & (
+                            root + np.sqrt(after) <= reach2)
+                        out[k] = code + k0 + f - 1
+                        k += fine & (before <= limit) & (sq < before) & (
+                            np.sqrt(before) + root <= reach2)
     return out[:k]
 
 
