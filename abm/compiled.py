@@ -280,31 +280,72 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
 
 
 @njit(cache=True)
-def code_runs(code, length, n_windows):
-    """``abm.contacts._runs`` and what ``_spans`` takes from it, in one pass: the runs of
-    sorted codes of one pair where each starts where the one before ends (a code covers
-    ``length[k]`` windows from its own; ``length`` of size 1: every code covers that
-    many). Returns each run's first code, its number of windows, and its pair. A run
-    ends at a pair's last window: the division is made once a run, not once a code."""
+def code_runs(code, n_windows):
+    """``abm.contacts._runs`` of sorted candidate codes (one window each), and what
+    ``_spans`` takes from it, in one pass: the runs of consecutive windows of one pair,
+    each as its first code, its number of windows and its pair. A run ends at a pair's
+    last window: the division is made once a run, not once a code."""
     m = len(code)
     first = np.empty(m, np.int64)
     windows = np.empty(m, np.int64)
     pair = np.empty(m, np.int64)
-    unit = len(length) == 1
     k = -1
-    end = 0  # the window code past the current run
+    end = 0  # the code past the current run
     bound = 0  # the first code of the next pair
     for a in range(m):
         c = code[a]
-        size = length[0] if unit else length[a]
         if k < 0 or c != end or c >= bound:
             k += 1
             first[k] = c
             pair[k] = c // n_windows
             bound = (pair[k] + 1) * n_windows
-        end = c + size
+        end = c + 1
         windows[k] = end - first[k]
     return first[:k + 1], windows[:k + 1], pair[:k + 1]
+
+
+@njit(cache=True)
+def join_runs(open_p, open_w0, open_w1, run_p, run_w0, run_w1, next_first):
+    """Join a chunk's runs of candidate windows (pair, first window, window past the
+    last; sorted by pair, then window) to the runs still open from the chunks before (at
+    most one a pair, sorted by pair): a run starting where an open run of its pair ends
+    continues it. Returns the runs closed now, in pair order (those that end before
+    ``next_first``, the first window a later chunk can hold), and the runs left open."""
+    m = len(open_p) + len(run_p)
+    out_p = np.empty(m, np.int64)
+    out_w0 = np.empty(m, np.int64)
+    out_w1 = np.empty(m, np.int64)
+    keep_p = np.empty(m, np.int64)
+    keep_w0 = np.empty(m, np.int64)
+    keep_w1 = np.empty(m, np.int64)
+    n_out = 0
+    n_keep = 0
+    a = 0
+    b = 0
+    while a < len(open_p) or b < len(run_p):
+        if b == len(run_p) or (a < len(open_p) and open_p[a] < run_p[b]):
+            p, w0, w1 = open_p[a], open_w0[a], open_w1[a]  # not continued here
+            a += 1
+        else:
+            p, w0, w1 = run_p[b], run_w0[b], run_w1[b]
+            if a < len(open_p) and open_p[a] == p and open_w1[a] == w0:
+                w0 = open_w0[a]  # continues the open run of its pair
+                a += 1
+            elif a < len(open_p) and open_p[a] == p:
+                # the open run of the pair ends before this one starts, so a window in
+                # between is not a candidate: it is closed, and goes first
+                out_p[n_out], out_w0[n_out], out_w1[n_out] = p, open_w0[a], open_w1[a]
+                n_out += 1
+                a += 1
+            b += 1
+        if w1 >= next_first:
+            keep_p[n_keep], keep_w0[n_keep], keep_w1[n_keep] = p, w0, w1
+            n_keep += 1
+        else:
+            out_p[n_out], out_w0[n_out], out_w1[n_out] = p, w0, w1
+            n_out += 1
+    return (out_p[:n_out], out_w0[:n_out], out_w1[:n_out], keep_p[:n_keep], keep_w0[:n_keep],
+            keep_w1[:n_keep])
 
 
 @njit(cache=True)

@@ -446,13 +446,19 @@ def test_the_gridded_coarse_pass_finds_the_all_pairs_candidates(n):
     n_windows = len(grid) - 1
     first, last = contacts._runs(want, 1, n_windows)
     # ... whether the candidates come from the compiled loop (abm/compiled.py) or numpy
+    # (in time order, then pair order, from the compiled joins: sorted here)
     for points, packed_max, compiled in ((1, contacts._PACKED_MAX, True),
+                                         (3 * n, contacts._PACKED_MAX, True),
                                          (8192, contacts._PACKED_MAX, True),
                                          (8192, contacts._PACKED_MAX, False),
-                                         (8192, 0, True)):  # 0: an argsort, keys not packed
+                                         (8192, 0, False)):  # 0: an argsort, keys not packed
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(contacts, "_PACKED_MAX", packed_max)
             pair, w0, w1 = contacts._spans(data, grid, rows, reach, points, compiled)
+        if compiled:
+            order = np.argsort(pair * n_windows + w0)
+            assert not np.array_equal(order, np.arange(len(order)))
+            pair, w0, w1 = pair[order], w0[order], w1[order]
         assert np.array_equal(pair * n_windows + w0, want[first])
         assert np.array_equal(pair * n_windows + w1 - 1, want[last])
 
