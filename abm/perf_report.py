@@ -381,7 +381,13 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "coarse tests and the exact solve are compiled loops (Numba, abm/compiled.py) that "
         "compute what their numpy references in abm/contacts.py compute, to the bit (the "
         "tests compare them), in one pass without temporaries instead of many numpy "
-        "passes over every piece: a crowded nest cuts the spans into many short pieces.",
+        "passes over every piece: a crowded nest cuts the spans into many short pieces. "
+        "The coarse pass copies a frame's robots in cell order, so that its pair loop "
+        "reads memory in sequence, and keeps a window by a conditional count rather than "
+        "a jump; the spans are joined chunk by chunk of time and solved in the order they "
+        "close, so that the exact solve reads the segments of one stretch of time together "
+        "(the robots' tracks are far larger than the caches: in pair order it took half as "
+        "long again); the contacts table's rows come in that order.",
         "- Every result is the one of the all-pairs engine: the golden baseline is "
         "unchanged and tests compare each query with brute force on random scenes.", ""]
     if not bench and not scale:
