@@ -261,7 +261,7 @@ def _commitments(w: ChunkWriter, r: _Reader) -> None:
 
 def _contacts(w: ChunkWriter, r: _Reader) -> None:
     c = r.df("SELECT robot_i, robot_j, t_start, t_end FROM contacts WHERE run_id = ?",
-             "t_start", ["t_start"])
+             "t_start", ["t_start", "robot_i", "robot_j"])  # (the table has no row order)
     if c.empty:
         return
     start = np.rint(c.t_start.to_numpy() * 1e3)
