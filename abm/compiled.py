@@ -281,14 +281,14 @@ def candidate_codes(x, y, x64, y64, k0, n_windows, cell, near, limit, reach2):
 
 @njit(cache=True)
 def code_runs(code, n_windows):
-    """``abm.contacts._runs`` of sorted candidate codes (one window each), and what
-    ``_spans`` takes from it, in one pass: the runs of consecutive windows of one pair,
-    each as its first code, its number of windows and its pair. A run ends at a pair's
-    last window: the division is made once a run, not once a code."""
+    """``abm.contacts._runs`` of sorted candidate codes (one window each), in one pass:
+    the runs of consecutive windows of one pair, as (pair, first window, window past the
+    last). A run ends at a pair's last window: the division is made once a run, not once
+    a code."""
     m = len(code)
-    first = np.empty(m, np.int64)
-    windows = np.empty(m, np.int64)
     pair = np.empty(m, np.int64)
+    w0 = np.empty(m, np.int64)
+    w1 = np.empty(m, np.int64)
     k = -1
     end = 0  # the code past the current run
     bound = 0  # the first code of the next pair
@@ -296,12 +296,12 @@ def code_runs(code, n_windows):
         c = code[a]
         if k < 0 or c != end or c >= bound:
             k += 1
-            first[k] = c
             pair[k] = c // n_windows
             bound = (pair[k] + 1) * n_windows
+            w0[k] = c - pair[k] * n_windows
         end = c + 1
-        windows[k] = end - first[k]
-    return first[:k + 1], windows[:k + 1], pair[:k + 1]
+        w1[k] = end - pair[k] * n_windows
+    return pair[:k + 1], w0[:k + 1], w1[:k + 1]
 
 
 @njit(cache=True)

@@ -183,11 +183,9 @@ def _spans(data: _Tracks, grid: np.ndarray, rows: np.ndarray, reach: float,
         closed = []
         for k1, code in _candidate_chunks(data, grid, rows, reach, points, True):
             code.sort()
-            first_code, windows, pair = code_runs(code, n_windows)
-            w0 = first_code - pair * n_windows
             # a window before k1 - 1 is in this chunk or one before: runs ending before
             # it are final
-            *done, p, a, b = join_runs(*open_runs, pair, w0, w0 + windows, k1 - 1)
+            *done, p, a, b = join_runs(*open_runs, *code_runs(code, n_windows), k1 - 1)
             closed.append(done)
             open_runs = (p, a, b)
         closed.append(open_runs)
