@@ -26,7 +26,7 @@ import simpy
 
 from abm.context import RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame
-from abm.streams import Uniforms
+from abm.streams import Binomials, Uniforms
 from abm.swarm import BRUTE_FORCE_N, STATE_NAMES, UNCOMMITTED
 
 
@@ -140,8 +140,10 @@ class Speaking:
         self.r2 = ctx.arena.radius**2
         self.u = Uniforms(ctx.streams.speaking)
         self.rng = ctx.streams.speaking
+        self.binomial = Binomials(self.rng, self.p)  # (rng.binomial's draws, at less cost)
         self.log = GamesLog()
         self._everyone = np.ones(self.n, dtype=bool)
+        self._one = np.zeros(1, dtype=np.int64)  # the speaker of a one-speaker step
         self.n_steps = 0
         self.inline_steps = 0  # speaking steps taken without a SimPy event (``loop``)
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
@@ -163,7 +165,7 @@ class Speaking:
         first = min(max(first, 0), n - 1)
         # each later robot speaks independently: a binomial count, uniformly placed
         later = n - first - 1
-        extra = int(self.rng.binomial(later, p)) if later else 0
+        extra = self.binomial.draw(later)
         if extra == 0:
             return [first]
         if extra == 1:  # choice(later, 1, replace=False) makes this one draw, at a fifth
@@ -233,7 +235,11 @@ class Speaking:
         of one compiled loop decides), so a step costs what those neighbourhoods hold,
         whatever N."""
         swarm = self.swarm
-        who = np.array([s for s, _ in said], dtype=np.int64)
+        if len(said) == 1:  # (the common case: no array made)
+            who = self._one
+            who[0] = said[0][0]
+        else:
+            who = np.array([s for s, _ in said], dtype=np.int64)
         if swarm.n <= BRUTE_FORCE_N:  # a small swarm: every robot is a candidate
             ids, loc = swarm.all_robots, who
             n_heard, n_opt, xy, out = swarm.hearers(t, ids, loc, self.d2, self._listening(),
@@ -243,14 +249,17 @@ class Speaking:
                 t, who, self.d_comm, self.d2, self._listening(), self.hear_while_speaking)
         if n_heard == 0:
             return
-        heard, n_options, options = out[0, :n_heard], out[1, :n_heard], out[2:].ravel()
+        heard = out[0, :n_heard]
         if self.loss > 0.0:  # option message_loss: the receptions left
-            heard, n_options, options = self._lose(heard, n_options, options[:n_opt])
+            heard, n_options, options = self._lose(heard, out[1, :n_heard],
+                                                   out[2:].ravel()[:n_opt])
             if not len(heard):
                 return
             hx, hy = xy[0, heard].tolist(), xy[1, heard].tolist()
         else:
             hx, hy = xy[2:4, :n_heard].tolist()  # (the hearers' positions, in order)
+            if len(said) > 1:
+                n_options, options = out[1, :n_heard], out[2:].ravel()
         robots = heard if ids is swarm.all_robots else ids[heard]
         robot, states = robots.tolist(), swarm.state[robots].tolist()
         r2 = self.r2
