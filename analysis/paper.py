@@ -62,6 +62,14 @@ def other_profiles(out: Path, profile: str | None, quick: bool) -> dict[str, Pat
     return found
 
 
+def phase_line(phases: dict[str, float]) -> str:
+    """One sentence: the wall-clock seconds of each step of ``abm paper`` (the sweep on
+    its workers; the figures and the reports after it, in this process)."""
+    parts = [f"{name} {seconds:.0f} s" for name, seconds in phases.items()]
+    return (f"Wall clock of each step: {'; '.join(parts)} (the sweep on its workers, the "
+            "steps after it in one process; the table above sums each run's own wall).")
+
+
 def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None = None,
               progress: bool = True, dask_timeout: float = 10.0,
               results: Path | None = None,
@@ -82,13 +90,16 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
     if report.interrupted:
         return report, db
     figures = out / "figures"
+    phases = {"sweep": report.wall_s}  # wall seconds of each step, for the breakdown
     with Store(db, read_only=True) as store:
         drawn = []
+        mark = time.perf_counter()
         for name in FIGURES:
             try:
                 drawn += draw(name, store, figures)
             except ValueError as exc:
                 print(f"{name}: not drawn: {exc}")
+        phases["figures"] = time.perf_counter() - mark
         wall = time.perf_counter() - started
         header = (
             f"{'Quick look: the first 10 seeds of every condition' if quick else 'Full run'}; "
@@ -101,14 +112,18 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
             f"Profile: `{profile or 'default'}` (configs/profiles/; `default` is the literal "
             "model)."
         )
+        mark = time.perf_counter()
         path = write_report(store, out, figures, header,
                             others=other_profiles(out, profile, quick),
                             profile=profile or "default")
+        phases["REPORT.md"] = time.perf_counter() - mark
         if results is not None:
+            mark = time.perf_counter()
             written = write_results(store, Path(results), profile=profile)
+            phases[Path(results).name] = time.perf_counter() - mark
             print(f"measured results -> {written}")
-        breakdown = time_breakdown(store)
-    with path.open("a") as f:  # where the time goes, per experiment
+        breakdown = time_breakdown(store) + "\n\n" + phase_line(phases)
+    with path.open("a") as f:  # where the time goes, per experiment and per step
         f.write("\n\n## Where the time goes\n\n" + breakdown + "\n")
     print(breakdown)
     print(f"{len(drawn)} figure files in {figures}")

@@ -3,6 +3,8 @@ experiments: one resumable sweep, every figure it can draw, REPORT.md and the re
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from abm.config import build_experiment
@@ -37,6 +39,12 @@ def test_run_paper_sweeps_draws_reports_and_resumes(tiny, tmp_path, capsys):
     for png in pngs:  # every image the report shows was drawn
         assert (f"figures/{png}" in text) or png.startswith(("S", "disco", "xChange"))
     assert results.read_text().startswith("# Results")
+    # where the time goes: per experiment, and per step of the command
+    where = text.split("## Where the time goes", 1)[1]
+    assert "| nss_tiny |" in where and "| spatial_tiny |" in where
+    steps = re.search(r"Wall clock of each step: sweep (\d+) s; figures (\d+) s; "
+                      r"REPORT.md (\d+) s; results.md (\d+) s", where)
+    assert steps is not None and int(steps[1]) >= 1
     # a rerun simulates nothing and rewrites the report from the same runs
     again, _ = paper.run_paper(out, workers=1, progress=False)
     assert (again.done, again.skipped) == (0, 12)
