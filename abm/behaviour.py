@@ -252,16 +252,10 @@ class Foraging:
             return decision
         if self.noise > 0.0:
             return self._noisy_discovery(r, run, decision)
-        # ``entry`` for each source, the run's row and the discs taken once
-        row = run.tolist() if isinstance(run, np.ndarray) else run
-        discs, after = self.arena.discs(), self.cfg.t_warmup
         for source in self.arena.sources():
-            cx, cy, radius = discs[source]
-            te = motion.segment_entry(row, cx, cy, radius, after=after)
-            if te < decision[0]:
-                s = te - row[T0]
-                decision = (te, Decision.DISCOVERY,
-                            (source, row[X0] + row[VX] * s, row[Y0] + row[VY] * s))
+            hit = self.entry(run, source, after=self.cfg.t_warmup, before=decision[0])
+            if hit is not None:
+                decision = (hit[0], Decision.DISCOVERY, (source, hit[1], hit[2]))
         return decision
 
     def _noisy_discovery(self, r: int, run: np.ndarray,

@@ -26,7 +26,7 @@ import simpy
 
 from abm.context import RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame
-from abm.streams import Binomials, Uniforms
+from abm.streams import Uniforms
 from abm.swarm import BRUTE_FORCE_N, STATE_NAMES, UNCOMMITTED
 
 
@@ -140,7 +140,6 @@ class Speaking:
         self.r2 = ctx.arena.radius**2
         self.u = Uniforms(ctx.streams.speaking)
         self.rng = ctx.streams.speaking
-        self.binomial = Binomials(self.rng, self.p)  # (rng.binomial's draws, at less cost)
         self.log = GamesLog()
         self._everyone = np.ones(self.n, dtype=bool)
         self._one = np.zeros(1, dtype=np.int64)  # the speaker of a one-speaker step
@@ -165,7 +164,7 @@ class Speaking:
         first = min(max(first, 0), n - 1)
         # each later robot speaks independently: a binomial count, uniformly placed
         later = n - first - 1
-        extra = self.binomial.draw(later)
+        extra = int(self.rng.binomial(later, p)) if later else 0
         if extra == 0:
             return [first]
         if extra == 1:  # choice(later, 1, replace=False) makes this one draw, at a fifth

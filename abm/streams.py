@@ -141,52 +141,6 @@ class DiscPoints(Uniforms):
         return self._buf[i], self._ys[i]
 
 
-class Binomials:
-    """Binomial(n, p) counts for one ``p`` and any ``n``, drawn from ``rng`` as numpy's
-    ``Generator.binomial(n, p)`` draws them where it inverts (``p <= 1/2`` and
-    ``n p <= 30``: one ``rng.random()`` per try, then the same floats in the same order),
-    without that call's overhead (about 2 us, most of a speaking step's own draws);
-    elsewhere by the generator itself. So a seed's stream, and every run, are the same as
-    with the generator's call (the tests compare the two over a million draws)."""
-
-    __slots__ = ("rng", "p", "q", "_qn", "_bound")
-
-    def __init__(self, rng: np.random.Generator, p: float) -> None:
-        self.rng, self.p = rng, p
-        self.q = 1.0 - p
-        self._qn: list[float] = []     # (1 - p) ** n, as exp(n log(1 - p))
-        self._bound: list[int] = []    # where the inversion starts again
-
-    def _extend(self, n: int) -> None:
-        p, q = self.p, self.q
-        log_q = math.log(q)
-        for k in range(len(self._qn), n + 1):
-            self._qn.append(math.exp(k * log_q))
-            kp = k * p
-            self._bound.append(int(min(float(k), kp + 10.0 * math.sqrt(kp * q + 1))))
-
-    def draw(self, n: int) -> int:
-        p = self.p
-        if n == 0 or p == 0.0:
-            return 0
-        if p > 0.5 or p * n > 30.0:
-            return int(self.rng.binomial(n, p))
-        if n >= len(self._qn):
-            self._extend(n)
-        qn = px = self._qn[n]
-        bound, q, random = self._bound[n], self.q, self.rng.random
-        u = random()
-        x = 0
-        while u > px:
-            x += 1
-            if x > bound:
-                x, px, u = 0, qn, random()
-            else:
-                u -= px
-                px = ((n - x + 1) * p * px) / (x * q)
-        return x
-
-
 class PerRobot:
     """One stream per robot, each created on first use (a swarm of 10000 robots does not
     pay for streams its robots never draw from)."""

@@ -9,7 +9,7 @@ import pytest
 from scipy import stats
 
 from abm.context import StepClock
-from abm.streams import Binomials, Streams, Uniforms
+from abm.streams import Streams, Uniforms
 
 
 def polled_steps(rng: np.random.Generator, p: float, n: int) -> np.ndarray:
@@ -48,35 +48,6 @@ def test_uniform_index_is_uniform():
     u = Uniforms(np.random.default_rng(4))
     counts = np.bincount([u.index(7) for _ in range(70000)], minlength=7)
     assert stats.chisquare(counts).pvalue > 1e-3
-
-
-@pytest.mark.parametrize("p", [0.0003, 0.002, 0.05, 0.3, 0.5, 0.7])
-def test_binomial_counts_are_the_generators_own_draws(p):
-    """Binomials inverts as numpy's Generator.binomial does where it inverts (and calls it
-    elsewhere): the same counts from the same seed, and the stream left at the same place,
-    interleaved with other draws of the generator (as the speaking stream's uniforms are),
-    for counts up to n p = 60 (both sides of the n p <= 30 switch)."""
-    ours, theirs = np.random.default_rng(11), np.random.default_rng(11)
-    counts = Binomials(ours, p)
-    ns = np.random.default_rng(12).integers(0, max(2, int(60 / p)), 40000).tolist()
-    drawn = []
-    for k, n in enumerate(ns):
-        x = counts.draw(n)
-        assert x == int(theirs.binomial(n, p)), (k, n)
-        drawn.append(x)
-        if k % 7 == 0:  # another use of the same stream between counts
-            assert ours.random() == theirs.random()
-    assert ours.random() == theirs.random()
-    if p <= 0.5:  # (beyond, the generator's own call)
-        inverted = [(x, n) for x, n in zip(drawn, ns, strict=True) if n * p <= 30]
-        assert len(inverted) > 15000 and max(x for x, _ in inverted) > 0
-
-
-def test_binomial_counts_of_nothing_draw_nothing():
-    ours, theirs = np.random.default_rng(5), np.random.default_rng(5)
-    counts = Binomials(ours, 0.01)
-    assert counts.draw(0) == 0 and Binomials(ours, 0.0).draw(40) == 0
-    assert ours.random() == theirs.random()
 
 
 def test_step_clock_places_the_kth_event_on_the_grid():
