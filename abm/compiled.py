@@ -676,6 +676,40 @@ def hearers(cur, at, P, ends, t, rows, loc, d2, listen, speakers_hear, xy, out):
 
 
 @njit(cache=True)
+def lone_receptions(cur, at, P, ends, times, speakers, d2, x, y, ints, floats):
+    """The receptions of control steps of one speaker each (abm/speaking.py, ``_batch``):
+    step ``k`` at ``times[k]`` (increasing), its speaker ``speakers[k]``, every robot a
+    listener. For each step, ``hearers`` of that one speaker over all robots (the
+    positions of all at ``times[k]`` into ``x`` and ``y``, then those within ``d2``,
+    squared and strict, of the speaker, never itself, in robot order), into the caller's
+    buffers: ``ints[0, k]`` how many hear in step ``k``, ``ints[1, :h]`` the hearers of
+    every step one after the other, ``floats[0, k], floats[1, k]`` the position of step
+    ``k``'s speaker, ``floats[2, :h], floats[3, :h]`` the hearers'. Returns ``h``; the
+    buffers hold ``len(x) * len(times)``. The same floats as ``hearers``."""
+    n = len(x)
+    rows = np.arange(n)
+    o = 0
+    for k in range(len(times)):
+        _positions_into(cur, at, P, ends, times[k], rows, x, y)
+        s = speakers[k]
+        floats[0, k] = x[s]
+        floats[1, k] = y[s]
+        first = o
+        for i in range(n):
+            if i == s:
+                continue
+            dx = x[s] - x[i]
+            dy = y[s] - y[i]
+            if dx * dx + dy * dy < d2:
+                ints[1, o] = i
+                floats[2, o] = x[i]
+                floats[3, o] = y[i]
+                o += 1
+        ints[0, k] = o - first
+    return o
+
+
+@njit(cache=True)
 def senders(cur, at, P, ends, t, rows, reader, d2, nest_x, nest_y, r_nest2, anywhere,
             working):
     """The robots a nest reader can read (abm/interactions.py): the positions ``x, y`` of

@@ -359,6 +359,14 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "moved to it, without a SimPy timeout (`Speaking.loop`): SimPy would have handled "
         "nothing in between, so the order of everything is the same; the run's "
         "`n_events` counts these steps as the events they replace.",
+        "- In a swarm of at most 150 robots under the default options, a step of one "
+        "speaker and the one-speaker steps due after it and before the next event are "
+        "drawn together and their receptions found in one compiled call "
+        "(`Speaking._batch`, `compiled.lone_receptions`): a one-speaker step draws "
+        "nothing more from the speaking stream, and nothing moves or changes state "
+        "between them, so the draws, the games and their order are those of the steps "
+        "taken one by one (the tests compare the two to the bit); a step of several "
+        "speakers, and the steps of a run stopped in a batch, go one by one.",
         "- Python's cyclic garbage collector is paused while a run is built, simulated and "
         "tabled (`abm.simulation.collector_paused`): its passes over the long-lived "
         "objects (plans, random-draw buffers, one process per robot) took about a quarter "

@@ -118,6 +118,8 @@ class GamesLog:
 class Speaking:
     """The speaking process and the log of played games."""
 
+    BATCH = True  # False: every step by ``step`` (the reference of ``_batch``, for tests)
+
     def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: SwarmView,
                  game: LanguageGame, control: RunControl) -> None:
         cfg = ctx.config
@@ -145,6 +147,11 @@ class Speaking:
         self._one = np.zeros(1, dtype=np.int64)  # the speaker of a one-speaker step
         self.n_steps = 0
         self.inline_steps = 0  # speaking steps taken without a SimPy event (``loop``)
+        # one-speaker steps due before the next event taken together (``_batch``): under
+        # the default options, in a swarm small enough for every robot to be a candidate
+        self.batched = (self.BATCH and self.uncommitted_speak and self.uncommitted_hear
+                        and not self.failures and self.loss == 0.0 and self.n <= BRUTE_FORCE_N
+                        and self.p < 1.0)
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
         self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
         self.log1m_p = math.log1p(-self.p) if self.p < 1 else -math.inf
@@ -176,21 +183,89 @@ class Speaking:
         """The speaking steps. A step due before every scheduled event is taken at once,
         the clock moved to it, without a timeout: SimPy would have handled nothing in
         between, so the order of everything is the same, at the cost of an event fewer
-        (``inline_steps`` counts them; the run's ``n_events`` includes them)."""
+        (``inline_steps`` counts them; the run's ``n_events`` includes them).
+
+        With ``batched``, a step of one speaker and the one-speaker steps due after it and
+        before the next event are drawn together and taken by ``_batch``: their receptions
+        in one compiled call. The draws are the same, in the same order (a one-speaker
+        step draws nothing more from the speaking stream), and nothing moves or changes
+        state between them (no event comes between; hearing changes only the language)."""
         env = self.env
         clock = self.ctx.clock
         step = clock.steps_after(self.ctx.config.t_warmup) - 1
         # (a SimPy whose clock is not ``_now`` gets a timeout for every step)
         inline = isinstance(getattr(env, "_now", None), int | float)
+        batched = self.batched and inline
+        drawn: list[tuple[float, list[int] | None]] = []  # steps drawn ahead, in order
         while True:  # after convergence games go on (all successes), for the topology
-            step += self.u.steps(self.q)
-            t = clock.time_of(step)
+            if drawn:
+                t, speakers = drawn.pop(0)
+            else:
+                step += self.u.steps(self.q)
+                t, speakers = clock.time_of(step), None
             if inline and env.now < t < env.peek():  # strictly: an event due at t goes first
                 env._now = t  # (SimPy's clock: what a timeout's step would have set)
                 self.inline_steps += 1
             else:
                 yield env.timeout(max(0.0, t - env.now))
-            self.step(t, self.speakers())
+            if speakers is None:
+                speakers = self.speakers()
+            if not batched or drawn or len(speakers) > 1:
+                self.step(t, speakers)
+                continue
+            peek = env.peek()
+            times, who = [t], [speakers[0]]
+            while True:  # the one-speaker steps after it, due before the next event
+                step += self.u.steps(self.q)
+                t = clock.time_of(step)
+                if not t < peek:
+                    drawn.append((t, None))  # (its speakers drawn when it is due)
+                    break
+                speakers = self.speakers()
+                if len(speakers) > 1:
+                    drawn.append((t, speakers))
+                    break
+                times.append(t)
+                who.append(speakers[0])
+            drawn[:0] = self._batch(times, who)
+
+    def _batch(self, times: list[float], who: list[int]) -> list[tuple[float, list[int]]]:
+        """Steps of one speaker each (``who[k]`` at ``times[k]``), the first due now and
+        the others before the next event: each as ``step`` takes it, their receptions
+        from one compiled call. The steps left (an event came due before them: the run
+        stopped at convergence), for ``loop`` to take one by one."""
+        env, game, swarm, log = self.env, self.game, self.swarm, self.log
+        counts, heard, sx, sy, hx, hy = swarm.lone_receptions(times, who, self.d2)
+        states = swarm.state.tolist()
+        r2 = self.r2
+        first = 0
+        for k, t in enumerate(times):
+            if k:
+                if not t < env.peek():
+                    return [(t_left, [s_left]) for t_left, s_left in
+                            zip(times[k:], who[k:], strict=True)]
+                env._now = t
+                self.inline_steps += 1
+            s = who[k]
+            end = first + counts[k]
+            game.begin_step(t)
+            message = game.message(s, t)
+            self.n_steps += 1
+            if message is not None and end > first:  # as deliver's one-speaker case
+                append = log.rows().append
+                x, y, speaker_state = sx[k], sy[k], states[s]
+                speaker_in_nest = x * x + y * y < r2
+                for i in range(first, end):
+                    hr, hxi, hyi = heard[i], hx[i], hy[i]
+                    word, outcome = game.hear(hr, message, s, t)
+                    append((t, s, hr, word, outcome, speaker_state, states[hr],
+                            speaker_in_nest, hxi * hxi + hyi * hyi < r2, x, y, hxi, hyi))
+                log.settle()
+            first = end
+            game.end_step(t)
+            if game.converged:
+                self.control.on_converged(t)
+        return []
 
     def step(self, t: float, speakers) -> None:
         """One control step: collect every broadcast, then let each hearer resolve one."""

@@ -45,6 +45,8 @@ class Swarm:
         self._last_query = -np.inf
         self._xy = np.empty((4, n))  # buffers of the speaking steps (``hearers``)
         self._out = np.empty((3, n), dtype=np.int64)
+        self._lone_ints = np.empty((2, 0), dtype=np.int64)  # (``lone_receptions``)
+        self._lone_floats = np.empty((4, 0))
         self.plans: list[np.ndarray | None] = [None] * n
         self.plan_state = np.zeros(n, dtype=np.int8)
         self.state = np.zeros(n, dtype=np.int8)
@@ -165,6 +167,29 @@ class Swarm:
                                           loc, d2, listen, speakers_hear, self._xy,
                                           self._out)
         return n_heard, n_opt, self._xy, self._out
+
+    def lone_receptions(self, times: list[float], speakers: list[int], d2: float
+                        ) -> tuple[list[int], list[int], list[float], list[float], list[float],
+                                   list[float]]:
+        """The receptions of control steps of one speaker each, at increasing ``times``
+        (every robot a candidate: a small swarm), by ``compiled.lone_receptions``, as
+        lists: how many hear in each step, the hearers of every step one after the other,
+        each step's speaker's x and y, the hearers' x and y (lists longer than that: read
+        as far as the counts say). Each step's as ``hearers``."""
+        need = self.n * len(times)
+        if self._lone_ints.shape[1] < need:
+            self._lone_ints = np.empty((2, 2 * need), dtype=np.int64)
+            self._lone_floats = np.empty((4, 2 * need))
+        self._since(times[0])
+        h = compiled.lone_receptions(self._cur, self._at, self.P, self.ends, np.array(times),
+                                     np.array(speakers, dtype=np.int64), d2,
+                                     self._xy[0, :self.n], self._xy[1, :self.n],
+                                     self._lone_ints, self._lone_floats)
+        self._last_query = times[-1]
+        w = max(h, len(times))
+        counts, heard = self._lone_ints[:, :w].tolist()
+        sx, sy, hx, hy = self._lone_floats[:, :w].tolist()
+        return counts, heard, sx, sy, hx, hy
 
     def step_hearers(self, t: float, who: np.ndarray, radius: float, d2: float,
                      listen: np.ndarray, speakers_hear: bool

@@ -292,6 +292,73 @@ def test_speaking_steps_without_events_change_nothing():
     assert len(fast.tables["games"]) > 100
 
 
+@pytest.mark.parametrize("game, p_s, seed, cut", [
+    ("classic", 0.01, 1, True),     # converges inside a batch: its last 4 steps left
+    ("spatial", 0.01, 2, True),     # the same, 5 steps left
+    ("spatial", 0.01, 3, False),
+    ("category", 0.002, 2, False),  # t_max inside a batch
+])
+def test_one_speaker_steps_taken_together_equal_the_steps_one_by_one(game, p_s, seed, cut):
+    # abm.speaking's _batch (the one-speaker steps before the next event, their
+    # receptions in one compiled call) against every step by Speaking.step: the same
+    # tables, event count and steps, whether or not convergence stops the run in a batch
+    from abm.simulation import result_of
+    from abm.speaking import Speaking
+
+    cfg = default_config().replace(game=game, p_s=p_s, t_max=3000.0)
+    runs, left = [], []
+    for batch in (True, False):
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(Speaking, "BATCH", batch)
+            if batch:  # the steps a batch leaves to the loop (stopped in it), recorded
+                take = Speaking._batch
+
+                def recorded(self, times, who, take=take):
+                    rest = take(self, times, who)
+                    left.append((len(times), len(rest)))
+                    return rest
+
+                patch.setattr(Speaking, "_batch", recorded)
+            sim = Simulation(cfg, seed)
+            sim.run()
+        runs.append((result_of(sim), sim.speaking))
+    (fast, together), (slow, alone) = runs
+    assert together.batched and not alone.batched
+    assert sum(n for n, _ in left) > 0.6 * together.n_steps  # most steps in a batch
+    assert sum(n for n, _ in left) > 1.5 * len(left)  # several steps a batch on average
+    assert any(rest for _, rest in left) == cut
+    assert (together.n_steps, together.inline_steps) == (alone.n_steps, alone.inline_steps)
+    assert fast.summary["n_events"] == slow.summary["n_events"]
+    assert (fast.summary["t_end"] < 3000.0) == (cut or game != "category")
+    for name, table in fast.tables.items():
+        if name != "runs":
+            assert table.equals(slow.tables[name]), name
+    assert len(fast.tables["games"]) > 1000
+
+
+def test_the_receptions_of_lone_speakers_equal_each_steps_receptions(running):
+    # compiled.lone_receptions, steps at increasing times, against compiled.hearers for
+    # each step alone: the same hearers in robot order, the same floats
+    swarm = running.swarm
+    rng = np.random.default_rng(5)
+    t = running.env.now
+    times = sorted((t + rng.uniform(0.0, 1.0, 12)).tolist())
+    who = rng.integers(0, swarm.n, 12).tolist()
+    d2 = 1.5**2  # (wider than d_comm: many hearers)
+    counts, heard, sx, sy, hx, hy = swarm.lone_receptions(times, who, d2)
+    first = 0
+    for k, (tk, s) in enumerate(zip(times, who, strict=True)):
+        n_heard, _, xy, out = swarm.hearers(tk, swarm.all_robots, np.array([s]), d2,
+                                            np.ones(swarm.n, dtype=bool), True)
+        end = first + counts[k]
+        assert heard[first:end] == out[0, :n_heard].tolist()
+        assert hx[first:end] == xy[2, :n_heard].tolist()
+        assert hy[first:end] == xy[3, :n_heard].tolist()
+        assert (sx[k], sy[k]) == (xy[0, s], xy[1, s])
+        first = end
+    assert first > 50  # robots heard
+
+
 def test_a_run_through_the_index_equals_a_run_scanning_every_robot():
     # 300 robots query the moving cell grid (speakers' hearers, readers' senders, in the
     # compiled kernels); with BRUTE_FORCE_N above N every query scans the whole swarm
