@@ -209,6 +209,13 @@ def main(argv: list[str] | None = None) -> int:
     sources, five_on, _ = paired_ratio("K = 5 sources over the paper's 2 (same seeds)",
                                        cfg.replace(sources=five), cfg, range(6 * args.runs),
                                        1.5)
+    # what a category run of the paper costs without speaking and the game: its foraging,
+    # nest reads and snapshots (the runs silent, P_s 0, to the same end)
+    category = cfg.replace(game="category", r0=0.2, p_s=0.002, p_sigma=0.0, t_max=40000.0,
+                           stop_at_convergence=False)
+    silent, _, _ = paired_ratio(
+        "category game, r0 0.2, P_s 0.002, 40000 s: CPU with speaking off (P_s 0) over the "
+        "same runs (same seeds)", category.replace(p_s=0.0), category, range(8))
     rows = [bench_row("foraging, 50 robots, 12000 s (strong)", strong)]
     rows.append(bench_run("foraging, 50 robots, 12000 s (weak)", cfg.replace(p_sigma=0.1),
                           range(args.runs)))
@@ -224,8 +231,9 @@ def main(argv: list[str] | None = None) -> int:
                           cfg.replace(game="category", r0=0.2, p_s=0.001, p_sigma=0.0,
                                       t_max=40000.0, stop_at_convergence=False),
                           range(3)))
-    rows.append(bench_row("foraging, 2000 s", not_avoiding))
-    rows.append(bench_row("foraging, collision avoidance, 2000 s", avoiding))
+    plain, avoided = (bench_row("foraging, 2000 s", not_avoiding),
+                      bench_row("foraging, collision avoidance, 2000 s", avoiding))
+    rows += [plain, avoided]
     rows.append(bench_row("spatial game, N = 1000 scaled, P_s 0.001, 2000 s", big_off))
     rows.append(bench_row("same, contacts recorded", big_on))
     rows.append(bench_row("foraging, K = 5 sources, 12000 s", five_on))
@@ -235,7 +243,9 @@ def main(argv: list[str] | None = None) -> int:
               f"CPU {row['cpu_s_median']:.3f} s | "
               f"{row['events_per_run']:.0f} events, {row['events_per_s'] / 1e3:.0f} k events/s | "
               f"SimPy floor {row['simpy_floor_s']:.3f} s, overhead x{row['overhead_vs_simpy']:.1f}")
-    for row in (contacts, big_contacts, avoidance, sources):
+    # SimPy alone (a bare timeout loop) for the avoidance runs' events, over the run without
+    avoidance["simpy_floor_ratio"] = avoided["simpy_floor_s"] / plain["cpu_s_median"]
+    for row in (contacts, big_contacts, avoidance, sources, silent):
         rows.append(row)
         print(f"{row['benchmark']:<48} x{row['ratio']:.2f} [{row['ratio_lo']:.2f}, "
               f"{row['ratio_hi']:.2f}] the run without (CPU, paired over {row['runs']} seeds)")

@@ -216,6 +216,9 @@ def _ratio_verdict(r: dict) -> str:
         work = (f"; its runs make x{r['events_ratio']:.2f} the SimPy events, so an event "
                 f"costs x{r['ratio'] / r['events_ratio']:.2f} what it costs in the runs "
                 "compared")
+    if "simpy_floor_ratio" in r:  # what SimPy alone needs for the option's events
+        work += (f"; SimPy alone, a bare timeout loop of as many events, takes "
+                 f"x{r['simpy_floor_ratio']:.1f} the run without")
     return (f"- {r['benchmark']}: x{_ratio_text(r)} (target at most x{target:g}: "
             f"{verdict}{work})")
 

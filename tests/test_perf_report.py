@@ -20,6 +20,8 @@ def test_page_from_json_judges_every_target(tmp_path):
          "cpu_s_median": 0.5, "events_per_run": 100, "overhead_vs_simpy": 50.0},
         {"benchmark": "K = 5 over 2", "ratio": 1.25, "target": 1.5},
         {"benchmark": "avoidance", "ratio": 7.0, "target": 3.0, "events_ratio": 14.0},
+        {"benchmark": "avoidance floor", "ratio": 7.0, "target": 3.0, "events_ratio": 14.0,
+         "simpy_floor_ratio": 4.25},
         {"benchmark": "K = 6 over 2", "ratio": 1.4, "target": 1.5, "events_ratio": 1.05},
         {"benchmark": "K = 7 over 2", "ratio": 1.8, "target": 1.5, "events_ratio": 1.2},
         {"benchmark": "paired met", "ratio": 1.2, "ratio_lo": 1.1, "ratio_hi": 1.4,
@@ -42,6 +44,9 @@ def test_page_from_json_judges_every_target(tmp_path):
     assert "- K = 5 over 2: x1.25 (target at most x1.5: met)" in text
     assert ("- avoidance: x7.00 (target at most x3: not met; its runs make x14.00 the SimPy "
             "events, so an event costs x0.50 what it costs in the runs compared)") in text
+    assert ("- avoidance floor: x7.00 (target at most x3: not met; its runs make x14.00 the "
+            "SimPy events, so an event costs x0.50 what it costs in the runs compared; SimPy "
+            "alone, a bare timeout loop of as many events, takes x4.2 the run without)") in text
     assert ("- K = 7 over 2: x1.80 (target at most x1.5: not met; its runs make x1.20 the "
             "SimPy events, so an event costs x1.50 what it costs in the runs compared)") in text
     assert "- K = 6 over 2: x1.40 (target at most x1.5: met)\n" in text  # no work note
