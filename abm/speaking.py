@@ -234,10 +234,10 @@ class Speaking:
         the others before the next event: each as ``step`` takes it, their receptions
         from one compiled call. The steps left (an event came due before them: the run
         stopped at convergence), for ``loop`` to take one by one."""
-        env, game, swarm, log = self.env, self.game, self.swarm, self.log
+        env, game, swarm = self.env, self.game, self.swarm
         counts, heard, sx, sy, hx, hy = swarm.lone_receptions(times, who, self.d2)
         states = swarm.state.tolist()
-        r2 = self.r2
+        heard_states = list(map(states.__getitem__, heard))
         first = 0
         for k, t in enumerate(times):
             if k:
@@ -251,16 +251,9 @@ class Speaking:
             game.begin_step(t)
             message = game.message(s, t)
             self.n_steps += 1
-            if message is not None and end > first:  # as deliver's one-speaker case
-                append = log.rows().append
-                x, y, speaker_state = sx[k], sy[k], states[s]
-                speaker_in_nest = x * x + y * y < r2
-                for i in range(first, end):
-                    hr, hxi, hyi = heard[i], hx[i], hy[i]
-                    word, outcome = game.hear(hr, message, s, t)
-                    append((t, s, hr, word, outcome, speaker_state, states[hr],
-                            speaker_in_nest, hxi * hxi + hyi * hyi < r2, x, y, hxi, hyi))
-                log.settle()
+            if message is not None and end > first:
+                self._hear_one(t, s, message, sx[k], sy[k], states[s], heard, heard_states,
+                               hx, hy, first, end)
             first = end
             game.end_step(t)
             if game.converged:
@@ -336,21 +329,16 @@ class Speaking:
                 n_options, options = out[1, :n_heard], out[2:].ravel()
         robots = heard if ids is swarm.all_robots else ids[heard]
         robot, states = robots.tolist(), swarm.state[robots].tolist()
+        if len(said) == 1:  # the common case: every hearer hears the one speaker
+            s, message = said[0]
+            i = int(loc[0])
+            self._hear_one(t, s, message, float(xy[0, i]), float(xy[1, i]),
+                           int(swarm.state[s]), robot, states, hx, hy, 0, len(robot))
+            return
         r2 = self.r2
         game = self.game
         log = self.log
         append = log.rows().append  # (rows added in place; ``settle`` moves them on)
-        if len(said) == 1:  # the common case: every hearer hears the one speaker
-            s, message = said[0]
-            i = int(loc[0])
-            sx, sy, speaker_state = float(xy[0, i]), float(xy[1, i]), int(swarm.state[s])
-            speaker_in_nest = sx * sx + sy * sy < r2
-            for hr, h_state, hxi, hyi in zip(robot, states, hx, hy, strict=True):
-                word, outcome = game.hear(hr, message, s, t)
-                append((t, s, hr, word, outcome, speaker_state, h_state, speaker_in_nest,
-                        hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
-            log.settle()
-            return
         speaker_x, speaker_y = xy[0, loc].tolist(), xy[1, loc].tolist()
         speaker_states = swarm.state[ids[loc]].tolist()
         u = self.u
@@ -365,6 +353,22 @@ class Speaking:
             sx, sy = speaker_x[k], speaker_y[k]
             append((t, s, hr, word, outcome, speaker_states[k], h_state,
                     sx * sx + sy * sy < r2, hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
+        log.settle()
+
+    def _hear_one(self, t: float, s: int, message: object, sx: float, sy: float,
+                  speaker_state: int, robots: list[int], states: list[int],
+                  hx: list[float], hy: list[float], first: int, end: int) -> None:
+        """The games of a step of one speaker ``s`` (at ``sx, sy``): the hearers
+        ``robots[first:end]`` (their states and positions at the same places of ``states``,
+        ``hx``, ``hy``) hear its message, in that order."""
+        game, log, r2 = self.game, self.log, self.r2
+        append = log.rows().append  # (rows added in place; ``settle`` moves them on)
+        speaker_in_nest = sx * sx + sy * sy < r2
+        for i in range(first, end):
+            hr, hxi, hyi = robots[i], hx[i], hy[i]
+            word, outcome = game.hear(hr, message, s, t)
+            append((t, s, hr, word, outcome, speaker_state, states[i], speaker_in_nest,
+                    hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
         log.settle()
 
     def _listening(self) -> np.ndarray:

@@ -174,8 +174,8 @@ class Swarm:
         """The receptions of control steps of one speaker each, at increasing ``times``
         (every robot a candidate: a small swarm), by ``compiled.lone_receptions``, as
         lists: how many hear in each step, the hearers of every step one after the other,
-        each step's speaker's x and y, the hearers' x and y (lists longer than that: read
-        as far as the counts say). Each step's as ``hearers``."""
+        each step's speaker's x and y, the hearers' x and y (the last four may run past
+        the steps and the hearers: read as far as those say). Each step's as ``hearers``."""
         need = self.n * len(times)
         if self._lone_ints.shape[1] < need:
             self._lone_ints = np.empty((2, 2 * need), dtype=np.int64)
@@ -189,6 +189,7 @@ class Swarm:
         w = max(h, len(times))
         counts, heard = self._lone_ints[:, :w].tolist()
         sx, sy, hx, hy = self._lone_floats[:, :w].tolist()
+        del counts[len(times):], heard[h:]
         return counts, heard, sx, sy, hx, hy
 
     def step_hearers(self, t: float, who: np.ndarray, radius: float, d2: float,

@@ -296,7 +296,7 @@ def test_speaking_steps_without_events_change_nothing():
     ("classic", 0.01, 1, True),     # converges inside a batch: its last 4 steps left
     ("spatial", 0.01, 2, True),     # the same, 5 steps left
     ("spatial", 0.01, 3, False),
-    ("category", 0.002, 2, False),  # t_max inside a batch
+    ("category", 0.002, 2, False),  # never converges: runs to t_max
 ])
 def test_one_speaker_steps_taken_together_equal_the_steps_one_by_one(game, p_s, seed, cut):
     # abm.speaking's _batch (the one-speaker steps before the next event, their
