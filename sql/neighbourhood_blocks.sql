@@ -12,48 +12,49 @@ WITH win AS (
            (CAST($t_to AS DOUBLE) - CAST($t_from AS DOUBLE)) / CAST($blocks AS BIGINT) AS width
 ),
 runs_in AS (
-    SELECT run_id, locked, locked_p, visit, n_robots
+    SELECT run_id, locked, locked_p, visit, n_robots,
+           row_number() OVER (ORDER BY run_id) AS rk  -- (a run's number, to sort on)
     FROM runs WHERE status = 'ok' AND record_contacts AND locked <> 'none'
 ),
 clipped AS (
-    SELECT c.run_id, c.robot_i, c.robot_j, (c.state_i = c.state_j)::INT AS same,
+    SELECT rk, c.robot_i, c.robot_j, (c.state_i = c.state_j)::INT AS same,
            greatest(c.t_start, w.t_from) AS t0, least(c.t_end, w.t_to) AS t1
     FROM contacts c JOIN runs_in USING (run_id), win w
     WHERE c.t_end > w.t_from AND c.t_start < w.t_to
 ),
 steps AS (  -- +1 at a contact's start, -1 at its end, for both of its robots
-    SELECT run_id, robot_i AS robot, t0 AS t, 1 AS d_all, same AS d_same FROM clipped
-    UNION ALL SELECT run_id, robot_j, t0, 1, same FROM clipped
-    UNION ALL SELECT run_id, robot_i, t1, -1, -same FROM clipped
-    UNION ALL SELECT run_id, robot_j, t1, -1, -same FROM clipped
+    SELECT rk, robot_i AS robot, t0 AS t, 1 AS d_all, same AS d_same FROM clipped
+    UNION ALL SELECT rk, robot_j, t0, 1, same FROM clipped
+    UNION ALL SELECT rk, robot_i, t1, -1, -same FROM clipped
+    UNION ALL SELECT rk, robot_j, t1, -1, -same FROM clipped
     UNION ALL  -- every block edge, so that time without neighbours counts too
-    SELECT r.run_id, rb.robot, w.t_from + k.k * w.width, 0, 0
+    SELECT r.rk, rb.robot, w.t_from + k.k * w.width, 0, 0
     FROM runs_in r, win w,
          LATERAL (SELECT unnest(range(r.n_robots)) AS robot) rb,
          LATERAL (SELECT unnest(range(w.blocks + 1)) AS k) k
 ),
-counts AS (
-    SELECT run_id, t,
+counts AS (  -- one ordering of all steps (robot after robot), as neighbourhood.sql
+    SELECT rk, t,
            sum(d_all) OVER w AS n_all,
            sum(d_same) OVER w AS n_same,
            lead(t) OVER w - t AS duration
     FROM steps
-    WINDOW w AS (PARTITION BY run_id, robot ORDER BY t, d_all
+    WINDOW w AS (ORDER BY rk, robot, t, d_all
                  ROWS BETWEEN UNBOUNDED PRECEDING AND CURRENT ROW)
 ),
 per_kind AS (
-    SELECT c.run_id, n_all, n_same, duration,
+    SELECT c.rk, n_all, n_same, duration,
            least(CAST(floor((c.t - w.t_from) / w.width + 1e-9) AS BIGINT), w.blocks - 1) AS block
     FROM counts c, win w WHERE duration > 0
 ),
 hist AS (
-    SELECT run_id, block, 'all' AS kind, n_all AS n, sum(duration) AS d
+    SELECT rk, block, 'all' AS kind, n_all AS n, sum(duration) AS d
     FROM per_kind GROUP BY ALL
-    UNION ALL SELECT run_id, block, 'same', n_same, sum(duration) FROM per_kind GROUP BY ALL
-    UNION ALL SELECT run_id, block, 'other', n_all - n_same, sum(duration)
+    UNION ALL SELECT rk, block, 'same', n_same, sum(duration) FROM per_kind GROUP BY ALL
+    UNION ALL SELECT rk, block, 'other', n_all - n_same, sum(duration)
     FROM per_kind GROUP BY ALL
 )
 SELECT r.run_id, r.locked, r.locked_p, r.visit, h.block, h.kind, h.n,
        h.d / (r.n_robots * w.width) AS probability
-FROM hist h JOIN runs_in r USING (run_id), win w
+FROM hist h JOIN runs_in r USING (rk), win w
 ORDER BY r.run_id, h.block, h.kind, h.n;

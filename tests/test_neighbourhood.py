@@ -14,9 +14,10 @@ from analysis.trajectories import positions_of
 T_FROM, T_TO = 400.0, 1200.0
 
 
-def sampled_distribution(seg: pd.DataFrame, states: np.ndarray) -> pd.DataFrame:
+def sampled_distribution(seg: pd.DataFrame, states: np.ndarray, t_from: float = T_FROM,
+                         t_to: float = T_TO) -> pd.DataFrame:
     """Neighbour counts of every robot at every control step of the window."""
-    times = np.arange(T_FROM, T_TO, 0.1) + 0.05
+    times = np.arange(t_from, t_to, 0.1) + 0.05
     xy = np.array([positions_of(seg, r, times) for r in range(len(states))])  # (n, 2, t)
     d2 = (xy[:, None, 0] - xy[None, :, 0]) ** 2 + (xy[:, None, 1] - xy[None, :, 1]) ** 2
     near = d2 < 0.2**2
@@ -64,3 +65,39 @@ def test_neighbourhood_summary_of_a_hand_made_distribution():
     assert row.mean_all == pytest.approx(3.8)
     assert row.p_5_or_more == pytest.approx(0.6)
     assert row.p_5_or_more_same == pytest.approx(0.5)
+
+
+def test_blocks_of_several_runs_match_per_step_sampling_and_pool_to_the_window(tmp_path):
+    """sql/neighbourhood_blocks.sql over two runs in one database: each run's blocks match
+    sampling at every control step of the block, and the blocks pooled over runs and
+    blocks are neighbourhood.sql's distribution of the whole window (both queries sort all
+    robots of all runs in one ordering, so the runs' edges are tested here)."""
+    blocks = 4
+    cfg = default_config().replace(t_max=T_TO, record_contacts=True, record_trajectories=True,
+                                   locked="committed", locked_p=18)
+    states = np.where(np.arange(50) < 18, 1, 2)
+    results = {seed: run(cfg, seed) for seed in (2, 3)}
+    with Store(tmp_path / "b.duckdb") as store:
+        for result in results.values():
+            store.write_run(result.tables)
+        exact = store.query(read_sql_file("neighbourhood_blocks.sql"),
+                            {"t_from": T_FROM, "t_to": T_TO, "blocks": blocks})
+        window = store.query(read_sql_file("neighbourhood.sql"),
+                             {"t_from": T_FROM, "t_to": T_TO})
+    assert exact.run_id.nunique() == 2
+    assert sorted(exact.block.unique()) == list(range(blocks))
+    width = (T_TO - T_FROM) / blocks
+    for result in results.values():
+        run_id = result.tables["runs"].column("run_id")[0].as_py()
+        seg = result.tables["segments"].to_pandas()
+        for block in range(blocks):
+            mine = exact[(exact.run_id == run_id) & (exact.block == block)]
+            assert mine.groupby("kind").probability.sum().to_numpy() == pytest.approx(1.0)
+            t0 = T_FROM + block * width
+            sampled = sampled_distribution(seg, states, t0, t0 + width)
+            both = mine.merge(sampled, on=["kind", "n"], how="outer").fillna(0.0)
+            assert (both.probability - both.sampled).abs().max() < 0.015
+    pooled = (exact.groupby(["kind", "n"]).probability.sum() / (2 * blocks)).rename("pooled")
+    both = window.set_index(["kind", "n"]).join(pooled, how="outer").fillna(0.0)
+    assert (both.probability - both.pooled).abs().max() < 1e-9
+    assert len(both) > 10  # robots meet: the distributions are not a single point
