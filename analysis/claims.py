@@ -227,6 +227,12 @@ class ClaimData:
         return self.store.query(sql, params)
 
     @cached_property
+    def claims(self) -> pd.DataFrame:
+        """Every claim on these tables (``evaluate``), evaluated once: REPORT.md and
+        docs/results.md of one database share them."""
+        return evaluate(self)
+
+    @cached_property
     def runs(self) -> pd.DataFrame:
         return self.q("SELECT run_id, experiment, seed, game, game_kind, p_sigma, p_s, r0, "
                       "locked, locked_p, n_robots, t_max, t_end, converged, t_conv, w_e, "
@@ -330,17 +336,15 @@ class ClaimData:
         if data.empty:
             return data
 
-        def row(g: pd.DataFrame) -> pd.Series:
-            k = {kind: g[g.kind == kind] for kind in ("all", "same", "other")}
-            return pd.Series({
-                "p_5_or_more": float(k["all"][k["all"].n >= 5].probability.sum()),
-                "p_no_other": float(k["other"][k["other"].n == 0].probability.sum()),
-                "mean_same": float((k["same"].n * k["same"].probability).sum()),
-                "mean_other": float((k["other"].n * k["other"].probability).sum()),
-            })
-
+        kind, n, p = data.kind, data.n, data.probability
+        parts = pd.DataFrame({  # each row's share of the four sums (a sum per group)
+            "p_5_or_more": p.where((kind == "all") & (n >= 5), 0.0),
+            "p_no_other": p.where((kind == "other") & (n == 0), 0.0),
+            "mean_same": (n * p).where(kind == "same", 0.0),
+            "mean_other": (n * p).where(kind == "other", 0.0),
+        })
         keys = ["run_id", "locked", "locked_p", "visit", "block"]
-        return data.groupby(keys)[["kind", "n", "probability"]].apply(row).reset_index()
+        return parts.groupby([data[k] for k in keys]).sum().reset_index()
 
     @cached_property
     def between_contacts(self) -> pd.DataFrame:

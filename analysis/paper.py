@@ -17,6 +17,7 @@ from abm.config import Experiment, load_experiment, packaged_config, packaged_ex
 from abm.store import Store
 from abm.sweep import SweepReport, sweep
 from analysis.breakdown import time_breakdown
+from analysis.claims import ClaimData
 from analysis.figures import FIGURES, draw
 from analysis.report import write_report, write_results
 
@@ -113,13 +114,14 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
             "model)."
         )
         mark = time.perf_counter()
+        data = ClaimData(store)  # (the claims, evaluated once for both pages)
         path = write_report(store, out, figures, header,
                             others=other_profiles(out, profile, quick),
-                            profile=profile or "default")
+                            profile=profile or "default", data=data)
         phases["REPORT.md"] = time.perf_counter() - mark
         if results is not None:
             mark = time.perf_counter()
-            written = write_results(store, Path(results), profile=profile)
+            written = write_results(store, Path(results), profile=profile, data=data)
             phases[Path(results).name] = time.perf_counter() - mark
             print(f"measured results -> {written}")
         breakdown = time_breakdown(store) + "\n\n" + phase_line(phases)

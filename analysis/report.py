@@ -14,6 +14,7 @@ from a database.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import sys
@@ -34,7 +35,6 @@ from analysis.claims import (
     NOT_MEASURED,
     ClaimData,
     NotMeasuredError,
-    evaluate,
     evaluate_claims,
     runs_subset,
     summary_counts,
@@ -378,14 +378,28 @@ def profiles_side_by_side(claims: pd.DataFrame, profile: str,
     return lines + [""]
 
 
+@contextlib.contextmanager
+def _claim_data(store: Store, runs_filter_sql: str | None, data: ClaimData | None):
+    """The tables of the claims: ``data`` when given (read from all of ``store``'s runs,
+    shared by the pages of one database), else new ones on the runs the filter keeps."""
+    if data is None:
+        with runs_subset(store, runs_filter_sql):
+            yield ClaimData(store)
+        return
+    if runs_filter_sql or data.store is not store:
+        raise ValueError("shared claim data reads all the runs of its own store")
+    yield data
+
+
 def write_report(store: Store, out: Path, figures: Path, header: str = "",
                  runs_filter_sql: str | None = None, others: dict[str, Path] | None = None,
-                 profile: str = "default") -> Path:
+                 profile: str = "default", data: ClaimData | None = None) -> Path:
     """Write REPORT.md into ``out``, with images from ``figures`` (relative paths); with
-    ``others`` (profile name -> database), a section of the claims under each profile."""
-    with runs_subset(store, runs_filter_sql):
-        data = ClaimData(store)
-        claims = evaluate(data).set_index("id", drop=False)
+    ``others`` (profile name -> database), a section of the claims under each profile;
+    with ``data``, the claims and tables already read from ``store`` (``write_results``
+    can share them)."""
+    with _claim_data(store, runs_filter_sql, data) as data:
+        claims = data.claims.set_index("id", drop=False)
         lines = ["# The paper, reproduced", "", header.strip(), "", summary_line(claims), "",
                  "Each section: the figure drawn from this database, the paper's claim, the "
                  "numbers measured here with their intervals, and the claims of "
@@ -456,12 +470,12 @@ def _other_studies(path: Path, quoted: str | None = None) -> list[str]:
 
 
 def write_results(store: Store, path: Path, runs_filter_sql: str | None = None,
-                  profile: str | None = None) -> Path:
+                  profile: str | None = None, data: ClaimData | None = None) -> Path:
     """Write docs/results.md: the measured results per section and the claims table, every
-    number from ``store`` (whose runs were made under ``profile``, None: the default)."""
-    with runs_subset(store, runs_filter_sql):
-        data = ClaimData(store)
-        claims = evaluate(data)
+    number from ``store`` (whose runs were made under ``profile``, None: the default);
+    ``data`` as for ``write_report``."""
+    with _claim_data(store, runs_filter_sql, data) as data:
+        claims = data.claims
         info = store.query("SELECT count(*) AS runs, count(DISTINCT experiment) AS experiments, "
                            "string_agg(DISTINCT code_version, ', ') AS code FROM runs "
                            "WHERE status = 'ok'").iloc[0]

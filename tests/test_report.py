@@ -190,6 +190,22 @@ def test_results_file_holds_every_section_and_the_claims_table(written, small_pa
     assert [int(v) for v in calib.consensus] == list(q.consensus)
 
 
+def test_pages_sharing_their_claim_data_equal_the_pages_alone(written, small_paper_db,
+                                                              tmp_path):
+    """abm paper reads the claims once for REPORT.md and docs/results.md: the same pages,
+    and shared data never stands for a subset of the runs."""
+    with Store(small_paper_db, read_only=True) as store:
+        data = cl.ClaimData(store)
+        path = report.write_report(store, tmp_path, tmp_path / "figures", "header line",
+                                   data=data)
+        results = report.write_results(store, tmp_path / "docs" / "results.md", data=data)
+        assert (path.read_text(), results.read_text()) == written
+        assert "claims" in vars(data)  # (evaluated once, on the data)
+        with pytest.raises(ValueError, match="all the runs"):
+            report.write_results(store, tmp_path / "r.md", runs_filter_sql="seed < 2",
+                                 data=data)
+
+
 def test_results_command_line(small_paper_db, tmp_path, capsys):
     out = tmp_path / "results.md"
     assert report.main([str(small_paper_db), "--results", str(out)]) == 0
