@@ -36,6 +36,16 @@ TOPOLOGY_COLUMNS = ["run_id", "modularity", "between_share", "tree_depth", "tree
 # ---------------------------------------------------------------------------------------
 # topology to outcome
 # ---------------------------------------------------------------------------------------
+
+def by_value_then_point(values: pd.Series, points: pd.Series) -> list:
+    """The index of ``values`` from the smallest value to the largest, equal values by
+    point name. Values are compared at 12 significant digits: two points made of the same
+    runs (a factor that is inert there) can differ in the last bits of a sum DuckDB adds in
+    another order, and must not trade places from one regeneration of a page to the next."""
+    key = pd.DataFrame({"value": [float(f"{v:.12g}") for v in values], "point": points.values},
+                       index=values.index)
+    return key.sort_values(["value", "point"], kind="mergesort").index.tolist()
+
 def topology_runs(db: str | Path, progress: bool = False) -> pd.DataFrame:
     """``analysis.networks.run_topology`` of every finished run with contacts (naming and
     category games), cached in the table ``explore_topology`` (computed once per run)."""
@@ -602,7 +612,7 @@ def study_section(study: Study, pts: pd.DataFrame, obs: pd.DataFrame, claims: pd
             for cid in never:
                 g = measured[measured.id == cid]
                 fails = g[g.verdict == "does not hold"]
-                closest = g.sort_values(["estimate", "point"], kind="mergesort").iloc[len(g) // 2]
+                closest = g.loc[by_value_then_point(g.estimate, g.point)[len(g) // 2]]
                 lines.append(f"- **{cid}** ({g.text.iloc[0][:90]}): does not hold at "
                              f"{len(fails)} of {len(g)} points, inconclusive at "
                              f"{(g.verdict == 'inconclusive').sum()}; a typical point "
@@ -677,7 +687,7 @@ def meanfield_section(mf: pd.DataFrame, doc: Path, figures: Path) -> list[str]:
                   "the weak runs never decide): their ratio is only bounded below.", ""]
     sr = mf.sigma_ratio[np.isfinite(mf.sigma_ratio)]
     if len(sr):
-        lo_pt = mf.loc[sr.idxmin()]
+        lo_pt = mf.loc[by_value_then_point(sr, mf.point[sr.index])[0]]
         far = mf[np.isfinite(mf.sigma_ratio) & (mf.sigma_ratio < 3.5)]
         lines += [f"The measured sigma_strong / sigma_weak ranges from {sr.min():.2f} "
                   f"({lo_pt.point}) to {sr.max():.2f} (median {sr.median():.2f}); P_sigma's "

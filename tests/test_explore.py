@@ -384,3 +384,20 @@ def test_the_crowding_reading_follows_the_intervals():
     assert "not measurably different" in "\n".join(same)
     assert "*No run with occupancy snapshots.*" in fidelity.crowding_section(pd.DataFrame(),
                                                                              {"d"})
+
+
+def test_points_of_equal_value_keep_their_order_by_name_whatever_the_last_bits():
+    """The page names a typical point and the lowest one: points made of the same runs (an
+    inert factor) differ only in the last bits of DuckDB's sums, and the page names the
+    same point at every regeneration, by name; real differences still order."""
+    from analysis.fidelity import by_value_then_point
+
+    one = 1.19
+    values = pd.Series([one + 2e-16, one, 0.9, math.inf], index=[10, 11, 12, 13])
+    points = pd.Series(["study-001", "study-000", "study-002", "study-003"], index=values.index)
+    assert by_value_then_point(values, points) == [12, 11, 10, 13]
+    assert by_value_then_point(values[::-1], points[::-1]) == [12, 11, 10, 13]
+    values[10] = one + 1e-9  # a real difference
+    assert by_value_then_point(values, points) == [12, 11, 10, 13]
+    values[10] = one - 1e-9
+    assert by_value_then_point(values, points) == [12, 10, 11, 13]
