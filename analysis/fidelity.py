@@ -33,10 +33,6 @@ TOPOLOGY_COLUMNS = ["run_id", "modularity", "between_share", "tree_depth", "tree
                     "reachability"]
 
 
-# ---------------------------------------------------------------------------------------
-# topology to outcome
-# ---------------------------------------------------------------------------------------
-
 def by_value_then_point(values: pd.Series, points: pd.Series) -> list:
     """The index of ``values`` from the smallest value to the largest, equal values by
     point name. Values are compared at 12 significant digits: two points made of the same
@@ -46,6 +42,10 @@ def by_value_then_point(values: pd.Series, points: pd.Series) -> list:
                        index=values.index)
     return key.sort_values(["value", "point"], kind="mergesort").index.tolist()
 
+
+# ---------------------------------------------------------------------------------------
+# topology to outcome
+# ---------------------------------------------------------------------------------------
 def topology_runs(db: str | Path, progress: bool = False) -> pd.DataFrame:
     """``analysis.networks.run_topology`` of every finished run with contacts (naming and
     category games), cached in the table ``explore_topology`` (computed once per run)."""

@@ -393,11 +393,11 @@ def test_points_of_equal_value_keep_their_order_by_name_whatever_the_last_bits()
     from analysis.fidelity import by_value_then_point
 
     one = 1.19
-    values = pd.Series([one + 2e-16, one, 0.9, math.inf], index=[10, 11, 12, 13])
-    points = pd.Series(["study-001", "study-000", "study-002", "study-003"], index=values.index)
-    assert by_value_then_point(values, points) == [12, 11, 10, 13]
-    assert by_value_then_point(values[::-1], points[::-1]) == [12, 11, 10, 13]
+    # the point named first holds the value one bit larger: by value alone it comes second
+    values = pd.Series([np.nextafter(one, 2.0), one, 0.9, math.inf], index=[10, 11, 12, 13])
+    points = pd.Series(["study-000", "study-001", "study-002", "study-003"], index=values.index)
+    assert values[10] > values[11]
+    assert by_value_then_point(values, points) == [12, 10, 11, 13]
+    assert by_value_then_point(values[::-1], points[::-1]) == [12, 10, 11, 13]
     values[10] = one + 1e-9  # a real difference
     assert by_value_then_point(values, points) == [12, 11, 10, 13]
-    values[10] = one - 1e-9
-    assert by_value_then_point(values, points) == [12, 10, 11, 13]
