@@ -1175,3 +1175,59 @@ def stable_variates(vv, ww, alpha):
         out[i] = (math.sin(alpha * v) / _power(math.cos(v), e1)
                   * _power(math.cos((1.0 - alpha) * v) / ww[i], e2))
     return out
+
+
+@njit(cache=True, inline="always")
+def _shared_next(buf, state, rng):
+    """``streams.SharedUniforms.next``: the next uniform of the shared buffer, a block of
+    the generator's uniforms drawn when it is used up (the last two blocks kept)."""
+    i, filled = state[0], state[1]
+    block = len(buf) // 2
+    if i == filled:
+        if filled == 2 * block:
+            for k in range(block):
+                buf[k] = buf[block + k]
+            state[2] += block
+            i = filled = block
+        for k in range(filled, filled + block):
+            buf[k] = rng.random()
+        state[1] = filled + block
+    state[0] = i + 1
+    return buf[i]
+
+
+@njit(cache=True)
+def speaking_draws(buf, state, rng, step, q, p, log1m_p, n, steps, speakers, extras):
+    """``Speaking``'s speaking steps drawn ahead, as ``SharedUniforms.steps(q)`` then
+    ``Speaking.speakers`` draw them one step after the other, from the same buffer and
+    generator (Numba's ``Generator.binomial`` and ``integers`` are numpy's algorithms on
+    the same bit generator, so the draws and the stream are numpy's to the bit): for each
+    step its index (``steps``), its first speaker and its second or -1 (``speakers``).
+    Stops after ``len(steps)`` steps or after the first step of more than one speaker,
+    whose later speakers a choice without replacement draws when there are more than one
+    (``extras``: that step's later robots and their count, for the caller; else 0).
+    Returns the steps drawn. Needs ``0 < p < 1``."""
+    log1m_q = math.log1p(-q)
+    extras[0] = extras[1] = 0
+    for k in range(len(steps)):
+        if q >= 1.0:
+            gap = 1
+        else:
+            u = 1.0 - _shared_next(buf, state, rng)
+            gap = max(1, int(math.ceil(math.log(u) / log1m_q)))
+        step += gap
+        steps[k] = step
+        u = _shared_next(buf, state, rng)
+        first = int(math.ceil(math.log1p(-u * q) / log1m_p)) - 1
+        first = min(max(first, 0), n - 1)
+        later = n - first - 1
+        extra = rng.binomial(later, p) if later else 0
+        speakers[k, 0] = first
+        speakers[k, 1] = -1
+        if extra == 1:
+            speakers[k, 1] = rng.integers(0, later) + first + 1
+            return k + 1
+        if extra > 1:
+            extras[0], extras[1] = later, extra
+            return k + 1
+    return len(steps)

@@ -378,6 +378,15 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "- The scalar hot paths (target points, a trip's source entries, the chained loop "
         "plan's waypoints and leg lengths) work in plain floats (`motion.go_via_rows`, "
         "`Arena.discs`), not numpy scalars or rows.",
+        "- The speaking steps and their speakers are drawn ahead in one compiled loop "
+        "(`compiled.speaking_draws`), up to the first step of several speakers: only such a "
+        "step's receptions draw from the speaking stream again (which speaker a robot that "
+        "hears several hears). The loop draws from the run's own numpy generator, through "
+        "Numba's `Generator.binomial` and `integers`, which are numpy's algorithms on the "
+        "same bit generator, and from the speaking stream's buffer of uniforms "
+        "(`streams.SharedUniforms`, the blocks of `Uniforms` in an array), so the steps, "
+        "the speakers and the stream are those of the steps drawn one by one (the tests "
+        "compare the two, and the generator's state after each step of several speakers).",
         "- Collision avoidance takes its candidate pairs from the grid and solves them in "
         "one compiled loop (`compiled.first_approaches`; for a robot that re-plans, its "
         "reach test and its approaches in one call, `compiled.approaches_of`), piece by "

@@ -24,9 +24,10 @@ import numpy as np
 import pyarrow as pa
 import simpy
 
+from abm import compiled
 from abm.context import RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame
-from abm.streams import Uniforms
+from abm.streams import SharedUniforms
 from abm.swarm import BRUTE_FORCE_N, STATE_NAMES, UNCOMMITTED
 
 
@@ -119,6 +120,7 @@ class Speaking:
     """The speaking process and the log of played games."""
 
     BATCH = True  # False: every step by ``step`` (the reference of ``_batch``, for tests)
+    AHEAD = 64  # speaking steps drawn ahead at most (``_draw_ahead``)
 
     def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: SwarmView,
                  game: LanguageGame, control: RunControl) -> None:
@@ -140,7 +142,7 @@ class Speaking:
         self.d_comm = cfg.d_comm
         self.d2 = cfg.d_comm**2
         self.r2 = ctx.arena.radius**2
-        self.u = Uniforms(ctx.streams.speaking)
+        self.u = SharedUniforms(ctx.streams.speaking)
         self.rng = ctx.streams.speaking
         self.log = GamesLog()
         self._everyone = np.ones(self.n, dtype=bool)
@@ -155,13 +157,21 @@ class Speaking:
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
         self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
         self.log1m_p = math.log1p(-self.p) if self.p < 1 else -math.inf
+        # the steps drawn ahead (``_next_step``), in reverse order, and the compiled
+        # draws' buffers
+        self._step = 0
+        self._ahead: list[tuple[float, list[int]]] = []
+        self._steps_out = np.empty(self.AHEAD, dtype=np.int64)
+        self._speakers_out = np.empty((self.AHEAD, 2), dtype=np.int64)
+        self._extras = np.zeros(2, dtype=np.int64)
 
     def start(self) -> None:
         if self.game.speaks and self.p > 0:
             self.env.process(self.loop())
 
     def speakers(self) -> list[int]:
-        """The robots speaking in a step known to have at least one speaker."""
+        """The robots speaking in a step known to have at least one speaker (the reference
+        of ``compiled.speaking_draws``, which the steps draw ahead with)."""
         p, n = self.p, self.n
         if p >= 1.0:
             return list(range(n))
@@ -185,49 +195,71 @@ class Speaking:
         between, so the order of everything is the same, at the cost of an event fewer
         (``inline_steps`` counts them; the run's ``n_events`` includes them).
 
-        With ``batched``, a step of one speaker and the one-speaker steps due after it and
-        before the next event are drawn together and taken by ``_batch``: their receptions
-        in one compiled call. The draws are the same, in the same order (a one-speaker
-        step draws nothing more from the speaking stream), and nothing moves or changes
-        state between them (no event comes between; hearing changes only the language)."""
+        The steps and their speakers come drawn ahead (``_next_step``). With ``batched``,
+        a step of one speaker and the one-speaker steps due after it and before the next
+        event are taken together by ``_batch``: their receptions in one compiled call.
+        Nothing moves or changes state between them (no event comes between; hearing
+        changes only the language)."""
         env = self.env
-        clock = self.ctx.clock
-        step = clock.steps_after(self.ctx.config.t_warmup) - 1
+        self._step = self.ctx.clock.steps_after(self.ctx.config.t_warmup) - 1
         # (a SimPy whose clock is not ``_now`` gets a timeout for every step)
         inline = isinstance(getattr(env, "_now", None), int | float)
         batched = self.batched and inline
-        drawn: list[tuple[float, list[int] | None]] = []  # steps drawn ahead, in order
+        drawn: list[tuple[float, list[int]]] = []  # steps put back, in order
+        next_step = self._next_step
         while True:  # after convergence games go on (all successes), for the topology
-            if drawn:
-                t, speakers = drawn.pop(0)
-            else:
-                step += self.u.steps(self.q)
-                t, speakers = clock.time_of(step), None
+            t, speakers = drawn.pop(0) if drawn else next_step()
             if inline and env.now < t < env.peek():  # strictly: an event due at t goes first
                 env._now = t  # (SimPy's clock: what a timeout's step would have set)
                 self.inline_steps += 1
             else:
                 yield env.timeout(max(0.0, t - env.now))
-            if speakers is None:
-                speakers = self.speakers()
             if not batched or drawn or len(speakers) > 1:
                 self.step(t, speakers)
                 continue
             peek = env.peek()
             times, who = [t], [speakers[0]]
             while True:  # the one-speaker steps after it, due before the next event
-                step += self.u.steps(self.q)
-                t = clock.time_of(step)
-                if not t < peek:
-                    drawn.append((t, None))  # (its speakers drawn when it is due)
-                    break
-                speakers = self.speakers()
-                if len(speakers) > 1:
+                t, speakers = next_step()
+                if not t < peek or len(speakers) > 1:
                     drawn.append((t, speakers))
                     break
                 times.append(t)
                 who.append(speakers[0])
             drawn[:0] = self._batch(times, who)
+
+    def _next_step(self) -> tuple[float, list[int]]:
+        """The next speaking step: its time and its speakers, as ``u.steps(q)`` and
+        ``speakers`` draw them, one step after the other. They are drawn ahead, up to the
+        first step of several speakers: only such a step's receptions draw from the
+        speaking stream (``deliver``: which speaker a robot hearing several hears), so the
+        draws are those of the steps drawn when each is due."""
+        ahead = self._ahead
+        if not ahead:
+            self._draw_ahead()
+        return ahead.pop()
+
+    def _draw_ahead(self) -> None:
+        """The next steps (``compiled.speaking_draws``), into ``_ahead`` in reverse order."""
+        time_of = self.ctx.clock.time_of
+        if self.p >= 1.0:  # every robot speaks at every step: nothing drawn
+            self._step += 1
+            self._ahead.append((time_of(self._step), list(range(self.n))))
+            return
+        steps, speakers, extras = self._steps_out, self._speakers_out, self._extras
+        k = compiled.speaking_draws(self.u.buf, self.u.state, self.rng, self._step, self.q,
+                                    self.p, self.log1m_p, self.n, steps, speakers, extras)
+        at = steps[:k].tolist()
+        first, second = speakers[:k].T.tolist()
+        self._step = at[-1]
+        steps_ahead = [(time_of(s), [a] if b < 0 else [a, b])
+                       for s, a, b in zip(at, first, second, strict=True)]
+        later, extra = extras.tolist()
+        if extra > 1:  # the last step's later speakers: a choice without replacement
+            rest = self.rng.choice(later, extra, replace=False) + first[-1] + 1
+            steps_ahead[-1][1][1:] = sorted(rest.tolist())
+        steps_ahead.reverse()
+        self._ahead[:0] = steps_ahead
 
     def _batch(self, times: list[float], who: list[int]) -> list[tuple[float, list[int]]]:
         """Steps of one speaker each (``who[k]`` at ``times[k]``), the first due now and

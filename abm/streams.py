@@ -113,6 +113,55 @@ class Uniforms(_Buffered):
         return max(1, math.ceil(math.log(u) / math.log1p(-p)))
 
 
+class SharedUniforms:
+    """``Uniforms`` whose buffer is a numpy array that compiled loops draw from too
+    (``compiled.speaking_draws``): the same blocks of ``_BLOCK`` draws at the same points
+    of the generator's stream, the last two blocks kept (``tell`` and ``seek`` as in
+    ``Uniforms``). ``state`` holds the next draw's index in ``buf``, how much of ``buf`` is
+    filled, and the absolute position of ``buf[0]``, where the loops update them."""
+
+    __slots__ = ("rng", "buf", "state")
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self.buf = np.empty(2 * _BLOCK)
+        self.state = np.zeros(3, dtype=np.int64)  # (next index, filled, start)
+
+    def next(self) -> float:
+        i, filled, _ = self.state.tolist()
+        if i == filled:
+            if filled == 2 * _BLOCK:  # keep the last block
+                self.buf[:_BLOCK] = self.buf[_BLOCK:]
+                self.state[2] += _BLOCK
+                i = filled = _BLOCK
+            self.buf[filled:filled + _BLOCK] = self.rng.random(_BLOCK)
+            self.state[1] = filled + _BLOCK
+        self.state[0] = i + 1
+        return float(self.buf[i])
+
+    def index(self, n: int) -> int:
+        """A uniform integer in [0, n) (``Uniforms.index``)."""
+        return min(int(self.next() * n), n - 1)
+
+    def steps(self, p: float) -> float:
+        """``Uniforms.steps``: control steps until a per-step event of probability ``p``."""
+        if p <= 0.0:
+            return math.inf
+        if p >= 1.0:
+            return 1
+        u = 1.0 - self.next()  # in (0, 1]
+        return max(1, math.ceil(math.log(u) / math.log1p(-p)))
+
+    def tell(self) -> int:
+        return int(self.state[2] + self.state[0])
+
+    def seek(self, position: int) -> None:
+        i = position - int(self.state[2])
+        if not 0 <= i <= int(self.state[1]):
+            raise ValueError(f"cannot seek to draw {position}: only the last two blocks kept")
+        self.state[0] = i
+
+
 class DiscPoints(Uniforms):
     """Points uniform in the unit disc (visit targets, docs/model.md §4.5), as ``(x, y)``.
     The buffer holds the x and the y in two lists of floats (not a tuple per point: 10000

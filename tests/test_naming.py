@@ -207,6 +207,30 @@ def test_speakers_take_the_draws_of_a_choice_without_replacement(n, p):
     assert extras == {0, 1, 2}
 
 
+@pytest.mark.parametrize("n, p", [(50, 0.002), (1000, 0.001), (60, 0.03), (3, 0.4)])
+def test_speaking_steps_drawn_ahead_are_the_steps_drawn_one_by_one(n, p):
+    """``Speaking._next_step`` (steps and speakers drawn ahead by
+    ``compiled.speaking_draws``, up to a step of several speakers) against ``u.steps(q)``
+    then ``speakers()`` step by step, on twin streams: the same steps, the same speakers,
+    and the same generator state and buffer position after every step of several
+    speakers (where a reception may draw from the stream next)."""
+    ahead, alone = (scene([(0, 0)] * n, game="classic", p_s=p).speaking for _ in range(2))
+    for sp in (ahead, alone):
+        sp._step = 2000
+    step, several = 2000, 0
+    for _ in range(6000):
+        t, who = ahead._next_step()
+        step += alone.u.steps(alone.q)
+        assert t == alone.ctx.clock.time_of(step)
+        assert who == alone.speakers()
+        if len(who) > 1:
+            several += 1
+            assert not ahead._ahead  # nothing drawn past it
+            assert ahead.rng.bit_generator.state == alone.rng.bit_generator.state
+            assert ahead.u.tell() == alone.u.tell()
+    assert several > 20
+
+
 def test_speaking_starts_after_warmup_and_runs_stop_at_convergence():
     result = run(default_config().replace(game="classic", p_s=0.002), 3)
     s = result.summary

@@ -9,7 +9,7 @@ import pytest
 from scipy import stats
 
 from abm.context import StepClock
-from abm.streams import Streams, Uniforms
+from abm.streams import SharedUniforms, Streams, Uniforms
 
 
 def polled_steps(rng: np.random.Generator, p: float, n: int) -> np.ndarray:
@@ -48,6 +48,33 @@ def test_uniform_index_is_uniform():
     u = Uniforms(np.random.default_rng(4))
     counts = np.bincount([u.index(7) for _ in range(70000)], minlength=7)
     assert stats.chisquare(counts).pvalue > 1e-3
+
+
+def test_shared_uniforms_are_uniforms_drawn_between_other_draws():
+    """The array-buffered uniforms the compiled speaking draws share: the same values as
+    ``Uniforms`` at the same places of the generator's stream, whatever is drawn from the
+    generator between them; ``tell`` and ``seek`` as there, over the last two blocks."""
+    a, b = np.random.default_rng(7), np.random.default_rng(7)
+    ua, ub = Uniforms(a), SharedUniforms(b)
+    pick = np.random.default_rng(8)
+    for _ in range(3000):
+        what = pick.integers(4)
+        if what == 0:
+            assert ub.next() == ua.next()
+        elif what == 1:
+            assert ub.steps(0.05) == ua.steps(0.05)
+        elif what == 2:
+            assert int(b.binomial(40, 0.1)) == int(a.binomial(40, 0.1))
+        else:
+            at = ua.tell()
+            assert ub.tell() == at
+            back = max(0, at - int(pick.integers(0, 256)))
+            ua.seek(back)
+            ub.seek(back)
+            assert ub.index(9) == ua.index(9)
+    assert a.bit_generator.state == b.bit_generator.state
+    with pytest.raises(ValueError, match="last two blocks"):
+        ub.seek(ub.tell() - 600)
 
 
 def test_step_clock_places_the_kth_event_on_the_grid():
