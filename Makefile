@@ -63,7 +63,7 @@ paper: $(STAMP)  ## the whole paper: every experiment, figure and results/paper/
 EXPLORE_DB    := results/explore/explore.duckdb
 EXPLORE_SPECS := configs/explore/naming.yaml configs/explore/naming_fit.yaml \
                  configs/explore/interaction.yaml configs/explore/category.yaml
-explore: $(STAMP)  ## the fidelity study (configs/explore/, ~1 h on 2 cores): runs, tables, figures, docs/fidelity.md
+explore: $(STAMP)  ## the fidelity study (configs/explore/, ~8 min on 2 cores): runs, tables, figures, docs/fidelity.md
 	$(BIN)/abm explore $(EXPLORE_SPECS) --workers $(WORKERS) --db $(EXPLORE_DB) --out results/explore
 	$(BIN)/python -m analysis.fidelity $(EXPLORE_DB) $(EXPLORE_SPECS) --doc docs/fidelity.md \
 	    --figures docs/figures/fidelity
