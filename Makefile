@@ -35,7 +35,7 @@ test: $(STAMP)  ## run the test suite
 baseline: $(STAMP)  ## regenerate tests/baseline/ (table digests of seeded runs) after an intended change of results
 	$(BIN)/python -m abm.baseline --write
 
-bench: $(STAMP)  ## benchmark the engine (numbers in the README)
+bench: $(STAMP)  ## benchmark the engine: docs/bench/bench.json and docs/performance.md
 	$(BIN)/python -m abm.bench
 
 bench-scale: $(STAMP)  ## the scaling study: wall, CPU and memory against N (50..10000) beside a time-stepped numpy peer; docs/performance.md
@@ -95,7 +95,7 @@ fig-cat: $(STAMP)  ## paper section 5: category game, 3 r0 x 4 P_s x 100 runs, F
 	$(BIN)/abm run configs/paper/category/*.yaml --workers $(WORKERS) --db results/paper/category.duckdb
 	$(BIN)/abm figures results/paper/category.duckdb --only catEvo,catBox,S6 --out results/figures
 
-environment: $(STAMP)  ## beyond the paper: sources that vanish, appear, deplete; lost messages, failures, missed entries -> docs/results_environment.md (~10 min)
+environment: $(STAMP)  ## beyond the paper: sources that vanish, appear, deplete; lost messages, failures, missed entries -> docs/results_environment.md (~4 min)
 	$(BIN)/abm run configs/environment/*.yaml --workers $(WORKERS) --db results/environment/environment.duckdb
 	$(BIN)/python -m analysis.environment results/environment/environment.duckdb --results docs/results_environment.md --figures docs/figures/environment
 
