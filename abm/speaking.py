@@ -258,8 +258,7 @@ class Speaking:
         if extra > 1:  # the last step's later speakers: a choice without replacement
             rest = self.rng.choice(later, extra, replace=False) + first[-1] + 1
             steps_ahead[-1][1][1:] = sorted(rest.tolist())
-        steps_ahead.reverse()
-        self._ahead[:0] = steps_ahead
+        self._ahead.extend(reversed(steps_ahead))
 
     def _batch(self, times: list[float], who: list[int]) -> list[tuple[float, list[int]]]:
         """Steps of one speaker each (``who[k]`` at ``times[k]``), the first due now and

@@ -139,18 +139,9 @@ class SharedUniforms:
         self.state[0] = i + 1
         return float(self.buf[i])
 
-    def index(self, n: int) -> int:
-        """A uniform integer in [0, n) (``Uniforms.index``)."""
-        return min(int(self.next() * n), n - 1)
-
-    def steps(self, p: float) -> float:
-        """``Uniforms.steps``: control steps until a per-step event of probability ``p``."""
-        if p <= 0.0:
-            return math.inf
-        if p >= 1.0:
-            return 1
-        u = 1.0 - self.next()  # in (0, 1]
-        return max(1, math.ceil(math.log(u) / math.log1p(-p)))
+    # (drawn from ``next`` as there)
+    index = Uniforms.index
+    steps = Uniforms.steps
 
     def tell(self) -> int:
         return int(self.state[2] + self.state[0])

@@ -217,7 +217,7 @@ def test_speaking_steps_drawn_ahead_are_the_steps_drawn_one_by_one(n, p):
     ahead, alone = (scene([(0, 0)] * n, game="classic", p_s=p).speaking for _ in range(2))
     for sp in (ahead, alone):
         sp._step = 2000
-    step, several = 2000, 0
+    step, several, chosen = 2000, 0, 0
     for _ in range(6000):
         t, who = ahead._next_step()
         step += alone.u.steps(alone.q)
@@ -228,7 +228,8 @@ def test_speaking_steps_drawn_ahead_are_the_steps_drawn_one_by_one(n, p):
             assert not ahead._ahead  # nothing drawn past it
             assert ahead.rng.bit_generator.state == alone.rng.bit_generator.state
             assert ahead.u.tell() == alone.u.tell()
-    assert several > 20
+            chosen += len(who) > 2  # (later speakers by a choice without replacement)
+    assert several > 20 and chosen > 0
 
 
 def test_speaking_starts_after_warmup_and_runs_stop_at_convergence():
