@@ -1231,3 +1231,258 @@ def speaking_draws(buf, state, rng, step, q, p, log1m_p, n, steps, speakers, ext
             extras[0], extras[1] = later, extra
             return k + 1
     return len(steps)
+
+
+@njit(cache=True)
+def category_covers(disc, of, held, robot, x, y):
+    """Whether one of ``robot``'s categories covers the point (x, y) (``Category.covers``
+    of each, as ``CategoryGame.watches_entry`` asks)."""
+    for j in range(held[robot]):
+        c = of[robot, j]
+        dx = x - disc[c, 0]
+        dy = y - disc[c, 1]
+        if dx * dx + dy * dy <= disc[c, 3]:
+            return True
+    return False
+
+
+# what ``category_lone_steps`` stopped at (``CategoryGame.lone_steps`` goes on from there)
+LONE_DONE, LONE_CONVERGED, LONE_HEAR, LONE_ROOM = 0, 1, 2, 3
+_LOG_WORD_ADDED, _LOG_COLLAPSED = 4, 5  # (``abm.games.category.EVENTS``' codes)
+
+
+@njit(cache=True, inline="always")
+def _category_log(log_f, log_i, counts, t, disc, info, c, event):
+    """One row of the categories table (``CategoryGame._log``)."""
+    k = counts[5]
+    log_f[k, 0] = t
+    log_f[k, 1] = disc[c, 0]
+    log_f[k, 2] = disc[c, 1]
+    log_f[k, 3] = disc[c, 2]
+    log_i[k, 0] = info[c, 0]
+    log_i[k, 1] = c
+    log_i[k, 2] = event
+    log_i[k, 3] = info[c, 1]
+    log_i[k, 4] = info[c, 2]
+    counts[5] = k + 1
+
+
+@njit(cache=True, inline="always")
+def _ahead_next(buf, ustate):
+    """``streams.AheadUniforms.next``, its blocks drawn ahead."""
+    i = ustate[0]
+    ustate[0] = i + 1
+    return buf[i]
+
+
+@njit(cache=True, inline="always")
+def _category_hear(h, word, x, y, r, t, disc, info, words, of, held, holders, per_word,
+                   source_words, counts, log_f, log_i, match, r0):
+    """``CategoryGame.hear`` of robot ``h`` hearing ``word`` with the disc (x, y, r) when
+    exactly one of its categories matches: the outcome's code (0 success, 1 failure);
+    else -LONE_HEAR (none or several match: for ``hear``), or -LONE_ROOM (the category's
+    words or the table are full), nothing changed."""
+    found = -1
+    for j in range(held[h]):
+        c = of[h, j]
+        dx = x - disc[c, 0]
+        dy = y - disc[c, 1]
+        if match == 0:
+            hit = dx * dx + dy * dy <= disc[c, 3]
+        else:
+            reach = (r if match == 1 else r0) + disc[c, 2]
+            hit = dx * dx + dy * dy < reach * reach
+        if hit:
+            if found >= 0:
+                return -LONE_HEAR
+            found = c
+    if found < 0:
+        return -LONE_HEAR
+    c = found
+    nw = info[c, 2]
+    source = info[c, 1]
+    at = 0
+    while at < nw and words[c, at] < word:
+        at += 1
+    known = at < nw and words[c, at] == word
+    if (counts[5] == len(log_f) or (not known and nw == words.shape[1])) and (
+            not known or nw > 1):
+        return -LONE_ROOM
+    if known:
+        if nw > 1:  # the inventory collapses onto the word (``_set_words``)
+            counts[2] -= 1
+            for j in range(nw):
+                w = words[c, j]
+                if w != word:
+                    holders[w] -= 1
+                    if holders[w] == 0:
+                        counts[3] -= 1
+                    per_word[source, w] -= 1
+                    if per_word[source, w] == 0:
+                        source_words[source] -= 1
+            words[c, 0] = word
+            info[c, 2] = 1
+            _category_log(log_f, log_i, counts, t, disc, info, c, _LOG_COLLAPSED)
+        return 0
+    # the word joins the inventory, in order
+    if nw == 1:
+        counts[2] += 1
+    if holders[word] == 0:
+        counts[3] += 1
+    holders[word] += 1
+    if per_word[source, word] == 0:
+        source_words[source] += 1
+    per_word[source, word] += 1
+    for j in range(nw, at, -1):
+        words[c, j] = words[c, j - 1]
+    words[c, at] = word
+    info[c, 2] = nw + 1
+    _category_log(log_f, log_i, counts, t, disc, info, c, _LOG_WORD_ADDED)
+    return 1
+
+
+@njit(cache=True)
+def category_hear_each(hearers, said_words, said, t, disc, info, words, of, held,
+                       holders, per_word, source_words, counts, log_f, log_i, match, r0,
+                       pos, out_codes):
+    """``CategoryGame.hear`` of each robot ``hearers[i]`` hearing ``said_words[i]`` with
+    the disc ``said[i]``, from ``pos[0]`` on, as ``_category_hear`` plays them: the
+    outcome codes; stops at a game left to ``hear`` or one needing room (its status,
+    ``pos[0]`` at it), else LONE_DONE."""
+    for i in range(pos[0], len(hearers)):
+        code = _category_hear(hearers[i], said_words[i], said[i, 0], said[i, 1], said[i, 2],
+                              t, disc, info, words, of, held, holders, per_word,
+                              source_words, counts, log_f, log_i, match, r0)
+        if code < 0:
+            pos[0] = i
+            return -code
+        out_codes[i] = code
+    pos[0] = len(hearers)
+    return LONE_DONE
+
+
+@njit(cache=True)
+def category_lone_steps(times, who, receptions, state, buf, ustate, disc, info, words, of,
+                        held, holders, per_word, source_words, counts, present, conv,
+                        log_f, log_i, match, r0, uncommitted, pos, said, spoke, out_words,
+                        out_codes):
+    """``CategoryGame``'s steps of one speaker each, from step ``pos[0]`` and game
+    ``pos[1]`` on (``pos[2]``: that step's message already drawn, its word ``pos[3]`` and
+    its disc ``said``), each as ``message``, ``hear`` of each hearer and ``end_step``
+    play it, on the game's arrays and its uniforms (``buf``, ``ustate``, as
+    ``AheadUniforms``, two a step drawn ahead). Step ``j`` is heard by ``receptions[0,
+    j]`` robots, the next ones of ``receptions[1]``. A game that plays on one matching
+    category is played here (success, failure, a collapse); one that creates or merges
+    categories is left to ``CategoryGame.hear`` (LONE_HEAR), as is a game whose category
+    or table is full (LONE_ROOM), ``pos`` at that game. LONE_CONVERGED after a step at
+    whose end the language converged, LONE_DONE after the last step; ``pos[0]``: the
+    next step."""
+    k, i, drawn = pos[0], pos[1], pos[2]
+    word = pos[3]
+    n_steps = len(times)
+    end = 0
+    for j in range(k):
+        end += receptions[0, j]
+    heard = receptions[1]
+    while k < n_steps:
+        t = times[k]
+        if drawn == 0:  # ``message``
+            s = who[k]
+            spoke[k] = False
+            n_cats = held[s]
+            st = state[s]
+            options = 0
+            for j in range(n_cats):
+                if st == uncommitted or info[of[s, j], 1] == st:
+                    options += 1
+            if options > 0:
+                pick = 0
+                if options > 1:
+                    pick = min(int(_ahead_next(buf, ustate) * options), options - 1)
+                c = -1
+                for j in range(n_cats):
+                    cj = of[s, j]
+                    if st == uncommitted or info[cj, 1] == st:
+                        if pick == 0:
+                            c = cj
+                            break
+                        pick -= 1
+                nw = info[c, 2]
+                if nw == 1:
+                    word = words[c, 0]
+                else:
+                    word = words[c, min(int(_ahead_next(buf, ustate) * nw), nw - 1)]
+                said[0] = disc[c, 0]
+                said[1] = disc[c, 1]
+                said[2] = disc[c, 2]
+                spoke[k] = True
+            drawn = 1
+        end += receptions[0, k]
+        if not spoke[k]:
+            i = end
+        x, y, r = said[0], said[1], said[2]
+        while i < end:  # ``hear``
+            code = _category_hear(heard[i], word, x, y, r, t, disc, info, words, of, held,
+                                  holders, per_word, source_words, counts, log_f, log_i,
+                                  match, r0)
+            if code < 0:
+                pos[0], pos[1], pos[2], pos[3] = k, i, 1, word
+                return -code
+            out_codes[i] = code
+            out_words[i] = word
+            i += 1
+        k += 1
+        drawn = 0
+        if counts[1] == counts[4]:  # ``end_step``: every working robot one per source
+            if math.isnan(conv[0]):
+                conv[0] = t
+            if math.isnan(conv[1]) and counts[2] == 0:
+                one = True
+                for s in present:
+                    if source_words[s] != 1:
+                        one = False
+                if one:
+                    conv[1] = t
+                    pos[0], pos[1], pos[2] = k, i, 0
+                    return LONE_CONVERGED
+    pos[0], pos[1], pos[2] = k, i, 0
+    return LONE_DONE
+
+
+@njit(cache=True)
+def lone_games_log(times, who, receptions, positions, n_steps, state, spoke, words,
+                   outcomes, r2, floats, ids, codes, size):
+    """``Speaking._hear_one``'s rows of the games of steps of one speaker each (``who[k]``
+    at ``times[k]``, whether it spoke ``spoke[k]``, heard by ``receptions[0, k]`` robots,
+    the next ones of ``receptions[1]``; the speakers' x and y and the hearers' x and y in
+    the rows of ``positions``, each game's word and outcome code), written to the games
+    log's columns from row ``size[0]`` on (``GamesLog``'s layout)."""
+    n = size[0]
+    i = 0
+    for k in range(n_steps):
+        c = receptions[0, k]
+        if spoke[k]:
+            s = who[k]
+            sx = positions[0, k]
+            sy = positions[1, k]
+            speaker_in_nest = sx * sx + sy * sy < r2
+            for j in range(i, i + c):
+                h = receptions[1, j]
+                hx = positions[2, j]
+                hy = positions[3, j]
+                floats[0, n] = times[k]
+                floats[1, n] = sx
+                floats[2, n] = sy
+                floats[3, n] = hx
+                floats[4, n] = hy
+                ids[0, n] = s
+                ids[1, n] = h
+                ids[2, n] = words[j]
+                codes[0, n] = outcomes[j]
+                codes[1, n] = state[s]
+                codes[2, n] = state[h]
+                codes[3, n] = speaker_in_nest
+                codes[4, n] = hx * hx + hy * hy < r2
+                n += 1
+        i += c
+    size[0] = n

@@ -16,7 +16,7 @@ Reads: the context, the swarm's positions and states. Emits: played games (its l
 from __future__ import annotations
 
 import math
-from array import array
+from bisect import bisect_left
 from itertools import accumulate
 from operator import itemgetter
 
@@ -32,18 +32,29 @@ from abm.swarm import BRUTE_FORCE_N, STATE_NAMES, UNCOMMITTED
 
 
 class GamesLog:
-    """The played games in columns of machine numbers (about 60 bytes a game instead of a
-    Python tuple's 350: 10000 robots play millions of games). Rows are appended as tuples
-    and moved into the columns a block at a time. Reads as a sequence of the rows ``(t,
-    speaker, hearer, word, outcome, speaker_state, hearer_state, speaker_in_nest,
-    hearer_in_nest, speaker_x, speaker_y, hearer_x, hearer_y)``."""
+    """The played games in columns of machine numbers (about 70 bytes a game instead of a
+    Python tuple's 350: 10000 robots play millions of games), which compiled loops write
+    to as well (``reserve``). Rows are appended as tuples and moved into the columns a
+    block at a time. Reads as a sequence of the rows ``(t, speaker, hearer, word,
+    outcome, speaker_state, hearer_state, speaker_in_nest, hearer_in_nest, speaker_x,
+    speaker_y, hearer_x, hearer_y)``: fields ``FLOATS`` in the rows of ``floats``,
+    ``IDS`` in those of ``ids``, ``CODES`` (the outcome's code into ``outcomes``, the
+    states, the two in-nest flags) in those of ``codes``; ``size[0]`` rows so far."""
 
-    TYPES = "diiqbbbbbdddd"
+    FLOATS = (0, 9, 10, 11, 12)
+    IDS = (1, 2, 3)
+    CODES = (4, 5, 6, 7, 8)
+    N_FIELDS = 13
     BLOCK = 4096
-    _getters = [itemgetter(k) for k in range(len(TYPES))]
+    _getters = [itemgetter(k) for k in range(N_FIELDS)]
+    _place = {k: (part, row) for part, fields in enumerate((FLOATS, IDS, CODES))
+              for row, k in enumerate(fields)}
 
     def __init__(self) -> None:
-        self.columns = [array(code) for code in self.TYPES]
+        self.floats = np.zeros((len(self.FLOATS), self.BLOCK))
+        self.ids = np.zeros((len(self.IDS), self.BLOCK), dtype=np.int64)
+        self.codes = np.zeros((len(self.CODES), self.BLOCK), dtype=np.int8)
+        self.size = np.zeros(1, dtype=np.int64)
         self.outcomes: list[str] = []           # outcome names, by code
         self._outcome_code: dict[str, int] = {}
         self._pending: list[tuple] = []
@@ -63,22 +74,50 @@ class GamesLog:
         if len(self._pending) >= self.BLOCK:
             self._flush()
 
+    def code(self, outcome: str) -> int:
+        """The code of ``outcome`` (a new one gets the next)."""
+        code = self._outcome_code.get(outcome)
+        if code is None:
+            code = self._outcome_code[outcome] = len(self.outcomes)
+            self.outcomes.append(outcome)
+        return code
+
+    def reserve(self, m: int) -> None:
+        """Room in the columns for ``m`` more rows, after the rows appended so far (for a
+        compiled loop to write at ``size[0]``)."""
+        self._flush()
+        self._room(m)
+
+    def _room(self, m: int) -> None:
+        need = int(self.size[0]) + m
+        have = self.floats.shape[1]
+        if need <= have:
+            return
+        while have < need:
+            have *= 2
+        for name in ("floats", "ids", "codes"):
+            old = getattr(self, name)
+            new = np.zeros((old.shape[0], have), dtype=old.dtype)
+            new[:, :old.shape[1]] = old
+            setattr(self, name, new)
+
     def _flush(self) -> None:
         rows, self._pending = self._pending, []
         if not rows:
             return
-        codes = self._outcome_code
-        # a column at a time (half the cost of zip(*rows), then array.extend)
+        m = len(rows)
+        self._room(m)
+        n = int(self.size[0])
+        # a column at a time (half the cost of zip(*rows))
         cols = [list(map(get, rows)) for get in self._getters]
-        for outcome in set(cols[4]) - codes.keys():
-            codes[outcome] = len(self.outcomes)
-            self.outcomes.append(outcome)
-        cols[4] = list(map(codes.__getitem__, cols[4]))
-        for column, values in zip(self.columns, cols, strict=True):
-            column.fromlist(values)
+        cols[4] = list(map(self.code, cols[4]))
+        for part, fields in ((self.floats, self.FLOATS), (self.ids, self.IDS),
+                             (self.codes, self.CODES)):
+            part[:, n:n + m] = [cols[k] for k in fields]
+        self.size[0] = n + m
 
     def __len__(self) -> int:
-        return len(self.columns[0]) + len(self._pending)
+        return int(self.size[0]) + len(self._pending)
 
     def __getitem__(self, i: int) -> tuple:
         n = len(self)
@@ -86,10 +125,14 @@ class GamesLog:
             i += n
         if not 0 <= i < n:
             raise IndexError("games log index out of range")
-        stored = len(self.columns[0])
+        stored = int(self.size[0])
         if i >= stored:
             return self._pending[i - stored]
-        row = [column[i] for column in self.columns]
+        row: list = [None] * self.N_FIELDS
+        for part, fields in ((self.floats, self.FLOATS), (self.ids, self.IDS),
+                             (self.codes, self.CODES)):
+            for k, value in zip(fields, part[:, i].tolist(), strict=True):
+                row[k] = value
         row[4] = self.outcomes[row[4]]
         for k in (7, 8):
             row[k] = bool(row[k])
@@ -104,12 +147,10 @@ class GamesLog:
     __hash__ = None  # type: ignore[assignment]
 
     def array(self, k: int) -> np.ndarray:
-        """Column ``k`` as a numpy array (a copy: the log may grow on)."""
+        """Field ``k`` as a numpy array (a copy: the log may grow on)."""
         self._flush()
-        column = self.columns[k]
-        if not len(column):
-            return np.empty(0, dtype=column.typecode)
-        return np.frombuffer(column, dtype=column.typecode).copy()
+        part, row = self._place[k]
+        return (self.floats, self.ids, self.codes)[part][row, :int(self.size[0])].copy()
 
     def outcome_names(self) -> list[str]:
         self._flush()
@@ -154,6 +195,13 @@ class Speaking:
         self.batched = (self.BATCH and self.uncommitted_speak and self.uncommitted_hear
                         and not self.failures and self.loss == 0.0 and self.n <= BRUTE_FORCE_N
                         and self.p < 1.0)
+        # ... and played by the game at once (``_lone_batch``), if it can: the log's
+        # outcome codes are the game's
+        self.lone = self.batched and game.plays_lone_steps
+        for outcome in game.outcome_names if self.lone else ():
+            self.log.code(outcome)
+        self._spoke = np.zeros(0, dtype=bool)
+        self._words = np.zeros((2, 0), dtype=np.int64)
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
         self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
         self.log1m_p = math.log1p(-self.p) if self.p < 1 else -math.inf
@@ -201,9 +249,11 @@ class Speaking:
         Nothing moves or changes state between them (no event comes between; hearing
         changes only the language)."""
         env = self.env
-        self._step = self.ctx.clock.steps_after(self.ctx.config.t_warmup) - 1
         # (a SimPy whose clock is not ``_now`` gets a timeout for every step)
         inline = isinstance(getattr(env, "_now", None), int | float)
+        if self.lone and inline:
+            yield from self._lone_loop()
+        self._step = self.ctx.clock.steps_after(self.ctx.config.t_warmup) - 1
         batched = self.batched and inline
         drawn: list[tuple[float, list[int]]] = []  # steps put back, in order
         next_step = self._next_step
@@ -227,6 +277,47 @@ class Speaking:
                 times.append(t)
                 who.append(speakers[0])
             drawn[:0] = self._batch(times, who)
+
+    def _lone_loop(self):
+        """``loop`` with ``lone``: the steps drawn ahead kept in arrays (``speaking_draws``'
+        blocks, each ending at the first step of several speakers), and the one-speaker
+        steps due before the next event played by ``_lone_batch`` from a slice of them,
+        found by bisection. The same steps, clock and counts as ``loop``: a block's end
+        only splits a batch in two, the second taken inline."""
+        env = self.env
+        tau = self.ctx.clock.tau
+        self._step = self.ctx.clock.steps_after(self.ctx.config.t_warmup) - 1
+        steps, speakers, extras = self._steps_out, self._speakers_out, self._extras
+        j = n = lone = 0
+        while True:
+            if j == n:  # the next block of steps
+                n = compiled.speaking_draws(self.u.buf, self.u.state, self.rng, self._step,
+                                            self.q, self.p, self.log1m_p, self.n, steps,
+                                            speakers, extras)
+                self._step = int(steps[n - 1])
+                t_arr = steps[:n] * tau  # (``StepClock.time_of``'s products)
+                times = t_arr.tolist()
+                who = speakers[:n, 0].copy()
+                last = speakers[n - 1].tolist()
+                several = last[1] >= 0 or extras[1] > 1
+                lone = n - 1 if several else n  # the one-speaker steps
+                j = 0
+            t = times[j]
+            if env.now < t < env.peek():  # strictly: an event due at t goes first
+                env._now = t  # (SimPy's clock: what a timeout's step would have set)
+                self.inline_steps += 1
+            else:
+                yield env.timeout(max(0.0, t - env.now))
+            if j == lone:  # the block's last step, of several speakers
+                later, extra = extras.tolist()
+                if extra > 1:  # its later speakers: a choice without replacement
+                    rest = self.rng.choice(later, extra, replace=False) + last[0] + 1
+                    last[1:] = sorted(rest.tolist())
+                self.step(t, last)
+                j += 1
+                continue
+            end = bisect_left(times, env.peek(), j + 1, lone)
+            j += self._lone_batch(times, t_arr[j:end], who[j:end])
 
     def _next_step(self) -> tuple[float, list[int]]:
         """The next speaking step: its time and its speakers, as ``u.steps(q)`` and
@@ -290,6 +381,37 @@ class Speaking:
             if game.converged:
                 self.control.on_converged(t)
         return []
+
+    def _lone_batch(self, times: list[float], t_arr: np.ndarray, who: np.ndarray) -> int:
+        """``_batch``'s steps ``who[k]`` at ``t_arr[k]`` (at ``times[j + k]`` for the
+        slice's start ``j``), the first due now, played by the game at once
+        (``LanguageGame.lone_steps``), their games written to the log by one compiled
+        call: the same games, log and clock as ``_batch``. Returns the steps played (all
+        but those after the run stopped at convergence)."""
+        env, game, swarm, log = self.env, self.game, self.swarm, self.log
+        n = len(t_arr)
+        h, receptions, positions = swarm.lone_reception_arrays(t_arr, who, self.d2)
+        if len(self._spoke) < n or self._words.shape[1] < h:
+            self._spoke = np.zeros(2 * n, dtype=bool)
+            self._words = np.zeros((2, 2 * h), dtype=np.int64)
+        words, outcomes = self._words
+        k = 0
+        while True:
+            k = game.lone_steps(t_arr, who, receptions, k, self._spoke, words, outcomes)
+            t = float(t_arr[k - 1])
+            if k > 1:  # (the first step is due now: the loop moved the clock to it)
+                env._now = t
+            if game.converged:
+                self.control.on_converged(t)
+            if k == n or not t_arr[k] < env.peek():
+                break
+        self.n_steps += k
+        self.inline_steps += k - 1
+        log.reserve(h)
+        compiled.lone_games_log(t_arr, who, receptions, positions, k, swarm.state,
+                                self._spoke, words, outcomes, self.r2, log.floats, log.ids,
+                                log.codes, log.size)
+        return k
 
     def step(self, t: float, speakers) -> None:
         """One control step: collect every broadcast, then let each hearer resolve one."""
@@ -376,13 +498,16 @@ class Speaking:
         ends = list(accumulate(n_options.tolist()))  # (np.cumsum's, in Python ints)
         opts = options[:ends[-1]].tolist()
         first = 0
-        for hr, h_state, hxi, hyi, end in zip(robot, states, hx, hy, ends, strict=True):
-            k = opts[first] if end - first == 1 else opts[first + u.index(end - first)]
+        chosen = []  # (the speaking stream's draws first: hearing draws from others)
+        for end in ends:
+            chosen.append(opts[first] if end - first == 1 else opts[first + u.index(end - first)])
             first = end
-            s, message = said[k]
-            word, outcome = game.hear(hr, message, s, t)
+        played = game.hear_each(robot, [said[k][1] for k in chosen],
+                                [said[k][0] for k in chosen], t)
+        for hr, h_state, hxi, hyi, k, (word, outcome) in zip(robot, states, hx, hy, chosen,
+                                                             played, strict=True):
             sx, sy = speaker_x[k], speaker_y[k]
-            append((t, s, hr, word, outcome, speaker_states[k], h_state,
+            append((t, said[k][0], hr, word, outcome, speaker_states[k], h_state,
                     sx * sx + sy * sy < r2, hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
         log.settle()
 
@@ -395,11 +520,12 @@ class Speaking:
         game, log, r2 = self.game, self.log, self.r2
         append = log.rows().append  # (rows added in place; ``settle`` moves them on)
         speaker_in_nest = sx * sx + sy * sy < r2
-        for i in range(first, end):
-            hr, hxi, hyi = robots[i], hx[i], hy[i]
-            word, outcome = game.hear(hr, message, s, t)
-            append((t, s, hr, word, outcome, speaker_state, states[i], speaker_in_nest,
-                    hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
+        played = game.hear_each(robots[first:end], [message] * (end - first),
+                                [s] * (end - first), t)
+        for i, (word, outcome) in zip(range(first, end), played, strict=True):
+            hxi, hyi = hx[i], hy[i]
+            append((t, s, robots[i], word, outcome, speaker_state, states[i],
+                    speaker_in_nest, hxi * hxi + hyi * hyi < r2, sx, sy, hxi, hyi))
         log.settle()
 
     def _listening(self) -> np.ndarray:
@@ -419,13 +545,19 @@ class Speaking:
         def states(k: int) -> pa.DictionaryArray:
             return pa.DictionaryArray.from_arrays(log.array(k).astype(np.int32), names)
 
+        # the outcome names in order, whatever order the log met them in
+        names_met = log.outcome_names()
+        order = sorted(range(len(names_met)), key=names_met.__getitem__)
+        recode = np.empty(len(order), dtype=np.int32)
+        recode[order] = np.arange(len(order), dtype=np.int32)
+        outcomes = pa.DictionaryArray.from_arrays(
+            recode[log.array(4)], pa.array([names_met[k] for k in order], pa.string()))
         return {
             "t": log.array(0),
             "speaker": log.array(1).astype(np.int32),
             "hearer": log.array(2).astype(np.int32),
             "word": log.array(3).astype(np.int64),
-            "outcome": pa.DictionaryArray.from_arrays(log.array(4).astype(np.int32),
-                                                      pa.array(log.outcome_names(), pa.string())),
+            "outcome": outcomes,
             "speaker_state": states(5),
             "hearer_state": states(6),
             "speaker_in_nest": log.array(7).astype(bool),

@@ -153,6 +153,48 @@ class SharedUniforms:
         self.state[0] = i
 
 
+class AheadUniforms:
+    """``Uniforms`` of a generator nothing else draws from, in a numpy array that compiled
+    loops draw from too: blocks are drawn ahead of need (``ahead``), so that a loop
+    never needs the generator (passing one to a compiled function costs tens of
+    microseconds). The draws are those of ``Uniforms`` on that generator, whenever the
+    blocks are drawn. ``state`` holds the next draw's index in ``buf`` and how much of
+    ``buf`` is filled, where the loops update them (no ``tell`` or ``seek``)."""
+
+    __slots__ = ("rng", "buf", "state")
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self.buf = np.empty(2 * _BLOCK)
+        self.state = np.zeros(2, dtype=np.int64)  # (next index, filled)
+
+    def ahead(self, m: int) -> None:
+        """At least ``m`` draws in ``buf`` from the next one on."""
+        i, filled = self.state.tolist()
+        if filled - i >= m:
+            return
+        left = filled - i
+        blocks = -(-(m - left) // _BLOCK)
+        size = left + blocks * _BLOCK
+        buf = self.buf if size <= len(self.buf) else np.empty(2 * size)
+        buf[:left] = self.buf[i:filled]
+        buf[left:size] = self.rng.random(size - left)
+        self.buf = buf
+        self.state[:] = (0, size)
+
+    def next(self) -> float:
+        i, filled = self.state.tolist()
+        if i == filled:
+            self.ahead(1)
+            i = 0
+        self.state[0] = i + 1
+        return float(self.buf[i])
+
+    # (drawn from ``next`` as there)
+    index = Uniforms.index
+    steps = Uniforms.steps
+
+
 class DiscPoints(Uniforms):
     """Points uniform in the unit disc (visit targets, docs/model.md §4.5), as ``(x, y)``.
     The buffer holds the x and the y in two lists of floats (not a tuple per point: 10000

@@ -176,21 +176,30 @@ class Swarm:
         lists: how many hear in each step, the hearers of every step one after the other,
         each step's speaker's x and y, the hearers' x and y (the last four may run past
         the steps and the hearers: read as far as those say). Each step's as ``hearers``."""
+        h, ints, floats = self.lone_reception_arrays(np.array(times),
+                                                     np.array(speakers, dtype=np.int64), d2)
+        w = max(h, len(times))
+        counts, heard = ints[:, :w].tolist()
+        sx, sy, hx, hy = floats[:, :w].tolist()
+        del counts[len(times):], heard[h:]
+        return counts, heard, sx, sy, hx, hy
+
+    def lone_reception_arrays(self, times: np.ndarray, speakers: np.ndarray, d2: float
+                              ) -> tuple[int, np.ndarray, np.ndarray]:
+        """``lone_receptions`` as the compiled call leaves them: the number of receptions
+        ``h``, then (counts of the steps, hearers) and (speakers' x, y, hearers' x, y) in
+        rows of two arrays of the swarm's, read as far as the steps and ``h`` say (until
+        the next call)."""
         need = self.n * len(times)
         if self._lone_ints.shape[1] < need:
             self._lone_ints = np.empty((2, 2 * need), dtype=np.int64)
             self._lone_floats = np.empty((4, 2 * need))
-        self._since(times[0])
-        h = compiled.lone_receptions(self._cur, self._at, self.P, self.ends, np.array(times),
-                                     np.array(speakers, dtype=np.int64), d2,
-                                     self._xy[0, :self.n], self._xy[1, :self.n],
+        self._since(float(times[0]))
+        h = compiled.lone_receptions(self._cur, self._at, self.P, self.ends, times, speakers,
+                                     d2, self._xy[0, :self.n], self._xy[1, :self.n],
                                      self._lone_ints, self._lone_floats)
-        self._last_query = times[-1]
-        w = max(h, len(times))
-        counts, heard = self._lone_ints[:, :w].tolist()
-        sx, sy, hx, hy = self._lone_floats[:, :w].tolist()
-        del counts[len(times):], heard[h:]
-        return counts, heard, sx, sy, hx, hy
+        self._last_query = float(times[-1])
+        return h, self._lone_ints, self._lone_floats
 
     def step_hearers(self, t: float, who: np.ndarray, radius: float, d2: float,
                      listen: np.ndarray, speakers_hear: bool

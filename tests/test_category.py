@@ -221,3 +221,90 @@ def test_r0disc_matches_every_category_overlapping_the_disc_of_radius_r0_around_
     sim, g = game_scene([1, 1])
     give(g, 1, A_X + 0.5, 0.0, [7])
     assert g.hear(1, (7, A_X, 0.0, R0), 0, T) == (7, "created")
+
+
+@pytest.mark.parametrize("opts, seed, cut", [
+    (dict(r0=0.2, p_s=0.002, t_max=3000.0), 2, False),  # never converges: to t_max
+    (dict(r0=0.4, p_sigma=0.0, p_s=0.02, t_max=8000.0), 3, True),  # converges in a batch
+    (dict(r0=0.5, p_sigma=0.0, p_s=0.01, t_max=8000.0), 4, True),
+    (dict(r0=0.4, p_sigma=0.0, p_s=0.01, t_max=2000.0, stop_at_convergence=False), 4, False),
+    (dict(category_match="overlap", p_s=0.01, t_max=2000.0), 1, True),
+    (dict(category_match="r0disc", p_s=0.01, t_max=2000.0), 1, True),
+])
+def test_steps_played_at_once_equal_the_steps_played_one_by_one_in_python(opts, seed, cut):
+    """The one-speaker steps before the next event played at once (``Speaking._lone_loop``
+    and ``_lone_batch``: ``compiled.category_lone_steps`` for the games, up to those that
+    create or merge categories, and ``compiled.lone_games_log``) against every step by
+    ``Speaking.step``, every game by ``CategoryGame.hear`` in Python: the same tables,
+    event count and steps, whether or not convergence stops the run in a batch."""
+    import pyarrow.compute as pc
+
+    from abm.games.base import LanguageGame
+    from abm.games.category import CategoryGame
+    from abm.simulation import Simulation, result_of
+    from abm.speaking import Speaking
+
+    cfg = default_config().replace(game="category", **opts)
+    runs, batches = [], []
+    for at_once in (True, False):
+        with pytest.MonkeyPatch.context() as patch:
+            if at_once:  # each batch's steps and the steps it left (stopped in it)
+                take = Speaking._lone_batch
+
+                def recorded(self, times, t_arr, who, take=take):
+                    k = take(self, times, t_arr, who)
+                    batches.append((len(t_arr), len(t_arr) - k))
+                    return k
+
+                patch.setattr(Speaking, "_lone_batch", recorded)
+            else:
+                patch.setattr(Speaking, "BATCH", False)
+                patch.setattr(CategoryGame, "hear_each", LanguageGame.hear_each)
+            sim = Simulation(cfg, seed)
+            sim.run()
+        runs.append((result_of(sim), sim))
+    (fast, together), (slow, alone) = runs
+    assert together.speaking.lone and not alone.speaking.lone
+    assert sum(n for n, _ in batches) > 0.5 * together.speaking.n_steps
+    assert sum(n for n, _ in batches) > 1.5 * len(batches)  # several steps a batch
+    assert any(left for _, left in batches) == cut
+    assert ((together.speaking.n_steps, together.speaking.inline_steps)
+            == (alone.speaking.n_steps, alone.speaking.inline_steps))
+    assert fast.summary["n_events"] == slow.summary["n_events"]
+    assert fast.summary["converged"] == (cut or "stop_at_convergence" in opts)
+    for name, table in fast.tables.items():
+        if name != "runs":
+            assert table.equals(slow.tables[name]), name
+    outcomes = set(fast.tables["games"].column("outcome").to_pylist())
+    assert {"success", "failure", "created"} <= outcomes
+    # the compiled games grew the arrays they write to: the table, and a category's words
+    # where one held more than the 4 there is room for at first
+    g = together.game
+    most = pc.max(fast.tables["categories"].column("n_words")).as_py()
+    assert len(g.a.log_f) > 256 and (g.a.words.shape[1] > 4) == (most > 4)
+    assert most > 4 or seed != 2
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 5), st.floats(-3.0, 3.0),
+                          st.floats(-0.6, 0.6)), min_size=1, max_size=60),
+       st.sampled_from(["centre", "overlap", "r0disc"]))
+def test_games_heard_at_once_equal_the_games_heard_one_by_one(messages, match):
+    """``CategoryGame.hear_each`` (``compiled.category_hear_each`` up to the games that
+    create or merge categories) against ``hear`` of each in turn, on twin games: the same
+    outcomes, categories, counts and table."""
+    once, alone = (game_scene([0, 1, 2], category_match=match)[1] for _ in range(2))
+    for g in (once, alone):  # some words in categories first, so that games are played
+        for robot in range(3):
+            give(g, robot, A_X, 0.0, [robot, 3])
+    hearers = [h for h, _, _, _ in messages]
+    said = [(w, x, y, R0 * (1 + h)) for h, w, x, y in messages]
+    speakers = [(h + 1) % 3 for h in hearers]
+    assert once.hear_each(hearers, said, speakers, T) == [
+        alone.hear(h, m, s, T) for h, m, s in zip(hearers, said, speakers, strict=True)]
+    assert [[(c.id, c.disc, c.words, c.source) for c in cats] for cats in once.cats] == [
+        [(c.id, c.disc, c.words, c.source) for c in cats] for cats in alone.cats]
+    assert (once.holders, once.source_words, once.multi, once.ok_robots, once.events) == (
+        alone.holders, alone.source_words, alone.multi, alone.ok_robots, alone.events)
+    assert (once.n_categories, once.sum_radius, once.sum_error) == (
+        alone.n_categories, alone.sum_radius, alone.sum_error)

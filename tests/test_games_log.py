@@ -43,6 +43,6 @@ def test_rows_appended_in_place_then_settled_equal_rows_appended_one_by_one():
         bulk.settle()
         assert len(bulk.rows()) < GamesLog.BLOCK
     assert len(one) == len(bulk) > 2 * GamesLog.BLOCK and list(bulk) == list(one)
-    for k in range(len(GamesLog.TYPES)):
+    for k in range(GamesLog.N_FIELDS):
         assert np.array_equal(bulk.array(k), one.array(k))
     assert bulk.outcome_names() == one.outcome_names()

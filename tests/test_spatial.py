@@ -296,8 +296,7 @@ def test_speaking_steps_without_events_change_nothing():
     ("classic", 0.01, 1, True),     # converges inside a batch: its last 4 steps left
     ("spatial", 0.01, 2, True),     # the same, 5 steps left
     ("spatial", 0.01, 3, False),
-    ("category", 0.002, 2, False),  # never converges: runs to t_max
-])
+])  # (the category game plays its steps at once: tests/test_category.py)
 def test_one_speaker_steps_taken_together_equal_the_steps_one_by_one(game, p_s, seed, cut):
     # abm.speaking's _batch (the one-speaker steps before the next event, their
     # receptions in one compiled call) against every step by Speaking.step: the same
@@ -329,7 +328,7 @@ def test_one_speaker_steps_taken_together_equal_the_steps_one_by_one(game, p_s, 
     assert any(rest for _, rest in left) == cut
     assert (together.n_steps, together.inline_steps) == (alone.n_steps, alone.inline_steps)
     assert fast.summary["n_events"] == slow.summary["n_events"]
-    assert (fast.summary["t_end"] < 3000.0) == (cut or game != "category")
+    assert fast.summary["t_end"] < 3000.0
     for name, table in fast.tables.items():
         if name != "runs":
             assert table.equals(slow.tables[name]), name

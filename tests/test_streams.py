@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from abm import compiled
 from abm.context import StepClock
-from abm.streams import SharedUniforms, Streams, Uniforms
+from abm.streams import AheadUniforms, SharedUniforms, Streams, Uniforms
 
 
 def polled_steps(rng: np.random.Generator, p: float, n: int) -> np.ndarray:
@@ -75,6 +76,28 @@ def test_shared_uniforms_are_uniforms_drawn_between_other_draws():
     assert a.bit_generator.state == b.bit_generator.state
     with pytest.raises(ValueError, match="last two blocks"):
         ub.seek(ub.tell() - 600)
+
+
+def test_ahead_uniforms_are_uniforms_whenever_their_blocks_are_drawn():
+    """The uniforms the compiled category games draw from, their blocks drawn ahead of
+    need: the values of ``Uniforms`` on the same generator, drawn in Python or by the
+    compiled loops (after ``ahead``), however far ahead and whenever the blocks come."""
+    ua, ub = Uniforms(np.random.default_rng(7)), AheadUniforms(np.random.default_rng(7))
+    pick = np.random.default_rng(8)
+    drawn = 0
+    for _ in range(3000):
+        what = pick.integers(3)
+        if what == 0:
+            assert ub.next() == ua.next()
+        elif what == 1:
+            assert ub.index(7) == ua.index(7)
+        else:  # compiled draws, as many as were asked ahead (over a block, at times)
+            m = int(pick.integers(0, 600))
+            ub.ahead(m)
+            assert [compiled._ahead_next(ub.buf, ub.state) for _ in range(m)] == [
+                ua.next() for _ in range(m)]
+            drawn += m
+    assert drawn > 10 * 256
 
 
 def test_step_clock_places_the_kth_event_on_the_grid():

@@ -93,8 +93,31 @@ class LanguageGame:
         """``hearer`` plays its one chosen message; returns (word, outcome) for the log."""
         raise NotImplementedError
 
+    def hear_each(self, hearers: list[int], messages: list[object], speakers: list[int],
+                  t: float) -> list[tuple[int, str]]:
+        """``hear`` of each hearer in turn, its message and speaker at the same place."""
+        hear = self.hear
+        return [hear(h, m, s, t) for h, m, s in zip(hearers, messages, speakers, strict=True)]
+
     def end_step(self, t: float) -> None:
         """Every hearer of the step has resolved."""
+
+    plays_lone_steps = False  # the engine may hand steps of one speaker to ``lone_steps``
+
+    def lone_steps(self, times: np.ndarray, who: np.ndarray, receptions: np.ndarray,
+                   k: int, spoke: np.ndarray, words: np.ndarray,
+                   outcomes: np.ndarray) -> int:
+        """Control steps of one speaker each, from step ``k`` on, played at once (a game
+        whose ``begin_step`` does nothing, with ``plays_lone_steps``): ``who[j]`` speaks
+        at ``times[j]``, heard by ``receptions[0, j]`` robots, the next ones of
+        ``receptions[1]`` in that order; each step as ``message``, ``hear`` of each hearer
+        and ``end_step`` would play it. Sets whether the speaker spoke (``spoke[j]``) and
+        each game's word and outcome (a code into ``outcome_names``). Returns the step
+        after the last played: the end, or the step after the first at whose end the
+        language converged (the caller announces convergence, as after every step)."""
+        raise NotImplementedError
+
+    outcome_names: tuple[str, ...] = ()  # the outcomes ``lone_steps`` sets, by code
 
     @property
     def converged(self) -> bool:
