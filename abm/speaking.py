@@ -247,7 +247,8 @@ class Speaking:
         a step of one speaker and the one-speaker steps due after it and before the next
         event are taken together by ``_batch``: their receptions in one compiled call.
         Nothing moves or changes state between them (no event comes between; hearing
-        changes only the language)."""
+        changes only the language). With ``lone`` (a game that plays such steps itself),
+        ``_lone_loop`` takes the steps instead (it never returns)."""
         env = self.env
         # (a SimPy whose clock is not ``_now`` gets a timeout for every step)
         inline = isinstance(getattr(env, "_now", None), int | float)
