@@ -318,7 +318,7 @@ class Speaking:
                 j += 1
                 continue
             end = bisect_left(times, env.peek(), j + 1, lone)
-            j += self._lone_batch(times, t_arr[j:end], who[j:end])
+            j += self._lone_batch(t_arr[j:end], who[j:end])
 
     def _next_step(self) -> tuple[float, list[int]]:
         """The next speaking step: its time and its speakers, as ``u.steps(q)`` and
@@ -383,9 +383,9 @@ class Speaking:
                 self.control.on_converged(t)
         return []
 
-    def _lone_batch(self, times: list[float], t_arr: np.ndarray, who: np.ndarray) -> int:
-        """``_batch``'s steps ``who[k]`` at ``t_arr[k]`` (at ``times[j + k]`` for the
-        slice's start ``j``), the first due now, played by the game at once
+    def _lone_batch(self, t_arr: np.ndarray, who: np.ndarray) -> int:
+        """``_batch``'s steps ``who[k]`` at ``t_arr[k]``, the first due now, played by the
+        game at once
         (``LanguageGame.lone_steps``), their games written to the log by one compiled
         call: the same games, log and clock as ``_batch``. Returns the steps played (all
         but those after the run stopped at convergence)."""

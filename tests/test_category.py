@@ -251,8 +251,8 @@ def test_steps_played_at_once_equal_the_steps_played_one_by_one_in_python(opts, 
             if at_once:  # each batch's steps and the steps it left (stopped in it)
                 take = Speaking._lone_batch
 
-                def recorded(self, times, t_arr, who, take=take):
-                    k = take(self, times, t_arr, who)
+                def recorded(self, t_arr, who, take=take):
+                    k = take(self, t_arr, who)
                     batches.append((len(t_arr), len(t_arr) - k))
                     return k
 

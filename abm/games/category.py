@@ -132,9 +132,6 @@ class Category:
         x, y, r = disc
         self.a.disc[self.id] = (x, y, r, r * r + 1e-12)
 
-    def covers(self, x: float, y: float) -> bool:
-        return (x - self.x) ** 2 + (y - self.y) ** 2 <= self.reach2
-
     @property
     def disc(self) -> Disc:
         x, y, r, _ = self.a.disc[self.id].tolist()
@@ -283,6 +280,13 @@ class CategoryGame(LanguageGame):
         a.log_f[k] = (t, *a.disc[cid, :3].tolist())
         a.log_i[k] = (robot, cid, _EVENT[event], source, n_words)
         a.counts[N_EVENTS] = k + 1
+
+    def _more_room(self) -> None:
+        """Room for a word more in every category and a row more in the table (what a
+        compiled game that returned LONE_ROOM needs)."""
+        a = self.a
+        a.room(words=int(a.info[:self.next_category, 2].max()) + 1,
+               rows=int(a.counts[N_EVENTS]) + 1)
 
     def _put_words(self, cid: int, words: set[int]) -> None:
         """Write a category's inventory (no count changes)."""
@@ -481,8 +485,7 @@ class CategoryGame(LanguageGame):
                 return int(pos[0])
             j, i, _, word = pos.tolist()
             if status == compiled.LONE_ROOM:  # a category's words or the table is full
-                a.room(words=int(a.info[:self.next_category, 2].max()) + 1,
-                       rows=int(a.counts[N_EVENTS]) + 1)
+                self._more_room()
                 continue
             # compiled.LONE_HEAR: a game that creates or merges categories
             x, y, r = said.tolist()
@@ -512,8 +515,7 @@ class CategoryGame(LanguageGame):
                 break
             i = int(pos[0])
             if status == compiled.LONE_ROOM:
-                a.room(words=int(a.info[:self.next_category, 2].max()) + 1,
-                       rows=int(a.counts[N_EVENTS]) + 1)
+                self._more_room()
                 continue
             codes[i] = _OUTCOME[self.hear(hearers[i], messages[i], speakers[i], t)[1]]
             pos[0] = i + 1
