@@ -30,6 +30,15 @@ import simpy
 
 from abm import compiled, motion
 from abm.commitments import Commitments
+from abm.compiled import (
+    ROUND_EX,
+    ROUND_EY,
+    ROUND_OUT_T1,
+    ROUND_SX,
+    ROUND_SY,
+    ROUND_T0,
+    ROUND_TE,
+)
 from abm.context import (
     Avoid,
     CommitmentChanged,
@@ -66,6 +75,8 @@ WALKING, HOMING_TRIP, LOOP, TO_NEST = range(4)
 WALK_BATCH = 48  # random-walk steps drawn at once (96 segments; a plan holds 127)
 _NO_PAUSES = np.empty(0)  # compiled.go_via without pauses
 MAX_PLAN_ROWS = 124  # a chained loop plan stays below PLAN_SLOTS (4 or 5 rows per round)
+LOOP_ROUNDS = (MAX_PLAN_ROWS - 1) // 4  # the most rounds of 4 rows (no pauses) in one plan
+_NO_READS = np.zeros(2, dtype=np.int64)  # (the state of no nest stream)
 
 DecisionPoint = tuple[float, Decision, object]
 _KEEPS_PLAN = frozenset({Decision.SOURCE_ENTRY, Decision.SOURCE_VISIT})  # may go on
@@ -82,6 +93,8 @@ class Plan:
 @BEHAVIOURS.register("foraging")
 class Foraging:
     """Behaviour of every robot: exploration, homing, exploitation, decisions."""
+
+    COMPILED_ROUNDS = True  # False: every loop plan in Python (the tests' reference)
 
     def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: Swarm,
                  commitments: Commitments, nest: NestCommunication,
@@ -125,6 +138,10 @@ class Foraging:
         self.processes: list[simpy.Process] = []
         self.discovery_allowed = cfg.locked == "none"
         self.depth_visits = cfg.visit == "depth"
+        # loop plans in one compiled call (compiled.loop_rounds) where it covers the options
+        self.compiled_rounds = self.COMPILED_ROUNDS and not self.depth_visits and not (
+            self.dwell_p > 0.0)
+        self._rounds = np.empty((LOOP_ROUNDS, 7))  # (its per-round output)
         self.source_entry_hook = game.on_source_entry if game.wants_source_entries else None
         self.handlers: dict[Decision, Callable] = {
             Decision.CONTINUE: self._on_continue,
@@ -347,6 +364,8 @@ class Foraging:
         chained until the first visit with a read (or the plan is full): that visit's end
         is the next decision."""
         source = int(self.swarm.state[r])
+        if self.compiled_rounds:
+            return self._compiled_loop_plan(r, t, x, y, h, source)
         points: list[tuple[float, float]] = []
         pauses: list[float] | None = [] if self.dwell_p > 0.0 else None
         drawn: list[tuple[int, int, int]] = []
@@ -403,6 +422,12 @@ class Foraging:
             for k, end in enumerate(seg[1::per_round, T1].tolist()):  # the outward runs
                 decisions.append((end, Decision.SOURCE_VISIT, (source, *points[2 * k])))
             decisions.sort(key=lambda d: d[0])
+        return self._loop_arrival(r, seg, decisions, reads)
+
+    def _loop_arrival(self, r: int, seg: np.ndarray, decisions: list[DecisionPoint],
+                      reads: bool) -> Plan:
+        """A chained loop plan's end: the nest arrival of its last round (or the
+        abandonment before it)."""
         arrival = self._cap_abandonment(r, (float(seg[-1, T1]), Decision.NEST_ARRIVAL, reads))
         decisions = [d for d in decisions if d[0] < arrival[0]]
         decisions.append(arrival)
@@ -411,6 +436,41 @@ class Foraging:
         self.activity[r] = LOOP
         self.loop_plans[r] = seg
         return Plan(seg, decisions)
+
+    def _compiled_loop_plan(self, r: int, t: float, x: float, y: float, h: float,
+                            source: int) -> Plan:
+        """``loop_plan`` under uniform visit points and no pauses, its rounds drawn and
+        turned into segments in one compiled call (``compiled.loop_rounds``): the same
+        draws, rows and decisions (the tests compare the two)."""
+        points, reads_u = self.visit_point[r], None
+        points.ahead(2 * LOOP_ROUNDS)
+        if self.nest.read_draws(r, t) is not None:
+            reads_u = self.nest.nest_u[r]
+            reads_u.ahead(LOOP_ROUNDS)
+        target_at = self.target_u[r].tell()
+        visit_at = points.tell()
+        seg, k, reads = compiled.loop_rounds(
+            t, x, y, h, self.arena.disc_array(), source, points.xs, points.ys, points.state,
+            _NO_PAUSES if reads_u is None else reads_u.buf,
+            _NO_READS if reads_u is None else reads_u.state,
+            self.cfg.p_read if reads_u is not None else -1.0, LOOP_ROUNDS, self.v,
+            self.omega, motion.EDGE_EPS_S, self._rounds)
+        rounds = self._rounds[:k].tolist()
+        self.loop_rounds[r] = ([row[ROUND_T0] for row in rounds],
+                               [(visit_at + 2 * q, target_at, 0) for q in range(1, k + 1)])
+        decisions = []
+        if self.source_entry_hook is not None:  # _watched_entry of every outward run
+            watched = self.game.watches_entries(r, source, self._rounds[:k, ROUND_TE:ROUND_EY + 1])
+            for row, watches in zip(rounds, watched, strict=True):
+                if watches and self.sees(r):
+                    decisions.append((row[ROUND_TE], Decision.SOURCE_ENTRY,
+                                      (source, row[ROUND_EX], row[ROUND_EY])))
+        if self.sources.checked:  # each source visit finds the source there, or not
+            for row in rounds:
+                decisions.append((row[ROUND_OUT_T1], Decision.SOURCE_VISIT,
+                                  (source, row[ROUND_SX], row[ROUND_SY])))
+            decisions.sort(key=lambda d: d[0])
+        return self._loop_arrival(r, seg, decisions, reads)
 
     def dwell_time(self, r: int) -> float:
         """A committed robot's pause at its nest point (option ``nest_dwell_s``): a

@@ -464,6 +464,148 @@ def segment_entries(seg, first, step, cx, cy, radius, after, eps):
     return te, ex, ey
 
 
+_T27 = 134217729.0  # 2 ** 27 + 1: Veltkamp's splitting constant
+
+
+@njit(cache=True, inline="always")
+def _norm_term(x, csum, f1, f2, f3):
+    """One scaled term of ``py_hypot``'s sum of squares: ``x``'s square as the sum of
+    three exact products of its halves, each added with its rounding error kept."""
+    t = x * _T27
+    hi = t - (t - x)
+    lo = x - hi
+    x = hi * hi
+    old = csum
+    csum += x
+    f1 += (old - csum) + x
+    x = 2.0 * hi * lo
+    old = csum
+    csum += x
+    f2 += (old - csum) + x
+    f3 += lo * lo
+    return csum, f1, f2, f3
+
+
+@njit(cache=True)
+def py_hypot(x, y):
+    """Python's ``math.hypot(x, y)`` (CPython 3.11's ``vector_norm``), to the bit: the
+    C library's ``hypot``, which Numba calls, differs from it in the last bit in about
+    0.6 % of cases. Both magnitudes are scaled by the larger one's power of two, their
+    squares summed in extended precision, and the root corrected once; a subnormal larger
+    magnitude is divided by instead. Tests compare it with Python's on tens of millions of
+    pairs over the whole range of doubles."""
+    x = abs(x)
+    y = abs(y)
+    big = 0.0  # (a NaN is never the larger: an infinity wins over it)
+    if x > big:
+        big = x
+    if y > big:
+        big = y
+    if math.isinf(big):
+        return big
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    if big == 0.0:
+        return big
+    e = math.frexp(big)[1]
+    csum, f1, f2, f3 = 1.0, 0.0, 0.0, 0.0
+    if e < -1023:  # (the scale 2 ** -e would overflow)
+        for v in (x / big, y / big):
+            v = v * v
+            old = csum
+            csum += v
+            f1 += (old - csum) + v
+        return big * math.sqrt(csum - 1.0 + f1)
+    scale = math.ldexp(1.0, -e)
+    csum, f1, f2, f3 = _norm_term(x * scale, csum, f1, f2, f3)
+    csum, f1, f2, f3 = _norm_term(y * scale, csum, f1, f2, f3)
+    h = math.sqrt(csum - 1.0 + (f1 + f2 + f3))
+    t = h * _T27  # the differential correction: subtract h squared, exactly
+    hi = t - (t - h)
+    lo = h - hi
+    v = -hi * hi
+    old = csum
+    csum += v
+    f1 += (old - csum) + v
+    v = -2.0 * hi * lo
+    old = csum
+    csum += v
+    f2 += (old - csum) + v
+    v = -lo * lo
+    old = csum
+    csum += v
+    f3 += (old - csum) + v
+    v = csum - 1.0 + (f1 + f2 + f3)
+    return (h + v / (2.0 * h)) / scale
+
+
+@njit(cache=True)
+def py_hypots(x, y):
+    """``py_hypot`` of each pair (the tests' entry point)."""
+    out = np.empty(len(x))
+    for i in range(len(x)):
+        out[i] = py_hypot(x[i], y[i])
+    return out
+
+
+# columns of ``loop_rounds``' per-round output
+ROUND_T0, ROUND_TE, ROUND_EX, ROUND_EY, ROUND_SX, ROUND_SY, ROUND_OUT_T1 = range(7)
+
+
+@njit(cache=True)
+def loop_rounds(t, x, y, h, discs, source, xs, ys, vstate, reads, rstate, p_read,
+                max_rounds, v, omega, edge, out):
+    """``Foraging.loop_plan``'s rounds under uniform visit points and no pauses: for each
+    round a point uniform in disc ``source`` of ``discs`` (rows ``(cx, cy, radius)``)
+    then one in the nest's, row 0 (``xs``, ``ys``,
+    the robot's ``AheadDiscPoints`` buffers, from ``vstate``'s next index on), and, when
+    ``p_read`` is not negative, a uniform from ``reads`` (the robot's nest stream, an
+    ``AheadUniforms``) that ends the chain with a read if below ``p_read``; at most
+    ``max_rounds`` rounds. The callers have drawn enough ahead. The legs' lengths are
+    ``py_hypot``'s, the rows ``go_via``'s, and each outward run's entry into the source
+    ``segment_entries``'.
+
+    Returns the segments, the number of rounds and whether the last one reads; ``out``
+    gets each round's start, its outward run's entry (``ROUND_TE`` inf: none), its source
+    point, and its outward run's end."""
+    scx, scy, s_r = discs[source, 0], discs[source, 1], discs[source, 2]
+    ncx, ncy, n_r = discs[0, 0], discs[0, 1], discs[0, 2]
+    i = vstate[0]
+    j = rstate[0]
+    k = 0
+    read = False
+    while not read and k < max_rounds:
+        out[k, ROUND_SX] = scx + s_r * xs[i]
+        out[k, ROUND_SY] = scy + s_r * ys[i]
+        out[k, ROUND_EX] = ncx + n_r * xs[i + 1]  # (the nest point, until the entry)
+        out[k, ROUND_EY] = ncy + n_r * ys[i + 1]
+        i += 2
+        k += 1
+        if p_read >= 0.0:
+            read = reads[j] < p_read
+            j += 1
+    vstate[0] = i
+    rstate[0] = j
+    px = np.empty(2 * k)
+    py = np.empty(2 * k)
+    dist = np.empty(2 * k)
+    qx, qy = x, y
+    for q in range(k):
+        sx, sy = out[q, ROUND_SX], out[q, ROUND_SY]
+        nx, ny = out[q, ROUND_EX], out[q, ROUND_EY]
+        px[2 * q], py[2 * q], px[2 * q + 1], py[2 * q + 1] = sx, sy, nx, ny
+        dist[2 * q] = py_hypot(sx - qx, sy - qy)
+        dist[2 * q + 1] = py_hypot(nx - sx, ny - sy)
+        qx, qy = nx, ny
+    seg = go_via(t, x, y, h, px, py, dist, np.empty(0), v, omega)
+    te, ex, ey = segment_entries(seg, 1, 4, scx, scy, s_r, -math.inf, edge)
+    for q in range(k):
+        out[q, ROUND_T0] = seg[4 * q, 0]
+        out[q, ROUND_TE], out[q, ROUND_EX], out[q, ROUND_EY] = te[q], ex[q], ey[q]
+        out[q, ROUND_OUT_T1] = seg[4 * q + 1, 1]
+    return seg, k, read
+
+
 @njit(cache=True)
 def walk(t, x, y, h, turns, runs, v, omega):
     """``abm.motion.walk``: the headings ``h + cumsum(turns)`` (a running sum, as numpy's
@@ -1244,6 +1386,17 @@ def category_covers(disc, of, held, robot, x, y):
         if dx * dx + dy * dy <= disc[c, 3]:
             return True
     return False
+
+
+@njit(cache=True)
+def category_watches(disc, of, held, robot, entries):
+    """``CategoryGame.watches_entry`` of each row ``(t, x, y)`` of ``entries``, False
+    where ``t`` is inf (no entry)."""
+    out = np.zeros(len(entries), np.bool_)
+    for q in range(len(entries)):
+        if entries[q, 0] < math.inf:
+            out[q] = not category_covers(disc, of, held, robot, entries[q, 1], entries[q, 2])
+    return out
 
 
 # what ``category_lone_steps`` stopped at (``CategoryGame.lone_steps`` goes on from there)

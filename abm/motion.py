@@ -64,6 +64,7 @@ class Arena:
                         else np.array(present, dtype=bool))
         self.version = 0  # bumped at every change of the sources
         self._discs: tuple[int, list[tuple[float, float, float]]] | None = None
+        self._disc_array: tuple[int, np.ndarray] | None = None
         self._sources: tuple[int, tuple[int, ...]] | None = None
 
     @classmethod
@@ -92,6 +93,13 @@ class Arena:
             rows = np.column_stack((self.centres, self.radii)).tolist()
             self._discs = (self.version, [tuple(row) for row in rows])
         return self._discs[1]
+
+    def disc_array(self) -> np.ndarray:
+        """``discs`` as an array (compiled code reads it), kept until the sources
+        change."""
+        if self._disc_array is None or self._disc_array[0] != self.version:
+            self._disc_array = (self.version, np.column_stack((self.centres, self.radii)))
+        return self._disc_array[1]
 
     @property
     def n_sources(self) -> int:

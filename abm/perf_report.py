@@ -403,6 +403,17 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "about 25 us a call. The steps of several speakers hear through "
         "`CategoryGame.hear_each`, the same compiled games. The tests compare all of it "
         "with every step and game played one by one in Python, table for table.",
+        "- A committed robot's chained loop plan (its rounds to the source and back until "
+        "the first nest visit that reads) is drawn and turned into segments in one "
+        "compiled call (`compiled.loop_rounds`): the visit points and the nest stream's "
+        "read draws are drawn ahead into arrays (`streams.AheadDiscPoints`, "
+        "`streams.AheadUniforms`: nothing else draws from those generators, so the values "
+        "are the same), the legs' lengths are Python's `math.hypot` computed in compiled "
+        "code (`compiled.py_hypot`, CPython's algorithm, equal to it on tens of millions of "
+        "pairs in the tests), and the rows and source entries are `go_via`'s and "
+        "`segment_entries`'. The Python rounds stay for `visit: depth` and "
+        "`nest_dwell_s`, and as the reference the tests compare runs with, table for "
+        "table.",
         "- Collision avoidance takes its candidate pairs from the grid and solves them in "
         "one compiled loop (`compiled.first_approaches`; for a robot that re-plans, its "
         "reach test and its approaches in one call, `compiled.approaches_of`), piece by "

@@ -206,12 +206,18 @@ class DiscPoints(Uniforms):
         super().__init__(rng)
         self._ys: list[float] = []
 
-    def _block(self) -> tuple[list[float], list[float]]:
-        u = self.rng.random((2, _BLOCK))
+    @staticmethod
+    def points(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """A block of points: the x and the y."""
+        u = rng.random((2, _BLOCK))
         radius = np.sqrt(u[0])
         angle = np.pi * (2.0 * u[1] - 1.0)
         cos_a, sin_a = compiled.cos_sin(angle)  # (the C library's, on every machine)
-        return (radius * cos_a).tolist(), (radius * sin_a).tolist()
+        return radius * cos_a, radius * sin_a
+
+    def _block(self) -> tuple[list[float], list[float]]:
+        xs, ys = self.points(self.rng)
+        return xs.tolist(), ys.tolist()
 
     def _extend(self, cut: int) -> None:
         xs, ys = self._block()
@@ -221,6 +227,61 @@ class DiscPoints(Uniforms):
     def next(self) -> tuple[float, float]:
         i = self._take()
         return self._buf[i], self._ys[i]
+
+
+class AheadDiscPoints:
+    """``DiscPoints`` in numpy arrays that compiled loops draw from too
+    (``compiled.loop_rounds``): the same blocks of points at the same places of the
+    generator's stream, drawn ahead of need (``ahead``), since nothing else draws from
+    that generator. ``tell`` and ``seek`` as in ``DiscPoints``: the block before the next
+    draw is kept. ``state`` holds the next draw's index in ``xs``, how much of ``xs`` is
+    filled, and the absolute position of ``xs[0]``, where the loops update them."""
+
+    __slots__ = ("rng", "xs", "ys", "state")
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self.xs = np.empty(2 * _BLOCK)
+        self.ys = np.empty(2 * _BLOCK)
+        self.state = np.zeros(3, dtype=np.int64)  # (next index, filled, start)
+
+    def ahead(self, m: int) -> None:
+        """At least ``m`` points in the buffers from the next one on."""
+        i, filled, start = self.state.tolist()
+        if filled - i >= m:
+            return
+        keep = max(0, i - _BLOCK)  # (the block before the next draw stays, for seek)
+        left = filled - keep
+        blocks = -(-(m - (filled - i)) // _BLOCK)
+        size = left + blocks * _BLOCK
+        if size > len(self.xs):
+            xs, ys = np.empty(2 * size), np.empty(2 * size)
+        else:
+            xs, ys = self.xs, self.ys
+        xs[:left] = self.xs[keep:filled]
+        ys[:left] = self.ys[keep:filled]
+        for b in range(left, size, _BLOCK):
+            xs[b:b + _BLOCK], ys[b:b + _BLOCK] = DiscPoints.points(self.rng)
+        self.xs, self.ys = xs, ys
+        self.state[:] = (i - keep, size, start + keep)
+
+    def next(self) -> tuple[float, float]:
+        i, filled, _ = self.state.tolist()
+        if i == filled:
+            self.ahead(1)
+            i = int(self.state[0])
+        self.state[0] = i + 1
+        return float(self.xs[i]), float(self.ys[i])
+
+    def tell(self) -> int:
+        return int(self.state[2] + self.state[0])
+
+    def seek(self, position: int) -> None:
+        i = position - int(self.state[2])
+        if not 0 <= i <= int(self.state[1]):
+            raise ValueError(f"cannot seek to draw {position}: only the block before the "
+                             "next draw is kept")
+        self.state[0] = i
 
 
 class PerRobot:
@@ -260,9 +321,9 @@ class Streams:
         self.walk = per_robot("walk")
         self.target = per_robot("target", Uniforms)
         self.homing = per_robot("homing", Uniforms)
-        self.visit_point = per_robot("visit_point", DiscPoints)
+        self.visit_point = per_robot("visit_point", AheadDiscPoints)
         self.abandonment = per_robot("abandonment", Uniforms)
-        self.nest = per_robot("nest", Uniforms)
+        self.nest = per_robot("nest", AheadUniforms)
         self.avoidance = per_robot("avoidance", Uniforms)
         self.dwell = per_robot("dwell", Uniforms)
         self.sensing = per_robot("sensing", Uniforms)

@@ -11,6 +11,7 @@ registered once in ``abm.registry.GAMES`` (docs/extending.md).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -70,6 +71,12 @@ class LanguageGame:
         costs no event: a game answers False only if nothing until the entry can make it
         matter."""
         return self.wants_source_entries
+
+    def watches_entries(self, robot: int, source: int, entries: np.ndarray) -> list[bool]:
+        """``watches_entry`` of each row ``(t, x, y)`` of ``entries``, False where ``t``
+        is inf (no entry): the entries of one plan, asked at once."""
+        return [t < math.inf and self.watches_entry(robot, source, x, y)
+                for t, x, y in entries.tolist()]
 
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
         """Robot ``robot`` crossed into ``source`` at ``(x, y)`` at time ``t``."""

@@ -393,6 +393,10 @@ class CategoryGame(LanguageGame):
         a = self.a
         return not compiled.category_covers(a.disc, a.of, a.held, robot, x, y)
 
+    def watches_entries(self, robot: int, source: int, entries: np.ndarray) -> list[bool]:
+        a = self.a
+        return compiled.category_watches(a.disc, a.of, a.held, robot, entries).tolist()
+
     def on_source_entry(self, robot: int, t: float, source: int, x: float, y: float) -> None:
         a = self.a
         if t <= self.config.t_warmup or compiled.category_covers(a.disc, a.of, a.held,
