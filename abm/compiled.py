@@ -878,6 +878,89 @@ def senders(cur, at, P, ends, t, rows, reader, d2, nest_x, nest_y, r_nest2, anyw
     return found[:k], x, y
 
 
+# what ``nest_read`` found (``NestCommunication.visit_end``): its first return value
+READ_NONE, READ_LOST, READ_NOTHING, READ_RECRUITED, READ_INHIBITED = range(5)
+
+
+@njit(cache=True, inline="always")
+def _read_one(x, y, rows, reader, d2, nest_x, nest_y, r_nest2, anywhere, working, ubuf,
+              ustate, state, loss, p_rho, p_sigma, uncommitted):
+    """``nest_read`` on the positions ``x, y`` of the candidates ``rows``, the reader at
+    ``rows[reader]``."""
+    rx, ry = x[reader], y[reader]
+    found = np.empty(len(rows), np.int64)
+    k = 0
+    for m in range(len(rows)):  # (``senders``)
+        dx = x[m] - rx
+        dy = y[m] - ry
+        if not dx * dx + dy * dy < d2 or m == reader or not working[rows[m]]:
+            continue
+        if not anywhere:
+            ex = x[m] - nest_x
+            ey = y[m] - nest_y
+            if not ex * ex + ey * ey < r_nest2:
+                continue
+        found[k] = m
+        k += 1
+    if k == 0:
+        return READ_NONE, -1, 0.0, 0.0
+    i = ustate[0]  # (``Uniforms.index``)
+    m = found[min(int(ubuf[i] * k), k - 1)]
+    i += 1
+    sender = rows[m]
+    if loss > 0.0:
+        lost = ubuf[i] < loss
+        i += 1
+        if lost:
+            ustate[0] = i
+            return READ_LOST, sender, x[m], y[m]
+    code = READ_NOTHING  # (``NestCommunication._respond``)
+    mine, theirs = state[rows[reader]], state[sender]
+    if theirs != uncommitted:
+        if mine == uncommitted:
+            if ubuf[i] < p_rho:
+                code = READ_RECRUITED
+            i += 1
+        elif mine != theirs:
+            if ubuf[i] < p_sigma:
+                code = READ_INHIBITED
+            i += 1
+    ustate[0] = i
+    return code, sender, x[m], y[m]
+
+
+@njit(cache=True)
+def nest_read(cur, at, P, ends, t, rows, reader, d2, nest_x, nest_y, r_nest2, anywhere,
+              working, ubuf, ustate, state, loss, p_rho, p_sigma, uncommitted):
+    """A nest visit's read (``NestCommunication.visit_end``), in one call: the senders
+    reader ``rows[reader]`` can read among ``rows`` (``senders``), the one it reads
+    (``Uniforms.index`` of the reader's nest stream, the ``AheadUniforms`` buffer
+    ``ubuf``), whether the message is lost (``loss`` positive), and the reader's response
+    (``_respond``'s draw against ``p_rho`` or ``p_sigma``), each draw where the Python
+    draws it; the callers have drawn 3 ahead. Returns ``(code, sender, x, y)``: a
+    ``READ_*`` code, and the sender and its position (``READ_NONE``: no sender)."""
+    x, y = positions(cur, at, P, ends, t, rows)
+    return _read_one(x, y, rows, reader, d2, nest_x, nest_y, r_nest2, anywhere, working,
+                     ubuf, ustate, state, loss, p_rho, p_sigma, uncommitted)
+
+
+@njit(cache=True)
+def nest_read_grid(keys, ids, radius, cell, offset, span, cur, at, P, ends, t, r, d2,
+                   nest_x, nest_y, r_nest2, anywhere, working, ubuf, ustate, state, loss,
+                   p_rho, p_sigma, uncommitted):
+    """``nest_read`` of reader ``r`` over the candidates the cell grid ``keys, ids``
+    gives within ``radius`` of it (as ``nest_senders``)."""
+    if cur[1, r] < t:
+        _search_slot(cur, at, P, ends, r, t)
+    dt = t - cur[0, r]
+    rows = _near_one(keys, ids, cur[2, r] + cur[5, r] * dt, cur[3, r] + cur[6, r] * dt,
+                     radius, cell, offset, span)
+    x, y = positions(cur, at, P, ends, t, rows)
+    return _read_one(x, y, rows, np.searchsorted(rows, r), d2, nest_x, nest_y, r_nest2,
+                     anywhere, working, ubuf, ustate, state, loss, p_rho, p_sigma,
+                     uncommitted)
+
+
 @njit(cache=True)
 def _first_slot(ends, r, t):
     """Robot ``r``'s first slot ending at or after ``t`` (the final-pose slot never ends)."""

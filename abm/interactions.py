@@ -18,15 +18,20 @@ from collections.abc import Callable
 import numpy as np
 import simpy
 
+from abm import compiled
 from abm.commitments import Commitments
 from abm.context import MessageRead, RunContext, SwarmView
 from abm.swarm import BRUTE_FORCE_N, UNCOMMITTED
 
 RECRUITED, INHIBITED, NOTHING = "recruited", "inhibited", "nothing"
+_OUTCOMES = {compiled.READ_NOTHING: NOTHING, compiled.READ_RECRUITED: RECRUITED,
+             compiled.READ_INHIBITED: INHIBITED}
 
 
 class NestCommunication:
     """Nest messages and the commitment changes they cause."""
+
+    COMPILED_READS = True  # False: every nest visit's read in Python (the tests' reference)
 
     def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: SwarmView,
                  commitments: Commitments, emit: Callable[[MessageRead], None]) -> None:
@@ -91,6 +96,9 @@ class NestCommunication:
         message of a robot inside the nest within range, chosen uniformly."""
         if not reads:
             return
+        if self.COMPILED_READS:
+            self._compiled_visit_end(r, t)
+            return
         senders, x, y = self.nest_neighbours(r, t)
         if len(senders) == 0:
             return
@@ -101,6 +109,25 @@ class NestCommunication:
         state = self.swarm.state
         self.read(r, sender, int(state[r]), int(state[sender]), t, replan=False,
                   sender_in_nest=self._in_nest(float(x[k]), float(y[k])))
+
+    def _compiled_visit_end(self, r: int, t: float) -> None:
+        """``visit_end``'s read in one compiled call (``Swarm.nest_read``): the same
+        draws, response and record (the tests compare the two)."""
+        cfg = self.cfg
+        mine = int(self.swarm.state[r])
+        code, sender, x, y = self.swarm.nest_read(
+            t, r, cfg.d_comm, self.d2, self.nest_x, self.nest_y, self.r_nest2,
+            cfg.sender_anywhere, self.nest_u[r], self.loss, cfg.p_rho, cfg.p_sigma)
+        if code <= compiled.READ_LOST:
+            return
+        theirs = int(self.swarm.state[sender])
+        if code == compiled.READ_RECRUITED:
+            self.commitments.change(r, theirs, t, "recruitment", sender, False)
+        elif code == compiled.READ_INHIBITED:
+            self.commitments.change(r, UNCOMMITTED, t, "cross_inhibition", sender, False)
+        self.reads += 1
+        self.emit(MessageRead(t, r, sender, mine, theirs, True, self._in_nest(x, y),
+                              _OUTCOMES[code]))
 
     def read(self, reader: int, sender: int, reader_state: int, sender_state: int, t: float,
              replan: bool, sender_in_nest: bool = True) -> str:

@@ -414,6 +414,12 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "`segment_entries`'. The Python rounds stay for `visit: depth` and "
         "`nest_dwell_s`, and as the reference the tests compare runs with, table for "
         "table.",
+        "- A nest visit's read is one compiled call too (`compiled.nest_read`, through the "
+        "index `nest_read_grid`): the senders in range, the one read, the loss and the "
+        "response, each drawn from the reader's nest stream where the Python draws it; "
+        "Python then records the read and makes the commitment change, if any "
+        "(`NestCommunication._compiled_visit_end`; `visit_end` in Python is the tests' "
+        "reference).",
         "- Collision avoidance takes its candidate pairs from the grid and solves them in "
         "one compiled loop (`compiled.first_approaches`; for a robot that re-plans, its "
         "reach test and its approaches in one call, `compiled.approaches_of`), piece by "

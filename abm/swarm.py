@@ -14,12 +14,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from abm import compiled
 from abm.motion import H0, N_COLUMNS, ROTATE, SOURCE_NAMES, T0, T1, VX, VY, X0, Y0, W, cut
 from abm.spatial import MovingIndex
+
+if TYPE_CHECKING:
+    from abm.streams import AheadUniforms
 
 UNCOMMITTED, COMMITTED_A, COMMITTED_B = 0, 1, 2
 STATE_NAMES = ("U", *SOURCE_NAMES)  # 0: uncommitted, k: committed to source k
@@ -290,6 +294,26 @@ class Swarm:
         return compiled.nest_senders(*grid.query(radius + slack), self._cur, self._at, self.P,
                                      self.ends, t, r, d2, nest_x, nest_y, r_nest2, anywhere,
                                      self.working)
+
+    def nest_read(self, t: float, r: int, radius: float, d2: float, nest_x: float,
+                  nest_y: float, r_nest2: float, anywhere: bool, u: AheadUniforms,
+                  loss: float, p_rho: float, p_sigma: float
+                  ) -> tuple[int, int, float, float]:
+        """Reader ``r``'s nest read at ``t`` in one compiled call (``compiled.nest_read``,
+        through the index above BRUTE_FORCE_N robots): the senders within ``sqrt(d2)``
+        (``radius`` for the index), the one it reads, the loss and the response drawn
+        from its nest stream ``u``; ``(code, sender, x, y)``."""
+        self._since(t)
+        u.ahead(3)
+        if self.n > BRUTE_FORCE_N:
+            grid, slack = self._index().grid_at(t, self.max_speed)
+            return compiled.nest_read_grid(
+                *grid.query(radius + slack), self._cur, self._at, self.P, self.ends, t, r,
+                d2, nest_x, nest_y, r_nest2, anywhere, self.working, u.buf, u.state,
+                self.state, loss, p_rho, p_sigma, UNCOMMITTED)
+        return compiled.nest_read(self._cur, self._at, self.P, self.ends, t, self._rows, r,
+                                  d2, nest_x, nest_y, r_nest2, anywhere, self.working, u.buf,
+                                  u.state, self.state, loss, p_rho, p_sigma, UNCOMMITTED)
 
     def pose(self, r: int, t: float) -> tuple[float, float, float]:
         """Position and heading of one robot at time ``t`` (on its plan; at its end past

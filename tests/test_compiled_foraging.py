@@ -1,6 +1,7 @@
-"""A committed robot's chained loop plan in one compiled call (``compiled.loop_rounds``)
-against the Python rounds it replaces, and what it is built on: Python's ``math.hypot``
-in compiled code (``compiled.py_hypot``) and the visit points in arrays
+"""Foraging's hot paths in compiled code against the Python they replace: a committed
+robot's chained loop plan in one call (``compiled.loop_rounds``), a nest visit's read in
+one call (``compiled.nest_read``), and what they are built on: Python's ``math.hypot`` in
+compiled code (``compiled.py_hypot``) and the visit points in arrays
 (``streams.AheadDiscPoints``)."""
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from hypothesis import strategies as st
 from abm import compiled, streams
 from abm.behaviour import Foraging
 from abm.config import default_config
+from abm.interactions import NestCommunication
 from abm.simulation import Simulation, result_of
 
 
@@ -145,29 +147,42 @@ def test_loop_rounds_against_the_python_rounds():
           stop_at_convergence=False), 8),
     (dict(game="category", p_s=0.01, source_events=[
         {"t": 800.0, "action": "remove", "source": "B"}], t_max=2000.0), 9),
+    (dict(game="spatial", p_s=0.005, n_robots=300, arena_scale="density", p_sigma=0.1,
+          message_loss=0.2, t_max=600.0, stop_at_convergence=False), 10),  # the index
+    (dict(p_sigma=0.2, sender_anywhere=True, failure_fraction=0.3, failure_at=500.0,
+          t_max=3000.0), 11),
 ])
-def test_compiled_loop_plans_give_the_runs_of_the_python_rounds(opts, seed):
-    """The same run with every chained loop plan drawn by ``compiled.loop_rounds`` and by
-    the Python rounds (``Foraging.COMPILED_ROUNDS`` off): the same tables to the bit and
-    the same event count, under the options the plan reads (reads, lost messages, missed
-    entries, source visits checked, the warm-up, per-step reading, a source removed)."""
-    calls = []
-    real = compiled.loop_rounds
+def test_compiled_foraging_gives_the_runs_of_the_python(opts, seed):
+    """The same run with every chained loop plan drawn by ``compiled.loop_rounds`` and
+    every nest read by ``compiled.nest_read`` (``nest_read_grid`` above 150 robots), and
+    with both in Python (``Foraging.COMPILED_ROUNDS``, ``NestCommunication.COMPILED_READS``
+    off): the same tables to the bit and the same event count, under the options they
+    read (reads, lost messages, missed entries, source visits checked, the warm-up,
+    per-step reading, a source removed, cross-inhibition, senders anywhere, failures)."""
+    calls = {"loop_rounds": 0, "nest_read": 0, "nest_read_grid": 0}
     runs = []
     for on in (True, False):
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(Foraging, "COMPILED_ROUNDS", on)
+            patch.setattr(NestCommunication, "COMPILED_READS", on)
             if on:
-                def counted(*args):
-                    calls.append(1)
-                    return real(*args)
+                for name in calls:
+                    def counted(*args, name=name, real=getattr(compiled, name)):
+                        calls[name] += 1
+                        return real(*args)
 
-                patch.setattr(compiled, "loop_rounds", counted)
+                    patch.setattr(compiled, name, counted)
             sim = Simulation(default_config().replace(**opts), seed)
             sim.run()
             runs.append(result_of(sim))
     fast, slow = runs
-    assert len(calls) > 100
+    assert calls["loop_rounds"] > 100
+    big = opts.get("n_robots", 50) > 150
+    reads = calls["nest_read_grid" if big else "nest_read"]
+    if opts.get("interaction") == "per_step":  # (its reads are every step's, in Python)
+        assert reads == 0
+    else:
+        assert reads > 100
     assert fast.summary["n_events"] == slow.summary["n_events"]
     for name, table in fast.tables.items():
         if name != "runs":
