@@ -132,6 +132,13 @@ def test_loop_rounds_against_the_python_rounds():
     assert (k, read, len(seg)) == (30, False, 120) and int(reads.state[0]) == 4
 
 
+def _counted(calls: dict[str, int], name: str, real):
+    def counted(*args):
+        calls[name] += 1
+        return real(*args)
+    return counted
+
+
 @pytest.mark.parametrize("opts, seed", [
     (dict(), 1),
     (dict(game="classic", p_s=0.005, message_loss=0.3, t_max=3000.0,
@@ -167,11 +174,7 @@ def test_compiled_foraging_gives_the_runs_of_the_python(opts, seed):
             patch.setattr(NestCommunication, "COMPILED_READS", on)
             if on:
                 for name in calls:
-                    def counted(*args, name=name, real=getattr(compiled, name)):
-                        calls[name] += 1
-                        return real(*args)
-
-                    patch.setattr(compiled, name, counted)
+                    patch.setattr(compiled, name, _counted(calls, name, getattr(compiled, name)))
             sim = Simulation(default_config().replace(**opts), seed)
             sim.run()
             runs.append(result_of(sim))
