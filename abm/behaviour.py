@@ -51,9 +51,9 @@ from abm.context import (
 from abm.environment import Sources
 from abm.games.base import LanguageGame
 from abm.interactions import NestCommunication
-from abm.motion import KIND, NEST, SOURCE_A, SOURCE_B, T0, T1, VX, VY, X0, Y0
+from abm.motion import KIND, NEST, ROTATE, SOURCE_A, SOURCE_B, T0, T1, VX, VY, X0, Y0
 from abm.registry import BEHAVIOURS
-from abm.swarm import UNCOMMITTED, Swarm
+from abm.swarm import BRUTE_FORCE_N, UNCOMMITTED, Swarm
 
 
 class Decision(IntEnum):
@@ -95,6 +95,7 @@ class Foraging:
     """Behaviour of every robot: exploration, homing, exploitation, decisions."""
 
     COMPILED_ROUNDS = True  # False: every loop plan in Python (the tests' reference)
+    COMPILED_ARRIVALS = True  # False: nest arrivals through the Python handlers
 
     def __init__(self, ctx: RunContext, env: simpy.Environment, swarm: Swarm,
                  commitments: Commitments, nest: NestCommunication,
@@ -142,6 +143,7 @@ class Foraging:
         self.compiled_rounds = self.COMPILED_ROUNDS and not self.depth_visits and not (
             self.dwell_p > 0.0)
         self._rounds = np.empty((LOOP_ROUNDS, 7))  # (its per-round output)
+        self.compiled_arrivals = False  # (decided at the start: see start)
         self.source_entry_hook = game.on_source_entry if game.wants_source_entries else None
         self.handlers: dict[Decision, Callable] = {
             Decision.CONTINUE: self._on_continue,
@@ -159,7 +161,13 @@ class Foraging:
 
     # ------------------------------------------------------------------ processes
     def start(self, x: np.ndarray, y: np.ndarray, h: np.ndarray) -> None:
-        cfg = self.cfg
+        cfg, swarm = self.cfg, self.swarm
+        # a nest arrival in one compiled call (compiled.nest_arrival) where it covers the
+        # options: no index, no plan listener (avoidance), no trajectory log, per_visit
+        self.compiled_arrivals = (
+            self.compiled_rounds and self.COMPILED_ARRIVALS and self.nest.COMPILED_READS
+            and swarm.n <= BRUTE_FORCE_N and not swarm.plan_listeners
+            and swarm.trajectory_log is None and cfg.interaction == "per_visit")
         if cfg.locked == "committed":  # docs/model.md §8: populations fixed from the start
             self.swarm.state[:] = np.where(np.arange(cfg.n_robots) < cfg.locked_p,
                                            SOURCE_A, SOURCE_B)
@@ -437,6 +445,67 @@ class Foraging:
         self.loop_plans[r] = seg
         return Plan(seg, decisions)
 
+    def _compiled_nest_arrival(self, r: int, t: float, reads: bool) -> Plan:
+        """``_on_nest_arrival`` in one compiled call (``compiled.nest_arrival``): the pose,
+        the read, and a committed robot's next loop plan, installed. Python then records
+        the read, and builds the plan's decisions as ``_compiled_loop_plan`` does; a read
+        that recruits or inhibits, or an uncommitted robot, goes on as in
+        ``_on_nest_arrival``. The same draws, plans and records (the tests compare)."""
+        nest, swarm, cfg = self.nest, self.swarm, self.cfg
+        points, u = self.visit_point[r], nest.nest_u[r]
+        points.ahead(2 * LOOP_ROUNDS)
+        u.ahead(3 + LOOP_ROUNDS)
+        if reads:
+            swarm._since(t)
+            mine = int(swarm.state[r])
+        target_at = self.target_u[r].tell()
+        visit_at = points.tell()
+        now = self.env.now
+        x, y, h, code, sender, sx, sy, seg, k, plan_reads, t_end, abandons = (
+            compiled.nest_arrival(
+                swarm.P, swarm.ends, swarm._cur, swarm._at, swarm._len, swarm.plan_state,
+                swarm.generation, swarm.state, swarm.working, self.t_abandon, swarm._rows,
+                r, t, now, reads, nest.d2, nest.nest_x, nest.nest_y, nest.r_nest2,
+                cfg.sender_anywhere, u.buf, u.state, nest.loss, cfg.p_rho, cfg.p_sigma,
+                UNCOMMITTED, self.arena.disc_array(), points.xs, points.ys, points.state,
+                cfg.p_read if nest.read_draws(r, t) is not None else -1.0, LOOP_ROUNDS,
+                self.v, self.omega, motion.EDGE_EPS_S, float(ROTATE), self._rounds))
+        if code > compiled.READ_LOST:
+            nest.record_read(r, t, code, sender, mine, sx, sy)
+        if not len(seg):  # (no plan made: as _on_nest_arrival goes on)
+            return self._install(r, self.after_nest_visit(r, t, x, y, h), t)
+        swarm.plans[r] = seg
+        source = int(swarm.state[r])
+        rounds = self._rounds[:k].tolist()
+        self.loop_rounds[r] = ([row[ROUND_T0] for row in rounds],
+                               [(visit_at + 2 * q, target_at, 0) for q in range(1, k + 1)])
+        decisions = self._round_decisions(r, source, k, rounds)
+        decisions = [d for d in decisions if d[0] < t_end]
+        decisions.append((t_end, Decision.ABANDON, None) if abandons
+                         else (t_end, Decision.NEST_ARRIVAL, plan_reads))
+        self.activity[r] = LOOP
+        self.loop_plans[r] = seg
+        return Plan(seg, decisions)
+
+    def _round_decisions(self, r: int, source: int, k: int,
+                         rounds: list[list[float]]) -> list[DecisionPoint]:
+        """The decisions on a compiled loop plan's ``k`` rounds before its end: the
+        watched entries into the source and the source visits checked."""
+        decisions = []
+        if self.source_entry_hook is not None:  # _watched_entry of every outward run
+            watched = self.game.watches_entries(r, source,
+                                                self._rounds[:k, ROUND_TE:ROUND_EY + 1])
+            for row, watches in zip(rounds, watched, strict=True):
+                if watches and self.sees(r):
+                    decisions.append((row[ROUND_TE], Decision.SOURCE_ENTRY,
+                                      (source, row[ROUND_EX], row[ROUND_EY])))
+        if self.sources.checked:  # each source visit finds the source there, or not
+            for row in rounds:
+                decisions.append((row[ROUND_OUT_T1], Decision.SOURCE_VISIT,
+                                  (source, row[ROUND_SX], row[ROUND_SY])))
+            decisions.sort(key=lambda d: d[0])
+        return decisions
+
     def _compiled_loop_plan(self, r: int, t: float, x: float, y: float, h: float,
                             source: int) -> Plan:
         """``loop_plan`` under uniform visit points and no pauses, its rounds drawn and
@@ -458,19 +527,7 @@ class Foraging:
         rounds = self._rounds[:k].tolist()
         self.loop_rounds[r] = ([row[ROUND_T0] for row in rounds],
                                [(visit_at + 2 * q, target_at, 0) for q in range(1, k + 1)])
-        decisions = []
-        if self.source_entry_hook is not None:  # _watched_entry of every outward run
-            watched = self.game.watches_entries(r, source, self._rounds[:k, ROUND_TE:ROUND_EY + 1])
-            for row, watches in zip(rounds, watched, strict=True):
-                if watches and self.sees(r):
-                    decisions.append((row[ROUND_TE], Decision.SOURCE_ENTRY,
-                                      (source, row[ROUND_EX], row[ROUND_EY])))
-        if self.sources.checked:  # each source visit finds the source there, or not
-            for row in rounds:
-                decisions.append((row[ROUND_OUT_T1], Decision.SOURCE_VISIT,
-                                  (source, row[ROUND_SX], row[ROUND_SY])))
-            decisions.sort(key=lambda d: d[0])
-        return self._loop_arrival(r, seg, decisions, reads)
+        return self._loop_arrival(r, seg, self._round_decisions(r, source, k, rounds), reads)
 
     def dwell_time(self, r: int) -> float:
         """A committed robot's pause at its nest point (option ``nest_dwell_s``): a
@@ -584,6 +641,8 @@ class Foraging:
         """Handle a decision of robot ``r`` at time ``t``; returns its new plan, if any."""
         if kind not in _KEEPS_PLAN:  # every other decision replaces the plan
             self._release_unused(r, t)
+            if kind is Decision.NEST_ARRIVAL and self.compiled_arrivals:
+                return self._compiled_nest_arrival(r, t, data)
         x, y, h = self.swarm.pose(r, t)
         return self.handlers[kind](r, t, x, y, h, data)
 

@@ -557,17 +557,24 @@ def loop_rounds(t, x, y, h, discs, source, xs, ys, vstate, reads, rstate, p_read
                 max_rounds, v, omega, edge, out):
     """``Foraging.loop_plan``'s rounds under uniform visit points and no pauses: for each
     round a point uniform in disc ``source`` of ``discs`` (rows ``(cx, cy, radius)``)
-    then one in the nest's, row 0 (``xs``, ``ys``,
-    the robot's ``AheadDiscPoints`` buffers, from ``vstate``'s next index on), and, when
-    ``p_read`` is not negative, a uniform from ``reads`` (the robot's nest stream, an
-    ``AheadUniforms``) that ends the chain with a read if below ``p_read``; at most
-    ``max_rounds`` rounds. The callers have drawn enough ahead. The legs' lengths are
-    ``py_hypot``'s, the rows ``go_via``'s, and each outward run's entry into the source
-    ``segment_entries``'.
+    then one in the nest's, row 0 (``xs``, ``ys``, the robot's ``AheadDiscPoints``
+    buffers, from ``vstate``'s next index on), and, when ``p_read`` is not negative, a
+    uniform from ``reads`` (the robot's nest stream, an ``AheadUniforms``) that ends the
+    chain with a read if below ``p_read``; at most ``max_rounds`` rounds. The callers have
+    drawn enough ahead. The legs' lengths are ``py_hypot``'s, the rows ``go_via``'s, and
+    each outward run's entry into the source ``segment_entries``'.
 
     Returns the segments, the number of rounds and whether the last one reads; ``out``
     gets each round's start, its outward run's entry (``ROUND_TE`` inf: none), its source
     point, and its outward run's end."""
+    return _loop_rounds(t, x, y, h, discs, source, xs, ys, vstate, reads, rstate, p_read,
+                        max_rounds, v, omega, edge, out)
+
+
+@njit(cache=True, inline="always")
+def _loop_rounds(t, x, y, h, discs, source, xs, ys, vstate, reads, rstate, p_read,
+                 max_rounds, v, omega, edge, out):
+    """``loop_rounds``."""
     scx, scy, s_r = discs[source, 0], discs[source, 1], discs[source, 2]
     ncx, ncy, n_r = discs[0, 0], discs[0, 1], discs[0, 2]
     i = vstate[0]
@@ -959,6 +966,52 @@ def nest_read_grid(keys, ids, radius, cell, offset, span, cur, at, P, ends, t, r
     return _read_one(x, y, rows, np.searchsorted(rows, r), d2, nest_x, nest_y, r_nest2,
                      anywhere, working, ubuf, ustate, state, loss, p_rho, p_sigma,
                      uncommitted)
+
+
+@njit(cache=True)
+def nest_arrival(P, ends, cur, at, lens, plan_state, generation, state, working, t_abandon,
+                 rows, r, t, now, reads, d2, nest_x, nest_y, r_nest2, anywhere, ubuf, ustate,
+                 loss, p_rho, p_sigma, uncommitted, discs, xs, ys, vstate, p_read,
+                 max_rounds, v, omega, edge, rotate, out):
+    """A committed robot's nest arrival in a swarm without an index (``Foraging.decide``
+    of ``NEST_ARRIVAL``, ``Foraging._compiled_nest_arrival``), in one call: its pose
+    (``pose``), its read if ``reads`` (``nest_read``), and, when the robot is still
+    committed and the read changed nothing, its next chained loop plan (``loop_rounds``,
+    ``p_read`` negative: no read draws) capped at its abandonment time, not before
+    ``now`` (``Foraging._cap_abandonment``, ``cut``) and installed (``Swarm.set_plan``'s arrays:
+    ``install``, the plan's state, generation, length and slot search).
+
+    Returns ``(x, y, h, code, sender, sx, sy, seg, k, plan_reads, t_end, abandons)``:
+    the pose; the read's ``READ_*`` code, sender and its position; the plan (``seg``
+    empty: none made, the read recruited or inhibited the robot or it is uncommitted),
+    its rounds (``out`` as ``loop_rounds`` fills it), whether its last round reads, and
+    its end, with whether it ends in an abandonment."""
+    n = lens[r] - 1
+    x, y, h = pose(P, ends, r, t, n)
+    code, sender, sx, sy = READ_NONE, -1, 0.0, 0.0
+    if reads:
+        px, py = positions(cur, at, P, ends, t, rows)
+        code, sender, sx, sy = _read_one(px, py, rows, r, d2, nest_x, nest_y, r_nest2,
+                                         anywhere, working, ubuf, ustate, state, loss,
+                                         p_rho, p_sigma, uncommitted)
+    source = state[r]
+    if source == uncommitted or code >= READ_RECRUITED:
+        return x, y, h, code, sender, sx, sy, np.empty((0, 9)), 0, False, 0.0, False
+    seg, k, plan_reads = _loop_rounds(t, x, y, h, discs, source, xs, ys, vstate, ubuf,
+                                      ustate, p_read, max_rounds, v, omega, edge, out)
+    t_end = seg[len(seg) - 1, 1]
+    abandons = t_abandon[r] < t_end
+    if abandons:
+        t_end = max(t_abandon[r], now)
+        if t_end < seg[len(seg) - 1, 1]:
+            seg = cut(seg, t_end)
+    plan_state[r] = source
+    generation[r] += 1
+    install(P, ends, r, seg, lens[r], rotate)
+    lens[r] = len(seg) + 1
+    at[r] = 0
+    cur[1, r] = -np.inf
+    return x, y, h, code, sender, sx, sy, seg, k, plan_reads, t_end, abandons
 
 
 @njit(cache=True)

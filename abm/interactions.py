@@ -118,8 +118,14 @@ class NestCommunication:
         code, sender, x, y = self.swarm.nest_read(
             t, r, cfg.d_comm, self.d2, self.nest_x, self.nest_y, self.r_nest2,
             cfg.sender_anywhere, self.nest_u[r], self.loss, cfg.p_rho, cfg.p_sigma)
-        if code <= compiled.READ_LOST:
-            return
+        if code > compiled.READ_LOST:
+            self.record_read(r, t, code, sender, mine, x, y)
+
+    def record_read(self, r: int, t: float, code: int, sender: int, mine: int, x: float,
+                    y: float) -> None:
+        """A read found by ``compiled.nest_read`` (``code`` a response): the commitment
+        change it makes, if any, then its record (``read``'s order). ``mine`` is the
+        reader's state before it, ``(x, y)`` where the sender is."""
         theirs = int(self.swarm.state[sender])
         if code == compiled.READ_RECRUITED:
             self.commitments.change(r, theirs, t, "recruitment", sender, False)

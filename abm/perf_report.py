@@ -420,6 +420,13 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "Python then records the read and makes the commitment change, if any "
         "(`NestCommunication._compiled_visit_end`; `visit_end` in Python is the tests' "
         "reference).",
+        "- In a swarm without an index, without collision avoidance or a trajectory log, "
+        "a committed robot's nest arrival is one compiled call (`compiled.nest_arrival`, "
+        "from `Foraging.decide`): its pose, its read, and, when the read changed nothing, "
+        "its next chained loop plan, capped at its abandonment time and installed in the "
+        "swarm's plan arrays. Python records the read and builds the plan's decisions; a "
+        "read that recruits or inhibits, and an uncommitted robot, go on through the "
+        "Python handlers. The tests compare runs made each way, table for table.",
         "- Collision avoidance takes its candidate pairs from the grid and solves them in "
         "one compiled loop (`compiled.first_approaches`; for a robot that re-plans, its "
         "reach test and its approaches in one call, `compiled.approaches_of`), piece by "

@@ -158,19 +158,28 @@ def _counted(calls: dict[str, int], name: str, real):
           message_loss=0.2, t_max=600.0, stop_at_convergence=False), 10),  # the index
     (dict(p_sigma=0.2, sender_anywhere=True, failure_fraction=0.3, failure_at=500.0,
           t_max=3000.0), 11),
+    (dict(game="spatial", p_s=0.01, avoidance=True, t_max=1500.0), 12),
+    (dict(game="category", p_s=0.005, record_trajectories=True, p_alpha=0.001,
+          t_max=3000.0), 13),
+    (dict(p_sigma=0.1, p_alpha=0.002, t_max=5000.0), 14),  # abandonments cut plans
 ])
-def test_compiled_foraging_gives_the_runs_of_the_python(opts, seed):
-    """The same run with every chained loop plan drawn by ``compiled.loop_rounds`` and
-    every nest read by ``compiled.nest_read`` (``nest_read_grid`` above 150 robots), and
-    with both in Python (``Foraging.COMPILED_ROUNDS``, ``NestCommunication.COMPILED_READS``
-    off): the same tables to the bit and the same event count, under the options they
-    read (reads, lost messages, missed entries, source visits checked, the warm-up,
-    per-step reading, a source removed, cross-inhibition, senders anywhere, failures)."""
-    calls = {"loop_rounds": 0, "nest_read": 0, "nest_read_grid": 0}
+@pytest.mark.parametrize("arrivals", [True, False])
+def test_compiled_foraging_gives_the_runs_of_the_python(opts, seed, arrivals):
+    """The same run with every nest arrival of a committed robot in one compiled call
+    (``compiled.nest_arrival``, where it covers the options), or (``arrivals`` False)
+    every chained loop plan drawn by ``compiled.loop_rounds`` and every nest read by
+    ``compiled.nest_read`` (``nest_read_grid`` above 150 robots), and with all of it in
+    Python (``Foraging.COMPILED_ROUNDS``, ``NestCommunication.COMPILED_READS`` off): the
+    same tables to the bit and the same event count, under the options they read (reads,
+    lost messages, missed entries, source visits checked, the warm-up, per-step reading,
+    a source removed, cross-inhibition, senders anywhere, failures, abandonments), and
+    those that keep the nest arrival in Python (avoidance, trajectories, the index)."""
+    calls = {"loop_rounds": 0, "nest_read": 0, "nest_read_grid": 0, "nest_arrival": 0}
     runs = []
     for on in (True, False):
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(Foraging, "COMPILED_ROUNDS", on)
+            patch.setattr(Foraging, "COMPILED_ARRIVALS", on and arrivals)
             patch.setattr(NestCommunication, "COMPILED_READS", on)
             if on:
                 for name in calls:
@@ -179,13 +188,18 @@ def test_compiled_foraging_gives_the_runs_of_the_python(opts, seed):
             sim.run()
             runs.append(result_of(sim))
     fast, slow = runs
-    assert calls["loop_rounds"] > 100
     big = opts.get("n_robots", 50) > 150
+    per_step = opts.get("interaction") == "per_step"
+    fused = arrivals and not (big or per_step or opts.get("avoidance")
+                              or opts.get("record_trajectories"))
+    assert (calls["nest_arrival"] > 100) == fused
+    # (avoidance manoeuvres replace most plans before their end)
+    assert calls["loop_rounds"] + calls["nest_arrival"] > (10 if opts.get("avoidance") else 100)
     reads = calls["nest_read_grid" if big else "nest_read"]
-    if opts.get("interaction") == "per_step":  # (its reads are every step's, in Python)
+    if per_step:  # (its reads are every step's, in Python)
         assert reads == 0
-    else:
-        assert reads > 100
+    elif not fused:
+        assert reads > (0 if opts.get("avoidance") else 100)
     assert fast.summary["n_events"] == slow.summary["n_events"]
     for name, table in fast.tables.items():
         if name != "runs":
