@@ -85,8 +85,10 @@ class GamesLog:
     def reserve(self, m: int) -> None:
         """Room in the columns for ``m`` more rows, after the rows appended so far (for a
         compiled loop to write at ``size[0]``)."""
-        self._flush()
-        self._room(m)
+        if self._pending:
+            self._flush()
+        if int(self.size[0]) + m > self.floats.shape[1]:
+            self._room(m)
 
     def _room(self, m: int) -> None:
         need = int(self.size[0]) + m
@@ -201,7 +203,8 @@ class Speaking:
         for outcome in game.outcome_names if self.lone else ():
             self.log.code(outcome)
         self._spoke = np.zeros(0, dtype=bool)
-        self._words = np.zeros((2, 0), dtype=np.int64)
+        self._words = np.zeros(0, dtype=np.int64)  # (the batch's games: word, outcome)
+        self._outcomes = np.zeros(0, dtype=np.int64)
         # P(at least one speaker in a step), and log(1 - p) for the first speaker's index
         self.q = -math.expm1(self.n * math.log1p(-self.p)) if self.p < 1 else 1.0
         self.log1m_p = math.log1p(-self.p) if self.p < 1 else -math.inf
@@ -392,10 +395,11 @@ class Speaking:
         env, game, swarm, log = self.env, self.game, self.swarm, self.log
         n = len(t_arr)
         h, receptions, positions = swarm.lone_reception_arrays(t_arr, who, self.d2)
-        if len(self._spoke) < n or self._words.shape[1] < h:
+        if len(self._spoke) < n or len(self._words) < h:
             self._spoke = np.zeros(2 * n, dtype=bool)
-            self._words = np.zeros((2, 2 * h), dtype=np.int64)
-        words, outcomes = self._words
+            self._words = np.zeros(2 * h, dtype=np.int64)
+            self._outcomes = np.zeros(2 * h, dtype=np.int64)
+        words, outcomes = self._words, self._outcomes
         k = 0
         while True:
             k = game.lone_steps(t_arr, who, receptions, k, self._spoke, words, outcomes)

@@ -48,6 +48,7 @@ class Swarm:
         self._cur[T1] = -np.inf
         self._last_query = -np.inf
         self._xy = np.empty((4, n))  # buffers of the speaking steps (``hearers``)
+        self._lone_x, self._lone_y = np.empty(n), np.empty(n)  # (``lone_receptions``)
         self._out = np.empty((3, n), dtype=np.int64)
         self._lone_ints = np.empty((2, 0), dtype=np.int64)  # (``lone_receptions``)
         self._lone_floats = np.empty((4, 0))
@@ -200,8 +201,8 @@ class Swarm:
             self._lone_floats = np.empty((4, 2 * need))
         self._since(float(times[0]))
         h = compiled.lone_receptions(self._cur, self._at, self.P, self.ends, times, speakers,
-                                     d2, self._xy[0, :self.n], self._xy[1, :self.n],
-                                     self._lone_ints, self._lone_floats)
+                                     d2, self._lone_x, self._lone_y, self._lone_ints,
+                                     self._lone_floats)
         self._last_query = float(times[-1])
         return h, self._lone_ints, self._lone_floats
 

@@ -476,7 +476,9 @@ class CategoryGame(LanguageGame):
         that creates or merges categories, which ``hear`` plays (then the compiled loop
         goes on), or a category or the table that needs more room."""
         a, u, pos, said = self.a, self.u, self._pos, self._said
-        pos[:] = (k, receptions[0, :k].sum() if k else 0, 0, 0)
+        pos.fill(0)
+        if k:
+            pos[0], pos[1] = k, receptions[0, :k].sum()
         match = self._match
         while True:
             u.ahead(2 * (len(times) - int(pos[0])))  # (a message draws two at most)
