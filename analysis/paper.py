@@ -1,15 +1,18 @@
 """``abm paper`` / ``make paper``: every experiment of docs/model.md §10, every figure, the report.
 
 One resumable sweep over all the paper's experiments into one database, then every
-figure of the registry, then REPORT.md. ``quick`` keeps the first 10 seeds of each
-experiment (a subset of the full sweep's runs: the same run ids).
+figure of the registry (in a process of its own, while this one evaluates the claims),
+then REPORT.md. ``quick`` keeps the first 10 seeds of each experiment (a subset of the
+full sweep's runs: the same run ids).
 """
 
 from __future__ import annotations
 
 import fnmatch
+import multiprocessing
 import platform
 import time
+from concurrent.futures import ProcessPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -65,10 +68,28 @@ def other_profiles(out: Path, profile: str | None, quick: bool) -> dict[str, Pat
 
 def phase_line(phases: dict[str, float]) -> str:
     """One sentence: the wall-clock seconds of each step of ``abm paper`` (the sweep on
-    its workers; the figures and the reports after it, in this process)."""
+    its workers; the figures in a process of their own, beside the report's claims; the
+    reports after it, in this process)."""
     parts = [f"{name} {seconds:.0f} s" for name, seconds in phases.items()]
-    return (f"Wall clock of each step: {'; '.join(parts)} (the sweep on its workers, the "
-            "steps after it in one process; the table above sums each run's own wall).")
+    return (f"Wall clock of each step: {'; '.join(parts)} (the sweep on its workers; the "
+            "figures drawn in a process of their own while REPORT.md's claims are "
+            "evaluated, so those two overlap; the table above sums each run's own wall).")
+
+
+def draw_figures(db: Path, figures: Path) -> tuple[list[Path], list[str], float]:
+    """Every figure of the registry from database ``db`` (opened read-only) into
+    ``figures``: the files drawn, a line for each figure not drawn (its runs are
+    missing), and the wall seconds it took."""
+    mark = time.perf_counter()
+    drawn: list[Path] = []
+    not_drawn = []
+    with Store(db, read_only=True) as store:
+        for name in FIGURES:
+            try:
+                drawn += draw(name, store, figures)
+            except ValueError as exc:
+                not_drawn.append(f"{name}: not drawn: {exc}")
+    return drawn, not_drawn, time.perf_counter() - mark
 
 
 def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None = None,
@@ -92,15 +113,17 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
         return report, db
     figures = out / "figures"
     phases = {"sweep": report.wall_s}  # wall seconds of each step, for the breakdown
-    with Store(db, read_only=True) as store:
-        drawn = []
+    spawn = multiprocessing.get_context("spawn")  # (DuckDB is not fork-safe)
+    with ProcessPoolExecutor(1, mp_context=spawn) as pool, \
+            Store(db, read_only=True) as store:
+        drawing = pool.submit(draw_figures, db, figures)  # beside the claims, below
         mark = time.perf_counter()
-        for name in FIGURES:
-            try:
-                drawn += draw(name, store, figures)
-            except ValueError as exc:
-                print(f"{name}: not drawn: {exc}")
-        phases["figures"] = time.perf_counter() - mark
+        data = ClaimData(store)  # (the claims, evaluated once for both pages)
+        data.claims  # noqa: B018 (evaluated now, while the figures are drawn)
+        claims_s = time.perf_counter() - mark
+        drawn, not_drawn, phases["figures"] = drawing.result()
+        for line in not_drawn:
+            print(line)
         wall = time.perf_counter() - started
         header = (
             f"{'Quick look: the first 10 seeds of every condition' if quick else 'Full run'}; "
@@ -114,11 +137,10 @@ def run_paper(out: Path, quick: bool = False, workers: int = 2, dask: str | None
             "model)."
         )
         mark = time.perf_counter()
-        data = ClaimData(store)  # (the claims, evaluated once for both pages)
         path = write_report(store, out, figures, header,
                             others=other_profiles(out, profile, quick),
                             profile=profile or "default", data=data)
-        phases["REPORT.md"] = time.perf_counter() - mark
+        phases["REPORT.md"] = claims_s + time.perf_counter() - mark
         if results is not None:
             mark = time.perf_counter()
             written = write_results(store, Path(results), profile=profile, data=data)
