@@ -1191,6 +1191,39 @@ def census(x, y, state, working, centres, radii, present, nest):
 
 
 @njit(cache=True)
+def census_at(cur, at, P, ends, t, rows, state, working, centres, radii, present, nest):
+    """``census`` of the robots ``rows`` at ``t`` (their ``positions``), in one call."""
+    x, y = positions(cur, at, P, ends, t, rows)
+    return census(x, y, state, working, centres, radii, present, nest)
+
+
+@njit(cache=True)
+def naming_census(words_of, state, uncommitted, counts, holders):
+    """The counts of ``NamingGame.snapshot`` in one pass over the robots (``words_of[r,
+    s]``: robot ``r``'s words of source ``s``): robots per state into ``counts``, robots
+    holding a word of each source into ``holders``; returns the committed robots holding
+    a word of their own source, and those holding words of more sources than that."""
+    p_m = p_s = 0
+    counts[:] = 0
+    holders[:] = 0
+    for r in range(words_of.shape[0]):
+        s = state[r]
+        counts[s] += 1
+        sources = 0  # (of the sources 1.., whose words it holds)
+        for j in range(words_of.shape[1]):
+            if words_of[r, j] > 0:
+                holders[j] += 1
+                if j >= 1:
+                    sources += 1
+        if s != uncommitted:
+            own = 1 if words_of[r, s] > 0 else 0
+            p_m += own
+            if sources > own:
+                p_s += 1
+    return p_m, p_s
+
+
+@njit(cache=True)
 def _cell(v, cell, offset):
     """``min(max(floor(v / cell), -offset), offset - 1)`` (abm/spatial.py)."""
     return int(min(max(np.floor(v / cell), -offset), offset - 1))

@@ -13,7 +13,7 @@ from typing import Any
 import pyarrow as pa
 import simpy
 
-from abm import CODE_VERSION, compiled
+from abm import CODE_VERSION
 from abm.avoidance import SCAN_S, Avoidance
 from abm.commitments import Commitments
 from abm.config import Config
@@ -169,9 +169,8 @@ class Simulation:
         # the populations (``Swarm.counts``), and where the robots are (docs/model.md
         # §1.1: the scaled arena's crowding; ``Arena.area_of``), in one compiled pass
         swarm, arena = self.swarm, self.arena
-        x, y = swarm.positions(t)
-        n0, n1, n2, failed, in_nest, in_sources = compiled.census(
-            x, y, swarm.state, swarm.working, arena.centres, arena.radii, arena.present, NEST)
+        n0, n1, n2, failed, in_nest, in_sources = swarm.census(
+            t, arena.centres, arena.radii, arena.present, NEST)
         extra["n_in_nest"] = in_nest
         extra["n_in_sources"] = in_sources
         self.records.snapshot(t, (n0 - failed, n1, n2), extra)

@@ -152,6 +152,13 @@ class Swarm:
         rows = self._rows if robots is None else np.asarray(robots, dtype=np.int64)
         return compiled.positions(self._cur, self._at, self.P, self.ends, t, rows)
 
+    def census(self, t: float, centres: np.ndarray, radii: np.ndarray, present: np.ndarray,
+               nest: int) -> tuple[int, int, int, int, int, int]:
+        """``compiled.census`` of every robot at ``t`` (``positions``), in one call."""
+        self._since(t)
+        return compiled.census_at(self._cur, self._at, self.P, self.ends, t, self._rows,
+                                  self.state, self.working, centres, radii, present, nest)
+
     def hearers(self, t: float, rows: np.ndarray, loc: np.ndarray, d2: float,
                 listen: np.ndarray, speakers_hear: bool
                 ) -> tuple[int, int, np.ndarray, np.ndarray]:

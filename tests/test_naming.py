@@ -309,3 +309,28 @@ def test_uncommitted_play_silences_uncommitted_speakers_and_hearers(mode):
     # the default lets them do both
     plain = run(default_config().replace(game="classic", p_s=0.002, t_max=3000.0), 4)
     assert (plain.tables["games"].to_pandas().speaker_state == "U").sum() > 20
+
+
+@pytest.mark.parametrize("n_sources", [2, 3, 5])
+def test_snapshot_counts_are_the_numpy_counts(n_sources):
+    """``compiled.naming_census`` (``NamingGame.snapshot``'s counts in one pass) against
+    the numpy expressions it replaced, on random inventories and states."""
+    from abm import compiled
+    from abm.swarm import UNCOMMITTED
+
+    rng = np.random.default_rng(n_sources)
+    for _ in range(200):
+        n = int(rng.integers(1, 80))
+        words_of = rng.integers(0, 3, (n, n_sources + 1)) * (rng.random((n, n_sources + 1))
+                                                             < 0.4)
+        state = rng.integers(0, n_sources + 1, n).astype(np.int8)
+        counts = np.zeros(n_sources + 1, dtype=np.int64)
+        holders = np.zeros(n_sources + 1, dtype=np.int64)
+        p_m, p_s = compiled.naming_census(words_of, state, UNCOMMITTED, counts, holders)
+        has = words_of > 0
+        committed = state != UNCOMMITTED
+        own = has[np.arange(n), state] & committed
+        assert p_m == int(own.sum())
+        assert p_s == int((committed & (has[:, 1:].sum(axis=1) > own)).sum())
+        assert counts.tolist() == np.bincount(state, minlength=n_sources + 1).tolist()
+        assert holders.tolist() == has.sum(axis=0).tolist()

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from abm import compiled
 from abm.context import CommitmentHistory, RunContext, RunControl, SwarmView
 from abm.games.base import LanguageGame, nearest_source, words_table
 from abm.games.classification import classify
@@ -56,6 +57,9 @@ class NamingGame(LanguageGame):
         # per robot and source: how many words of that source it holds
         n_sources = ctx.arena.n_sources
         self.words_of = np.zeros((n, n_sources + 1), dtype=np.int64)
+        # (``snapshot``'s robots per state and per source of their words)
+        self._census = (np.zeros(n_sources + 1, dtype=np.int64),
+                        np.zeros(n_sources + 1, dtype=np.int64))
         self.alive = 0                     # distinct words present
         self.alive_by_source = [0] * (n_sources + 1)
         self.n_empty = n
@@ -195,15 +199,12 @@ class NamingGame(LanguageGame):
     def snapshot(self, t: float) -> dict[str, Any]:
         """docs/model.md §6 at time ``t``: populations by vocabulary, polarisation, matching
         and completeness, over any number of sources (§16.1)."""
-        state = self.swarm.state
-        has = self.words_of > 0  # (robot, source): holds a word of that source
-        committed = state != UNCOMMITTED
-        own = has[np.arange(len(state)), state] & committed
-        p_m = int(own.sum())
-        p_s = int((committed & (has[:, 1:].sum(axis=1) > own)).sum())
         w = self.alive_by_source
+        counts, holders = self._census
+        p_m, p_s = compiled.naming_census(self.words_of, self.swarm.state, UNCOMMITTED,
+                                          counts, holders)
+        counts, holders = counts.tolist(), holders.tolist()
         present = self.arena.sources()
-        counts = np.bincount(state, minlength=len(w))
         best = max(counts[s] for s in present) if present else 0
         leaders = [s for s in present if counts[s] == best]
         if len(leaders) != 1:
@@ -217,8 +218,8 @@ class NamingGame(LanguageGame):
             "n_words": self.alive,
             "n_words_a": w[SOURCE_A],
             "n_words_b": w[SOURCE_B],
-            "n_pwa": int(has[:, SOURCE_A].sum()),
-            "n_pwb": int(has[:, SOURCE_B].sum()),
+            "n_pwa": holders[SOURCE_A],
+            "n_pwb": holders[SOURCE_B],
             "n_pw0": self.n_empty,
             "n_pm": p_m,
             "n_ps": p_s,
