@@ -427,6 +427,9 @@ def render(bench: dict | None, scale: dict | None, figure: Path | None) -> str:
         "swarm's plan arrays. Python records the read and builds the plan's decisions; a "
         "read that recruits or inhibits, and an uncommitted robot, go on through the "
         "Python handlers. The tests compare runs made each way, table for table.",
+        "- A snapshot's positions and census are one compiled call (`Swarm.census`), and "
+        "the naming games' counts of a snapshot one compiled pass over the inventories "
+        "(`compiled.naming_census`, tested against the numpy counts it replaced).",
         "- Collision avoidance takes its candidate pairs from the grid and solves them in "
         "one compiled loop (`compiled.first_approaches`; for a robot that re-plans, its "
         "reach test and its approaches in one call, `compiled.approaches_of`), piece by "
