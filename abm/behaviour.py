@@ -520,7 +520,7 @@ class Foraging:
         visit_at = points.tell()
         seg, k, reads = compiled.loop_rounds(
             t, x, y, h, self.arena.disc_array(), source, points.xs, points.ys, points.state,
-            _NO_PAUSES if reads_u is None else reads_u.buf,
+            _NO_PAUSES if reads_u is None else reads_u.buf,  # (empty: no read draws)
             _NO_READS if reads_u is None else reads_u.state,
             self.cfg.p_read if reads_u is not None else -1.0, LOOP_ROUNDS, self.v,
             self.omega, motion.EDGE_EPS_S, self._rounds)
