@@ -476,16 +476,22 @@ class Foraging:
             return self._install(r, self.after_nest_visit(r, t, x, y, h), t)
         swarm.plans[r] = seg
         source = int(swarm.state[r])
-        rounds = self._rounds[:k].tolist()
-        self.loop_rounds[r] = ([row[ROUND_T0] for row in rounds],
-                               [(visit_at + 2 * q, target_at, 0) for q in range(1, k + 1)])
-        decisions = self._round_decisions(r, source, k, rounds)
-        decisions = [d for d in decisions if d[0] < t_end]
+        rounds = self._keep_rounds(r, k, visit_at, target_at)
+        decisions = [d for d in self._round_decisions(r, source, k, rounds) if d[0] < t_end]
         decisions.append((t_end, Decision.ABANDON, None) if abandons
                          else (t_end, Decision.NEST_ARRIVAL, plan_reads))
         self.activity[r] = LOOP
         self.loop_plans[r] = seg
         return Plan(seg, decisions)
+
+    def _keep_rounds(self, r: int, k: int, visit_at: int, target_at: int) -> list[list[float]]:
+        """A compiled loop plan's ``k`` rounds (``_rounds``' rows), and what
+        ``_release_unused`` needs of them: each round's start and the visit-point and
+        target streams' positions after its draws (two points a round, no target draw)."""
+        rounds = self._rounds[:k].tolist()
+        self.loop_rounds[r] = ([row[ROUND_T0] for row in rounds],
+                               [(visit_at + 2 * q, target_at, 0) for q in range(1, k + 1)])
+        return rounds
 
     def _round_decisions(self, r: int, source: int, k: int,
                          rounds: list[list[float]]) -> list[DecisionPoint]:
@@ -524,9 +530,7 @@ class Foraging:
             _NO_READS if reads_u is None else reads_u.state,
             self.cfg.p_read if reads_u is not None else -1.0, LOOP_ROUNDS, self.v,
             self.omega, motion.EDGE_EPS_S, self._rounds)
-        rounds = self._rounds[:k].tolist()
-        self.loop_rounds[r] = ([row[ROUND_T0] for row in rounds],
-                               [(visit_at + 2 * q, target_at, 0) for q in range(1, k + 1)])
+        rounds = self._keep_rounds(r, k, visit_at, target_at)
         return self._loop_arrival(r, seg, self._round_decisions(r, source, k, rounds), reads)
 
     def dwell_time(self, r: int) -> float:

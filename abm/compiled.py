@@ -867,6 +867,15 @@ def senders(cur, at, P, ends, t, rows, reader, d2, nest_x, nest_y, r_nest2, anyw
     ``anywhere``, working, the reader excluded. The arithmetic of the numpy form,
     ``(x - rx) ** 2 + (y - ry) ** 2 < d2``, ``dx * dx + dy * dy < r_nest2``."""
     x, y = positions(cur, at, P, ends, t, rows)
+    found, k = _sender_places(x, y, rows, reader, d2, nest_x, nest_y, r_nest2, anywhere,
+                              working)
+    return found[:k], x, y
+
+
+@njit(cache=True, inline="always")
+def _sender_places(x, y, rows, reader, d2, nest_x, nest_y, r_nest2, anywhere, working):
+    """``senders``' test on the positions ``x, y`` of ``rows``: the places of the senders
+    in the first ``k`` entries of ``found``; ``(found, k)``."""
     rx, ry = x[reader], y[reader]
     found = np.empty(len(rows), np.int64)
     k = 0
@@ -882,7 +891,7 @@ def senders(cur, at, P, ends, t, rows, reader, d2, nest_x, nest_y, r_nest2, anyw
                 continue
         found[k] = m
         k += 1
-    return found[:k], x, y
+    return found, k
 
 
 # what ``nest_read`` found (``NestCommunication.visit_end``): its first return value
@@ -894,21 +903,8 @@ def _read_one(x, y, rows, reader, d2, nest_x, nest_y, r_nest2, anywhere, working
               ustate, state, loss, p_rho, p_sigma, uncommitted):
     """``nest_read`` on the positions ``x, y`` of the candidates ``rows``, the reader at
     ``rows[reader]``."""
-    rx, ry = x[reader], y[reader]
-    found = np.empty(len(rows), np.int64)
-    k = 0
-    for m in range(len(rows)):  # (``senders``)
-        dx = x[m] - rx
-        dy = y[m] - ry
-        if not dx * dx + dy * dy < d2 or m == reader or not working[rows[m]]:
-            continue
-        if not anywhere:
-            ex = x[m] - nest_x
-            ey = y[m] - nest_y
-            if not ex * ex + ey * ey < r_nest2:
-                continue
-        found[k] = m
-        k += 1
+    found, k = _sender_places(x, y, rows, reader, d2, nest_x, nest_y, r_nest2, anywhere,
+                              working)
     if k == 0:
         return READ_NONE, -1, 0.0, 0.0
     i = ustate[0]  # (``Uniforms.index``)
